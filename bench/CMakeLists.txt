@@ -1,0 +1,3 @@
+add_executable(mspipe_bench_overhead overhead.cpp)
+target_link_libraries(mspipe_bench_overhead PRIVATE mspipe_core)
+target_compile_options(mspipe_bench_overhead PRIVATE ${MSPIPE_WARNINGS})

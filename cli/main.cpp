@@ -1,0 +1,439 @@
+// mspipe: the command-line tool (see docs/contract.md for what it promises).
+#include <unistd.h>
+
+#include <csignal>
+#include <cstring>
+#include <ctime>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "mspipe/artifact.hpp"
+#include "mspipe/runtime/pipeline.hpp"
+#include "mspipe/runtime/registry.hpp"
+#include "mspipe/runtime/runner.hpp"
+#include "mspipe/version.hpp"
+
+namespace fs = std::filesystem;
+using namespace mspipe;
+
+namespace {
+
+enum Exit { kOk = 0, kStageFailed = 1, kUsage = 2, kGate = 3, kData = 65, kPlugin = 69, kConfig = 78, kInterrupted = 130 };
+
+const char* kMainHelp = R"(mspipe — perception pipelines for surgical robots
+
+usage:
+  mspipe run PIPELINE.yaml [--set NAME=VALUE]... [--out DIR] [--sequential] [--quiet]
+  mspipe validate PIPELINE.yaml [--set NAME=VALUE]...
+  mspipe plugins [--json]
+  mspipe inspect STAGE_TYPE [--json]
+  mspipe graph PIPELINE.yaml [--format dot|text] [--set NAME=VALUE]...
+  mspipe --version | --help
+  mspipe COMMAND --help
+
+Plugins are loaded from the plugin folder beside the executable
+(../lib/mspipe/plugins), then from each folder of MSPIPE_PLUGIN_PATH.
+
+exit codes: 0 ok, 1 stage failed, 2 usage, 3 quality gate failed, 65 bad input
+data, 69 plugin not loadable, 78 invalid pipeline, 130 interrupted
+)";
+
+const char* kRunHelp = R"(usage: mspipe run PIPELINE.yaml [--set NAME=VALUE]... [--out DIR] [--sequential] [--quiet]
+
+Validates the pipeline, configures every stage, then runs it.
+  --set NAME=VALUE  override the pipeline argument NAME (repeatable); relative
+                    paths given here resolve against the working folder
+  --out DIR         output folder (default runs/<pipeline>-<UTC time>/)
+  --sequential      one thread, deterministic order (default: one thread per node)
+  --quiet           only warnings and errors
+Writes pipeline.resolved.yaml, metrics.json and the stages' artifacts into the
+output folder. Ctrl-C ends the sources' streams and flushes every output; a
+second Ctrl-C quits at once (no artifact is ever left half-written).
+)";
+
+const char* kValidateHelp = R"(usage: mspipe validate PIPELINE.yaml [--set NAME=VALUE]...
+
+Checks the pipeline against the loaded plugins without running anything and
+prints every problem as FILE:LINE:COL: error: MESSAGE. Exit 0 when valid, 78 otherwise.
+)";
+
+const char* kPluginsHelp = R"(usage: mspipe plugins [--json]
+
+Lists every loaded plugin file with its version, ABI and build fingerprint, and
+the stage types it offers. Runs no stage code beyond the declarations.
+)";
+
+const char* kInspectHelp = R"(usage: mspipe inspect STAGE_TYPE [--json]
+
+Shows a stage type's ports (name, type) and parameters (type, default, range,
+unit, help). Runs no stage code beyond the declarations.
+)";
+
+const char* kGraphHelp = R"(usage: mspipe graph PIPELINE.yaml [--format dot|text] [--set NAME=VALUE]...
+
+Prints the validated pipeline graph as text (default) or Graphviz dot.
+)";
+
+struct Cli {
+  std::string command;
+  std::vector<std::string> positional;
+  PipelineOverrides overrides;
+  std::string out;
+  std::string format = "text";
+  bool sequential = false, quiet = false, json = false, help = false;
+};
+
+[[noreturn]] void usage_error(const std::string& message) {
+  std::cerr << "mspipe: " << message << "\nrun 'mspipe --help' for usage\n";
+  std::exit(kUsage);
+}
+
+Cli parse_cli(int argc, char** argv) {
+  Cli cli;
+  if (argc < 2) usage_error("no command given");
+  cli.command = argv[1];
+  for (int i = 2; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&](const char* flag) -> std::string {
+      if (i + 1 >= argc) usage_error(std::string(flag) + " needs a value");
+      return argv[++i];
+    };
+    if (a == "--help" || a == "-h") {
+      cli.help = true;
+    } else if (a == "--set") {
+      const std::string kv = value("--set");
+      const auto eq = kv.find('=');
+      if (eq == std::string::npos || eq == 0) usage_error("--set takes NAME=VALUE, got '" + kv + "'");
+      cli.overrides.set[kv.substr(0, eq)] = kv.substr(eq + 1);
+    } else if (a.rfind("--set=", 0) == 0) {
+      const std::string kv = a.substr(6);
+      const auto eq = kv.find('=');
+      if (eq == std::string::npos || eq == 0) usage_error("--set takes NAME=VALUE, got '" + kv + "'");
+      cli.overrides.set[kv.substr(0, eq)] = kv.substr(eq + 1);
+    } else if (a == "--out") {
+      cli.out = value("--out");
+    } else if (a == "--format") {
+      cli.format = value("--format");
+    } else if (a == "--sequential") {
+      cli.sequential = true;
+    } else if (a == "--quiet" || a == "-q") {
+      cli.quiet = true;
+    } else if (a == "--json") {
+      cli.json = true;
+    } else if (a.size() > 1 && a[0] == '-') {
+      usage_error("unknown option '" + a + "' for '" + cli.command + "'");
+    } else {
+      cli.positional.push_back(a);
+    }
+  }
+  return cli;
+}
+
+// Which options each command takes; anything else is a usage error.
+void check_options(const Cli& cli, bool takes_set, bool takes_run_flags, bool takes_json, bool takes_format) {
+  if (!takes_set && !cli.overrides.set.empty()) usage_error("'" + cli.command + "' takes no --set");
+  if (!takes_run_flags && (cli.sequential || cli.quiet || !cli.out.empty()))
+    usage_error("--out, --sequential and --quiet belong to 'run'");
+  if (!takes_json && cli.json) usage_error("'" + cli.command + "' takes no --json");
+  if (!takes_format && cli.format != "text") usage_error("--format belongs to 'graph'");
+}
+
+void load_registry(Registry& registry) {
+  registry.load_folders(Registry::default_search_path());
+}
+
+bool load(const Cli& cli, const Registry& registry, Pipeline& pipeline) {
+  if (cli.positional.size() != 1) usage_error("'" + cli.command + "' takes one pipeline file");
+  const fs::path file = cli.positional[0];
+  std::error_code ec;
+  if (!fs::is_regular_file(file, ec)) usage_error("no pipeline file '" + file.string() + "'");
+  Diagnostics diags;
+  pipeline = load_pipeline(file, cli.overrides, registry, diags);
+  diags.print(std::cerr);
+  if (diags.has_errors()) {
+    std::cerr << file.string() << ": " << diags.error_count() << " error" << (diags.error_count() == 1 ? "" : "s")
+              << "\n";
+    return false;
+  }
+  return true;
+}
+
+std::string utc_stamp() {
+  std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y%m%dT%H%M%SZ", &tm);
+  return buf;
+}
+
+std::atomic<bool> g_stop{false};
+std::atomic<int> g_interrupts{0};
+
+void on_interrupt(int) {
+  if (g_interrupts.fetch_add(1) >= 1) _exit(kInterrupted);  // second Ctrl-C: now
+  g_stop = true;
+}
+
+int cmd_run(const Cli& cli) {
+  check_options(cli, true, true, false, false);
+  Registry registry;
+  load_registry(registry);
+  Pipeline pipeline;
+  if (!load(cli, registry, pipeline)) return kConfig;
+
+  const fs::path out = cli.out.empty() ? fs::path("runs") / (pipeline.name + "-" + utc_stamp()) : fs::path(cli.out);
+  std::error_code ec;
+  fs::create_directories(out, ec);
+  if (ec) {
+    std::cerr << "mspipe: error: cannot create output folder " << out.string() << ": " << ec.message() << "\n";
+    return kData;
+  }
+  write_file_atomically(out / "pipeline.resolved.yaml", resolved_yaml(pipeline));
+
+  struct sigaction sa {};
+  sa.sa_handler = on_interrupt;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+
+  RunOptions options;
+  options.sequential = cli.sequential;
+  options.out_dir = out;
+  options.quiet = cli.quiet;
+  options.stop = &g_stop;
+  const bool tty = ::isatty(STDERR_FILENO) != 0;
+  double last_log = 0;
+  if (!cli.quiet) {
+    options.progress_interval_s = tty ? 0.25 : 1.0;
+    options.progress = [&](std::uint64_t done, std::uint64_t total, double elapsed) {
+      const double rate = elapsed > 0 ? static_cast<double>(done) / elapsed : 0.0;
+      std::ostringstream line;
+      line << done;
+      if (total > 0) line << "/" << total;
+      line << " frames, " << std::fixed << std::setprecision(1) << rate << " /s";
+      if (total > done && rate > 0) line << ", ETA " << std::setprecision(0) << (total - done) / rate << " s";
+      if (tty) {
+        std::cerr << "\r\033[K" << line.str() << std::flush;
+      } else if (elapsed - last_log >= 10.0) {
+        last_log = elapsed;
+        std::cerr << "progress: " << line.str() << "\n";
+      }
+    };
+  }
+  RunResult result = run_pipeline(pipeline, registry, options);
+  if (tty && !cli.quiet) std::cerr << "\n";
+  write_file_atomically(out / "metrics.json", metrics_json(result.metrics));
+
+  const std::string where = " (outputs in " + out.string() + ")";
+  switch (result.status) {
+    case RunResult::Status::kOk:
+      if (!cli.quiet) std::cerr << "mspipe: run finished" << where << "\n";
+      return kOk;
+    case RunResult::Status::kStageFailed:
+      std::cerr << "mspipe: error: node '" << result.failed_node << "' failed: " << result.message << where << "\n";
+      return kStageFailed;
+    case RunResult::Status::kDataError:
+      std::cerr << "mspipe: error: node '" << result.failed_node << "': unreadable or malformed input: "
+                << result.message << where << "\n";
+      return kData;
+    case RunResult::Status::kConfigError:
+      std::cerr << "mspipe: error: " << result.message << "\n";
+      return kConfig;
+    case RunResult::Status::kQualityGateFailed:
+      std::cerr << "mspipe: quality gate failed:\n" << result.message << "\n" << where << "\n";
+      return kGate;
+    case RunResult::Status::kInterrupted:
+      std::cerr << "mspipe: interrupted; outputs flushed" << where << "\n";
+      return kInterrupted;
+  }
+  return kStageFailed;
+}
+
+int cmd_validate(const Cli& cli) {
+  check_options(cli, true, false, false, false);
+  Registry registry;
+  load_registry(registry);
+  Pipeline pipeline;
+  if (!load(cli, registry, pipeline)) return kConfig;
+  std::cout << pipeline.file.string() << ": valid (" << pipeline.nodes.size() << " nodes, " << pipeline.edges.size()
+            << " edges)\n";
+  return kOk;
+}
+
+int cmd_graph(const Cli& cli) {
+  check_options(cli, true, false, false, true);
+  if (cli.format != "text" && cli.format != "dot") usage_error("--format is dot or text, got '" + cli.format + "'");
+  Registry registry;
+  load_registry(registry);
+  Pipeline pipeline;
+  if (!load(cli, registry, pipeline)) return kConfig;
+  std::cout << (cli.format == "dot" ? graph_dot(pipeline) : graph_text(pipeline));
+  return kOk;
+}
+
+std::string fingerprint_core(const std::string& fp) { return fp.substr(0, fp.find("; PCL")); }
+
+int cmd_plugins(const Cli& cli) {
+  check_options(cli, false, false, true, false);
+  if (!cli.positional.empty()) usage_error("'plugins' takes no file");
+  Registry registry;
+  load_registry(registry);
+  const auto& plugins = registry.plugins();
+  if (cli.json) {
+    std::cout << "{\"core\": {\"version\": " << json_quote(MSPIPE_VERSION_STRING) << ", \"abi\": " << core_abi_version()
+              << ", \"build\": " << json_quote(core_build_fingerprint()) << "},\n \"plugins\": [";
+    for (std::size_t i = 0; i < plugins.size(); ++i) {
+      const auto& p = plugins[i];
+      std::cout << (i ? ",\n  " : "\n  ") << "{\"file\": " << json_quote(p.file.string())
+                << ", \"name\": " << json_quote(p.name) << ", \"version\": " << json_quote(p.version)
+                << ", \"abi\": " << p.abi_version << ", \"build\": " << json_quote(p.build_fingerprint)
+                << ", \"stages\": [";
+      for (std::size_t s = 0; s < p.stage_types.size(); ++s) {
+        const StageType* t = registry.find(p.stage_types[s]);
+        std::cout << (s ? ", " : "") << "{\"type\": " << json_quote(p.stage_types[s])
+                  << ", \"summary\": " << json_quote(t ? t->spec.summary() : "") << "}";
+      }
+      std::cout << "]}";
+    }
+    std::cout << "\n ]}\n";
+    return kOk;
+  }
+  std::cout << "mspipe " << MSPIPE_VERSION_STRING << " (ABI " << core_abi_version() << "; " << core_build_fingerprint()
+            << ")\n";
+  if (plugins.empty()) std::cout << "no plugins found (searched the plugin folder and MSPIPE_PLUGIN_PATH)\n";
+  for (const auto& p : plugins) {
+    std::cout << "\n" << p.file.string() << "\n  plugin " << p.name << " " << p.version << ", ABI " << p.abi_version
+              << "; " << p.build_fingerprint << "\n";
+    if (fingerprint_core(p.build_fingerprint) != fingerprint_core(core_build_fingerprint()))
+      std::cout << "  warning: built with other compiler or library versions than this core\n";
+    for (const auto& type : p.stage_types) {
+      const StageType* t = registry.find(type);
+      std::cout << "  " << std::left << std::setw(32) << type << " " << (t ? t->spec.summary() : "") << "\n";
+    }
+  }
+  return kOk;
+}
+
+std::string default_text(const ParamSpec& p) {
+  if (p.has_default()) return format_value(p.default_value());
+  return p.required() ? "(required)" : "(optional)";
+}
+
+int cmd_inspect(const Cli& cli) {
+  check_options(cli, false, false, true, false);
+  if (cli.positional.size() != 1) usage_error("'inspect' takes one stage type");
+  Registry registry;
+  load_registry(registry);
+  const std::string& name = cli.positional[0];
+  const StageType* t = registry.find(name);
+  if (!t) {
+    std::cerr << "mspipe: error: unknown stage type '" << name << "'" << did_you_mean(name, registry.type_names())
+              << " (see `mspipe plugins`)\n";
+    return kUsage;
+  }
+  const StageSpec& s = t->spec;
+  const PluginInfo& plugin = registry.plugins()[t->plugin];
+  if (cli.json) {
+    auto ports = [](const std::vector<PortSpec>& list, bool inputs) {
+      std::string out = "[";
+      for (std::size_t i = 0; i < list.size(); ++i) {
+        const auto& p = list[i];
+        out += (i ? ", " : "") + std::string("{\"name\": ") + json_quote(p.name) + ", \"type\": " + json_quote(p.type);
+        if (!p.same_as.empty()) out += ", \"same_as\": " + json_quote(p.same_as);
+        if (inputs)
+          out += std::string(", \"optional\": ") + (p.optional() ? "true" : "false") +
+                 ", \"latched\": " + (p.latched() ? "true" : "false");
+        out += ", \"help\": " + json_quote(p.help) + "}";
+      }
+      return out + "]";
+    };
+    std::cout << "{\"type\": " << json_quote(s.type()) << ", \"summary\": " << json_quote(s.summary())
+              << ", \"description\": " << json_quote(s.description_text()) << ", \"plugin\": "
+              << json_quote(plugin.file.string()) << ",\n \"inputs\": " << ports(s.inputs(), true)
+              << ",\n \"outputs\": " << ports(s.outputs(), false) << ",\n \"params\": [";
+    for (std::size_t i = 0; i < s.params().size(); ++i) {
+      const auto& p = s.params()[i];
+      std::cout << (i ? ",\n  " : "\n  ") << "{\"name\": " << json_quote(p.name())
+                << ", \"type\": " << json_quote(to_string(p.type()))
+                << ", \"default\": " << (p.has_default() ? json_quote(format_value(p.default_value())) : "null")
+                << ", \"required\": " << (p.required() ? "true" : "false")
+                << ", \"range\": " << json_quote(p.constraint_text()) << ", \"unit\": " << json_quote(p.unit_text())
+                << ", \"help\": " << json_quote(p.help_text()) << "}";
+    }
+    std::cout << "\n ]}\n";
+    return kOk;
+  }
+  std::cout << s.type() << ": " << s.summary() << "\n  plugin: " << plugin.file.string() << "\n";
+  if (!s.description_text().empty()) std::cout << "\n" << s.description_text() << "\n";
+  auto print_ports = [](const char* title, const std::vector<PortSpec>& list) {
+    std::cout << "\n" << title << ":\n";
+    if (list.empty()) std::cout << "  (none)\n";
+    for (const auto& p : list) {
+      std::string type = p.same_as.empty() ? p.type : "same as input '" + p.same_as + "'";
+      std::string flags;
+      if (p.optional()) flags += " optional";
+      if (p.latched()) flags += " latched";
+      std::cout << "  " << std::left << std::setw(16) << p.name << " " << std::setw(22) << type << flags
+                << (p.help.empty() ? "" : "  " + p.help) << "\n";
+    }
+  };
+  print_ports("inputs", s.inputs());
+  print_ports("outputs", s.outputs());
+  std::cout << "\nparameters:\n";
+  if (s.params().empty()) std::cout << "  (none)\n";
+  for (const auto& p : s.params()) {
+    std::cout << "  " << p.name() << " (" << to_string(p.type()) << ") = " << default_text(p);
+    if (!p.constraint_text().empty()) std::cout << "  " << p.constraint_text();
+    if (!p.unit_text().empty()) std::cout << "  [" << p.unit_text() << "]";
+    std::cout << "\n";
+    if (!p.help_text().empty()) std::cout << "      " << p.help_text() << "\n";
+  }
+  return kOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc >= 2 && (std::strcmp(argv[1], "--version") == 0)) {
+    std::cout << "mspipe " << MSPIPE_VERSION_STRING << " (plugin ABI " << core_abi_version() << "; "
+              << core_build_fingerprint() << ")\n";
+    return kOk;
+  }
+  if (argc >= 2 && (std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0 ||
+                    std::strcmp(argv[1], "help") == 0)) {
+    std::cout << kMainHelp;
+    return kOk;
+  }
+  const Cli cli = parse_cli(argc, argv);
+  struct Command {
+    const char* name;
+    int (*run)(const Cli&);
+    const char* help;
+  };
+  static const Command commands[] = {{"run", cmd_run, kRunHelp},
+                                     {"validate", cmd_validate, kValidateHelp},
+                                     {"plugins", cmd_plugins, kPluginsHelp},
+                                     {"inspect", cmd_inspect, kInspectHelp},
+                                     {"graph", cmd_graph, kGraphHelp}};
+  for (const auto& c : commands) {
+    if (cli.command != c.name) continue;
+    if (cli.help) {
+      std::cout << c.help;
+      return kOk;
+    }
+    try {
+      return c.run(cli);
+    } catch (const PluginError& e) {
+      std::cerr << "mspipe: error: " << e.what() << "\n";
+      return kPlugin;
+    } catch (const std::exception& e) {
+      std::cerr << "mspipe: error: " << e.what() << "\n";
+      return kStageFailed;
+    }
+  }
+  std::vector<std::string> names;
+  for (const auto& c : commands) names.emplace_back(c.name);
+  usage_error("unknown command '" + cli.command + "'" + did_you_mean(cli.command, names));
+}

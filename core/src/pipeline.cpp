@@ -1,0 +1,719 @@
+#include "mspipe/runtime/pipeline.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdlib>
+#include <fstream>
+#include <functional>
+#include <set>
+#include <sstream>
+
+#include "mspipe/version.hpp"
+
+namespace mspipe {
+
+namespace fs = std::filesystem;
+
+int Pipeline::node_index(const std::string& n) const {
+  for (std::size_t i = 0; i < nodes.size(); ++i)
+    if (nodes[i].name == n) return static_cast<int>(i);
+  return -1;
+}
+
+namespace {
+
+SourceLocation at(const YAML::Mark& m) {
+  if (m.is_null()) return {};
+  return {m.line + 1, m.column + 1};
+}
+SourceLocation at(const YAML::Node& n) { return at(n.Mark()); }
+
+bool is_identifier(const std::string& s) {
+  if (s.empty() || !(std::isalpha(static_cast<unsigned char>(s[0])) || s[0] == '_')) return false;
+  return std::all_of(s.begin(), s.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; });
+}
+
+const char* kind_name(const YAML::Node& n) {
+  switch (n.Type()) {
+    case YAML::NodeType::Map: return "a map";
+    case YAML::NodeType::Sequence: return "a list";
+    case YAML::NodeType::Null: return "nothing";
+    case YAML::NodeType::Scalar: return "a scalar";
+    default: return "an undefined value";
+  }
+}
+
+std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t");
+  if (b == std::string::npos) return {};
+  const auto e = s.find_last_not_of(" \t");
+  return s.substr(b, e - b + 1);
+}
+
+std::string scalar_text(const YAML::Node& n) {
+  if (n.IsScalar()) return n.Scalar();
+  YAML::Emitter e;
+  e << YAML::Flow << n;
+  return e.c_str();
+}
+
+class Parser {
+ public:
+  Parser(const fs::path& file, const PipelineOverrides& overrides, const Registry& registry, Diagnostics& diags)
+      : file_(file.string()), overrides_(overrides), registry_(registry), diags_(diags) {
+    std::error_code ec;
+    pipeline_dir_ = fs::absolute(file, ec).parent_path();
+    pipeline_.file = file;
+    pipeline_.name = file.stem().string();
+  }
+
+  Pipeline parse(const std::string& text) {
+    YAML::Node root;
+    try {
+      root = YAML::Load(text);
+    } catch (const YAML::ParserException& e) {
+      error(at(e.mark), "YAML syntax: " + e.msg);
+      return std::move(pipeline_);
+    }
+    check_duplicate_keys(root);
+    if (!root.IsMap()) {
+      error(root.IsDefined() && !root.IsNull() ? at(root) : SourceLocation{1, 1},
+            "a pipeline file is a map with 'mspipe', 'nodes' and 'edges'");
+      return std::move(pipeline_);
+    }
+    check_keys(root, {"mspipe", "description", "args", "nodes", "edges"}, "top-level key");
+    parse_version(root);
+    if (auto d = root["description"]) pipeline_.description = d.IsScalar() ? d.Scalar() : "";
+    parse_args(root["args"]);
+    parse_nodes(root);
+    parse_edges(root["edges"]);
+    check_graph();
+    return std::move(pipeline_);
+  }
+
+ private:
+  void error(SourceLocation loc, std::string message) { diags_.error(file_, loc, std::move(message)); }
+
+  // yaml-cpp 0.7 keeps the last of duplicate keys silently; a duplicate is
+  // almost always a copy-paste mistake, so every one is an error.
+  void check_duplicate_keys(const YAML::Node& node) {
+    if (node.IsMap()) {
+      std::map<std::string, SourceLocation> seen;
+      for (auto it = node.begin(); it != node.end(); ++it) {
+        const std::string key = scalar_text(it->first);
+        auto [pos, inserted] = seen.emplace(key, at(it->first));
+        if (!inserted)
+          error(at(it->first),
+                "duplicate key '" + key + "' (first defined at line " + std::to_string(pos->second.line) + ")");
+        check_duplicate_keys(it->second);
+      }
+    } else if (node.IsSequence()) {
+      for (const auto& child : node) check_duplicate_keys(child);
+    }
+  }
+
+  void check_keys(const YAML::Node& map, const std::vector<std::string>& allowed, const std::string& what) {
+    for (auto it = map.begin(); it != map.end(); ++it) {
+      const std::string key = scalar_text(it->first);
+      if (std::find(allowed.begin(), allowed.end(), key) == allowed.end()) {
+        std::string list;
+        for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+        error(at(it->first), "unknown " + what + " '" + key + "'" + did_you_mean(key, allowed) + "; expected one of: " + list);
+      }
+    }
+  }
+
+  void parse_version(const YAML::Node& root) {
+    YAML::Node v = root["mspipe"];
+    if (!v) {
+      error({1, 1}, "missing 'mspipe: " + std::to_string(kPipelineFormatVersion) + "' (the pipeline format version)");
+      return;
+    }
+    if (!v.IsScalar() || v.Scalar() != std::to_string(kPipelineFormatVersion))
+      error(at(v), "unsupported pipeline format version '" + scalar_text(v) + "': this mspipe reads version " +
+                       std::to_string(kPipelineFormatVersion));
+  }
+
+  void parse_args(const YAML::Node& args) {
+    std::set<std::string> declared;
+    if (args && !args.IsNull()) {
+      if (!args.IsMap()) {
+        error(at(args), "'args' must be a map of name: {default: VALUE, help: TEXT}, got " + std::string(kind_name(args)));
+      } else {
+        for (auto it = args.begin(); it != args.end(); ++it) {
+          PipelineArg a;
+          a.name = scalar_text(it->first);
+          a.location = at(it->first);
+          if (!is_identifier(a.name)) {
+            error(a.location, "argument name '" + a.name + "' must be letters, digits and '_'");
+            continue;
+          }
+          const YAML::Node& def = it->second;
+          bool has_default = false;
+          if (def.IsMap()) {
+            check_keys(def, {"default", "help"}, "key of argument '" + a.name + "'");
+            if (auto d = def["default"]) {
+              has_default = true;
+              a.value = d.IsNull() ? "" : scalar_text(d);
+            }
+            if (auto h = def["help"]) a.help = scalar_text(h);
+          } else if (def.IsScalar() || def.IsSequence()) {
+            has_default = true;  // shorthand: name: value
+            a.value = scalar_text(def);
+          } else if (!def.IsNull()) {
+            error(at(def), "argument '" + a.name + "' must be {default: VALUE, help: TEXT}");
+          }
+          if (auto o = overrides_.set.find(a.name); o != overrides_.set.end()) {
+            a.value = o->second;
+            a.overridden = true;
+          } else if (!has_default) {
+            error(a.location, "argument '" + a.name + "' has no default: give it with --set " + a.name + "=VALUE");
+          }
+          declared.insert(a.name);
+          pipeline_.args.push_back(std::move(a));
+        }
+      }
+    }
+    std::vector<std::string> names(declared.begin(), declared.end());
+    for (const auto& [name, value] : overrides_.set)
+      if (!declared.count(name))
+        error({}, "--set " + name + "=" + value + ": the pipeline has no argument '" + name + "'" +
+                      did_you_mean(name, names));
+  }
+
+  const PipelineArg* find_arg(const std::string& name) const {
+    for (const auto& a : pipeline_.args)
+      if (a.name == name) return &a;
+    return nullptr;
+  }
+
+  // Replaces every ${NAME}. Reports unknown names at their column. Sets
+  // `from_command_line` when the text starts with an argument given by --set.
+  bool substitute(const YAML::Node& scalar, std::string& text, bool& from_command_line) {
+    from_command_line = false;
+    const SourceLocation loc = at(scalar);
+    const int quote = scalar.Tag() == "!" ? 1 : 0;  // quoted scalars start one column later
+    std::string out;
+    bool ok = true;
+    std::size_t pos = 0;
+    while (true) {
+      const std::size_t open = text.find("${", pos);
+      if (open == std::string::npos) break;
+      const std::size_t close = text.find('}', open + 2);
+      const SourceLocation here{loc.line, loc.column + quote + static_cast<int>(open)};
+      if (close == std::string::npos) {
+        error(here, "unterminated '${' in '" + text + "'");
+        return false;
+      }
+      const std::string name = text.substr(open + 2, close - open - 2);
+      out += text.substr(pos, open - pos);
+      if (const PipelineArg* a = find_arg(name)) {
+        if (open == 0 && a->overridden) from_command_line = true;
+        out += a->value;
+      } else {
+        std::vector<std::string> names;
+        for (const auto& arg : pipeline_.args) names.push_back(arg.name);
+        error(here, "undefined argument '${" + name + "}'" + did_you_mean(name, names) +
+                        (names.empty() ? "; declare it under 'args'" : ""));
+        ok = false;
+      }
+      pos = close + 1;
+    }
+    out += text.substr(pos);
+    text = std::move(out);
+    return ok;
+  }
+
+  // One YAML scalar converted to the element type of `spec`.
+  std::optional<ParamValue> convert_scalar(const ParamSpec& spec, ParamType type, const YAML::Node& node,
+                                           std::string text, bool from_command_line) {
+    const SourceLocation loc = at(node);
+    auto bad = [&](const char* wanted) {
+      error(loc, "parameter '" + spec.name() + "' must be " + wanted + ", got '" + text + "'");
+      return std::nullopt;
+    };
+    switch (type) {
+      case ParamType::kBool: {
+        std::string t = text;
+        std::transform(t.begin(), t.end(), t.begin(), [](unsigned char c) { return std::tolower(c); });
+        if (t == "true" || t == "yes" || t == "on") return ParamValue{true};
+        if (t == "false" || t == "no" || t == "off") return ParamValue{false};
+        return bad("true or false");
+      }
+      case ParamType::kInt: {
+        errno = 0;
+        char* end = nullptr;
+        const long long v = std::strtoll(text.c_str(), &end, 10);
+        if (text.empty() || *end != '\0' || errno == ERANGE) return bad("an integer");
+        return ParamValue{static_cast<std::int64_t>(v)};
+      }
+      case ParamType::kReal: {
+        errno = 0;
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        if (text.empty() || *end != '\0' || errno == ERANGE) return bad("a number");
+        return ParamValue{v};
+      }
+      case ParamType::kString: return ParamValue{std::move(text)};
+      case ParamType::kPath: {
+        if (text.empty()) return ParamValue{std::string()};
+        fs::path p(text);
+        if (p.is_relative()) p = (from_command_line ? overrides_.working_dir : pipeline_dir_) / p;
+        return ParamValue{p.lexically_normal().string()};
+      }
+      default: return std::nullopt;
+    }
+  }
+
+  std::optional<ParamValue> convert(const ParamSpec& spec, const YAML::Node& node) {
+    const SourceLocation loc = at(node);
+    const ParamType type = spec.type();
+    const bool is_list =
+        type == ParamType::kIntList || type == ParamType::kRealList || type == ParamType::kStringList;
+    if (node.IsMap() || (!is_list && node.IsSequence())) {
+      error(loc, "parameter '" + spec.name() + "' must be of type " + to_string(type) + ", got " + kind_name(node));
+      return std::nullopt;
+    }
+    if (!is_list) {
+      if (node.IsNull()) {
+        if (type == ParamType::kString || type == ParamType::kPath) return ParamValue{std::string()};
+        error(loc, "parameter '" + spec.name() + "' has no value (expected " + to_string(type) + ")");
+        return std::nullopt;
+      }
+      std::string text = node.Scalar();
+      bool from_cli = false;
+      if (!substitute(node, text, from_cli)) return std::nullopt;
+      return convert_scalar(spec, type, node, std::move(text), from_cli);
+    }
+    // Lists: a YAML sequence, or a scalar that is (after substitution) a flow list.
+    YAML::Node seq = node;
+    if (node.IsScalar()) {
+      std::string text = node.Scalar();
+      bool from_cli = false;
+      if (!substitute(node, text, from_cli)) return std::nullopt;
+      try {
+        seq = YAML::Load(text);
+      } catch (const YAML::Exception&) {
+        seq = YAML::Node();
+      }
+      if (!seq.IsSequence()) {
+        error(loc, "parameter '" + spec.name() + "' must be a list (" + to_string(type) + "), got '" + text + "'");
+        return std::nullopt;
+      }
+    } else if (node.IsNull()) {
+      seq = YAML::Node(YAML::NodeType::Sequence);
+    }
+    const ParamType element = type == ParamType::kIntList    ? ParamType::kInt
+                              : type == ParamType::kRealList ? ParamType::kReal
+                                                             : ParamType::kString;
+    std::vector<std::int64_t> ints;
+    std::vector<double> reals;
+    std::vector<std::string> texts;
+    bool ok = true;
+    for (const auto& item : seq) {
+      // Elements of a list that came from substituted text have no position of
+      // their own: report them at the parameter.
+      const YAML::Node& where = node.IsScalar() ? node : item;
+      if (!item.IsScalar()) {
+        error(at(where), "parameter '" + spec.name() + "': list elements must be scalars, got " + kind_name(item));
+        ok = false;
+        continue;
+      }
+      std::string text = item.Scalar();
+      bool from_cli = false;
+      if (node.IsSequence() && !substitute(item, text, from_cli)) {
+        ok = false;
+        continue;
+      }
+      auto v = convert_scalar(spec, element, where, text, from_cli);
+      if (!v) {
+        ok = false;
+        continue;
+      }
+      if (auto problem = spec.check_element(*v)) {
+        error(at(where), "node '" + node_name_ + "': " + *problem);
+        ok = false;
+        continue;
+      }
+      if (auto i = std::get_if<std::int64_t>(&*v)) ints.push_back(*i);
+      if (auto d = std::get_if<double>(&*v)) reals.push_back(*d);
+      if (auto s = std::get_if<std::string>(&*v)) texts.push_back(*s);
+    }
+    if (!ok) return std::nullopt;
+    if (type == ParamType::kIntList) return ParamValue{ints};
+    if (type == ParamType::kRealList) return ParamValue{reals};
+    return ParamValue{texts};
+  }
+
+  void parse_nodes(const YAML::Node& root) {
+    YAML::Node nodes = root["nodes"];
+    if (!nodes || nodes.IsNull()) {
+      error(nodes ? at(nodes) : SourceLocation{1, 1}, "the pipeline has no 'nodes'");
+      return;
+    }
+    if (!nodes.IsMap()) {
+      error(at(nodes), "'nodes' must be a map of name: {type: STAGE_TYPE, params: {...}}");
+      return;
+    }
+    std::set<std::string> seen;
+    for (auto it = nodes.begin(); it != nodes.end(); ++it) {
+      PipelineNode n;
+      n.name = scalar_text(it->first);
+      n.location = at(it->first);
+      if (!seen.insert(n.name).second) continue;  // duplicate already reported
+      if (!is_identifier(n.name)) error(n.location, "node name '" + n.name + "' must be letters, digits and '_'");
+      const YAML::Node& body = it->second;
+      if (!body.IsMap()) {
+        error(at(body).line ? at(body) : n.location, "node '" + n.name + "' must be {type: STAGE_TYPE, params: {...}}");
+        pipeline_.nodes.push_back(std::move(n));
+        continue;
+      }
+      check_keys(body, {"type", "params"}, "key of node '" + n.name + "'");
+      YAML::Node type = body["type"];
+      if (!type || !type.IsScalar()) {
+        error(type ? at(type) : n.location, "node '" + n.name + "' needs 'type: STAGE_TYPE'");
+      } else {
+        n.type = type.Scalar();
+        n.stage = registry_.find(n.type);
+        if (!n.stage)
+          error(at(type), "unknown stage type '" + n.type + "'" + did_you_mean(n.type, registry_.type_names()) +
+                              " (see `mspipe plugins`)");
+      }
+      if (n.stage) parse_params(n, body["params"]);
+      pipeline_.nodes.push_back(std::move(n));
+    }
+  }
+
+  void parse_params(PipelineNode& n, const YAML::Node& params) {
+    const StageSpec& spec = n.stage->spec;
+    n.params = Params(spec.params());
+    std::vector<std::string> names;
+    for (const auto& p : spec.params()) names.push_back(p.name());
+    std::set<std::string> given;
+    if (params && !params.IsNull()) {
+      if (!params.IsMap()) {
+        error(at(params), "'params' of node '" + n.name + "' must be a map");
+        return;
+      }
+      for (auto it = params.begin(); it != params.end(); ++it) {
+        const std::string key = scalar_text(it->first);
+        const ParamSpec* ps = spec.find_param(key);
+        if (!ps) {
+          error(at(it->first), "stage " + spec.type() + " has no parameter '" + key + "'" + did_you_mean(key, names) +
+                                   " (see `mspipe inspect " + spec.type() + "`)");
+          continue;
+        }
+        given.insert(key);
+        node_name_ = n.name;
+        auto v = convert(*ps, it->second);
+        if (!v) continue;
+        if (auto problem = ps->check(*v)) {
+          std::string message = *problem;
+          if (!ps->unit_text().empty()) message += " (unit: " + ps->unit_text() + ")";
+          error(at(it->second), "node '" + n.name + "': " + message);
+          continue;
+        }
+        n.params.set(key, std::move(*v));
+      }
+    }
+    for (const auto& p : spec.params()) {
+      if (p.required() && !given.count(p.name()))
+        error(n.location, "node '" + n.name + "': missing required parameter '" + p.name() + "' (" +
+                              to_string(p.type()) + (p.help_text().empty() ? "" : ": " + p.help_text()) + ")");
+      // Defaults of path parameters resolve against the pipeline file too.
+      if (!given.count(p.name()) && p.type() == ParamType::kPath && p.has_default()) {
+        const std::string& d = std::get<std::string>(p.default_value());
+        if (!d.empty() && fs::path(d).is_relative())
+          n.params.set(p.name(), (pipeline_dir_ / d).lexically_normal().string());
+      }
+    }
+  }
+
+  void parse_edges(const YAML::Node& edges) {
+    if (!edges || edges.IsNull()) return;
+    if (!edges.IsSequence()) {
+      error(at(edges), "'edges' must be a list of 'node.port -> node.port'");
+      return;
+    }
+    for (const auto& e : edges) {
+      const SourceLocation loc = at(e);
+      if (!e.IsScalar()) {
+        error(loc, "an edge is written 'node.port -> node.port', got " + std::string(kind_name(e)));
+        continue;
+      }
+      const std::string text = e.Scalar();
+      const auto arrow = text.find("->");
+      auto split = [](const std::string& endpoint, std::string& node, std::string& port) {
+        const auto dot = endpoint.find('.');
+        if (dot == std::string::npos) return false;
+        node = trim(endpoint.substr(0, dot));
+        port = trim(endpoint.substr(dot + 1));
+        return !node.empty() && !port.empty();
+      };
+      PipelineEdge edge;
+      edge.location = loc;
+      if (arrow == std::string::npos || !split(trim(text.substr(0, arrow)), edge.from_node, edge.from_port) ||
+          !split(trim(text.substr(arrow + 2)), edge.to_node, edge.to_port)) {
+        error(loc, "malformed edge '" + text + "': write 'node.port -> node.port'");
+        continue;
+      }
+      const bool from_ok = resolve_endpoint(edge, loc, true);
+      const bool to_ok = resolve_endpoint(edge, loc, false);
+      if (from_ok && to_ok)
+        pipeline_.edges.push_back(std::move(edge));
+      else if (to_ok)
+        attempted_inputs_.insert({edge.to, edge.to_index});
+    }
+  }
+
+  bool resolve_endpoint(PipelineEdge& edge, SourceLocation loc, bool is_from) {
+    const std::string& node = is_from ? edge.from_node : edge.to_node;
+    const std::string& port = is_from ? edge.from_port : edge.to_port;
+    const int index = pipeline_.node_index(node);
+    if (index < 0) {
+      std::vector<std::string> names;
+      for (const auto& n : pipeline_.nodes) names.push_back(n.name);
+      error(loc, "edge refers to unknown node '" + node + "'" + did_you_mean(node, names));
+      // A typo of a node name: that node's input counts as attempted (no second error for it).
+      const int meant = pipeline_.node_index(closest_match(node, names));
+      if (!is_from && meant >= 0 && pipeline_.nodes[meant].stage) {
+        const int p = pipeline_.nodes[meant].stage->spec.input_index(port);
+        if (p >= 0) attempted_inputs_.insert({meant, p});
+      }
+      return false;
+    }
+    const PipelineNode& n = pipeline_.nodes[index];
+    if (!n.stage) return false;  // unknown type: already reported
+    const StageSpec& spec = n.stage->spec;
+    const auto& ports = is_from ? spec.outputs() : spec.inputs();
+    const int p = is_from ? spec.output_index(port) : spec.input_index(port);
+    if (p < 0) {
+      std::vector<std::string> names;
+      for (const auto& x : ports) names.push_back(x.name);
+      std::string hint = did_you_mean(port, names);
+      const bool other_side = is_from ? spec.input_index(port) >= 0 : spec.output_index(port) >= 0;
+      if (other_side) hint += std::string(" ('") + port + "' is an " + (is_from ? "input" : "output") + " of " + node + ")";
+      std::string list;
+      for (const auto& x : names) list += (list.empty() ? "" : ", ") + x;
+      error(loc, "node '" + node + "' (" + spec.type() + ") has no " + (is_from ? "output" : "input") + " '" + port +
+                     "'" + hint + "; its " + (is_from ? "outputs" : "inputs") + ": " + (list.empty() ? "none" : list));
+      return false;
+    }
+    (is_from ? edge.from : edge.to) = index;
+    (is_from ? edge.from_index : edge.to_index) = p;
+    return true;
+  }
+
+  void check_graph() {
+    auto& nodes = pipeline_.nodes;
+    auto& edges = pipeline_.edges;
+    // One producer per input.
+    std::map<std::pair<int, int>, const PipelineEdge*> feeding;
+    for (const auto& e : edges) {
+      auto [it, inserted] = feeding.emplace(std::make_pair(e.to, e.to_index), &e);
+      if (!inserted)
+        error(e.location, "input " + e.to_node + "." + e.to_port + " is already fed by " + it->second->from_node + "." +
+                              it->second->from_port + " (line " + std::to_string(it->second->location.line) +
+                              "): an input takes one edge");
+    }
+    // Required inputs connected.
+    for (std::size_t i = 0; i < nodes.size(); ++i) {
+      if (!nodes[i].stage) continue;
+      const auto& inputs = nodes[i].stage->spec.inputs();
+      for (std::size_t p = 0; p < inputs.size(); ++p)
+        if (!inputs[p].optional() && !feeding.count({static_cast<int>(i), static_cast<int>(p)}) &&
+            !attempted_inputs_.count({static_cast<int>(i), static_cast<int>(p)}))
+          error(nodes[i].location, "node '" + nodes[i].name + "': required input '" + inputs[p].name + "' (" +
+                                       inputs[p].type + ") is not connected");
+    }
+    // Topological order (Kahn, file order among ready nodes, so it is stable).
+    std::vector<int> indegree(nodes.size(), 0);
+    for (const auto& e : edges) ++indegree[e.to];
+    std::vector<int> order;
+    std::vector<bool> placed(nodes.size(), false);
+    while (order.size() < nodes.size()) {
+      int next = -1;
+      for (std::size_t i = 0; i < nodes.size() && next < 0; ++i)
+        if (!placed[i] && indegree[i] == 0) next = static_cast<int>(i);
+      if (next < 0) break;
+      placed[next] = true;
+      order.push_back(next);
+      for (const auto& e : edges)
+        if (e.from == next) --indegree[e.to];
+    }
+    if (order.size() < nodes.size()) report_cycle(placed);
+    pipeline_.topological_order = order;
+
+    // Resolve same_as output types in order, then check every edge's types.
+    for (auto& n : nodes)
+      if (n.stage)
+        for (const auto& o : n.stage->spec.outputs()) n.output_types.push_back(o.type);
+    for (int i : order) {
+      PipelineNode& n = nodes[i];
+      if (!n.stage) continue;
+      const auto& outputs = n.stage->spec.outputs();
+      for (std::size_t o = 0; o < outputs.size(); ++o) {
+        if (outputs[o].same_as.empty()) continue;
+        const int in = n.stage->spec.input_index(outputs[o].same_as);
+        auto f = feeding.find({i, in});
+        if (in >= 0 && f != feeding.end()) n.output_types[o] = nodes[f->second->from].output_types[f->second->from_index];
+      }
+    }
+    for (const auto& e : edges) {
+      const std::string& produced = nodes[e.from].output_types[e.from_index];
+      const std::string& wanted = nodes[e.to].stage->spec.inputs()[e.to_index].type;
+      if (produced != kAnyType && wanted != kAnyType && produced != wanted)
+        error(e.location, "type mismatch: " + e.from_node + "." + e.from_port + " produces " + produced + " but " +
+                              e.to_node + "." + e.to_port + " takes " + wanted);
+    }
+  }
+
+  void report_cycle(const std::vector<bool>& placed) {
+    // Walk from an unplaced node along edges between unplaced nodes until a node repeats.
+    const auto& edges = pipeline_.edges;
+    int start = -1;
+    for (std::size_t i = 0; i < placed.size() && start < 0; ++i)
+      if (!placed[i]) start = static_cast<int>(i);
+    std::vector<int> path{start};
+    std::vector<const PipelineEdge*> via;
+    std::map<int, std::size_t> seen{{start, 0}};
+    while (true) {
+      const PipelineEdge* step = nullptr;
+      for (const auto& e : edges)
+        if (e.from == path.back() && !placed[e.to]) {
+          step = &e;
+          break;
+        }
+      if (!step) break;
+      via.push_back(step);
+      if (auto s = seen.find(step->to); s != seen.end()) {
+        std::string text;
+        for (std::size_t k = s->second; k < path.size(); ++k) text += pipeline_.nodes[path[k]].name + " -> ";
+        text += pipeline_.nodes[step->to].name;
+        error(via[s->second]->location, "the edges form a cycle: " + text);
+        return;
+      }
+      seen[step->to] = path.size();
+      path.push_back(step->to);
+    }
+    error({}, "the edges form a cycle");
+  }
+
+  std::string file_;
+  std::string node_name_;  // the node whose parameters are being converted
+  // Inputs named by an edge that is wrong on its other end: not reported again as unconnected.
+  std::set<std::pair<int, int>> attempted_inputs_;
+  fs::path pipeline_dir_;
+  const PipelineOverrides& overrides_;
+  const Registry& registry_;
+  Diagnostics& diags_;
+  Pipeline pipeline_;
+};
+
+struct ValueEmitter {
+  YAML::Emitter& out;
+  void operator()(std::monostate) const { out << YAML::Null; }
+  void operator()(bool b) const { out << b; }
+  void operator()(std::int64_t i) const { out << static_cast<long long>(i); }
+  void operator()(double d) const { out << d; }
+  void operator()(const std::string& s) const { out << s; }
+  template <class T>
+  void operator()(const std::vector<T>& list) const {
+    out << YAML::Flow << YAML::BeginSeq;
+    for (const auto& x : list) {
+      if constexpr (std::is_same_v<T, std::int64_t>)
+        out << static_cast<long long>(x);
+      else
+        out << x;
+    }
+    out << YAML::EndSeq;
+  }
+};
+
+void emit_value(YAML::Emitter& out, const ParamValue& v) { std::visit(ValueEmitter{out}, v); }
+
+}  // namespace
+
+Pipeline parse_pipeline(const std::string& text, const fs::path& file, const PipelineOverrides& overrides,
+                        const Registry& registry, Diagnostics& diags) {
+  return Parser(file, overrides, registry, diags).parse(text);
+}
+
+Pipeline load_pipeline(const fs::path& file, const PipelineOverrides& overrides, const Registry& registry,
+                       Diagnostics& diags) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) {
+    diags.error(file.string(), {}, "cannot read the pipeline file");
+    Pipeline p;
+    p.file = file;
+    return p;
+  }
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_pipeline(ss.str(), file, overrides, registry, diags);
+}
+
+std::string resolved_yaml(const Pipeline& p) {
+  YAML::Emitter out;
+  out.SetDoublePrecision(15);
+  out << YAML::BeginMap;
+  out << YAML::Key << "mspipe" << YAML::Value << kPipelineFormatVersion;
+  if (!p.description.empty()) out << YAML::Key << "description" << YAML::Value << p.description;
+  if (!p.args.empty()) {
+    out << YAML::Key << "args" << YAML::Value << YAML::BeginMap;
+    for (const auto& a : p.args) {
+      out << YAML::Key << a.name << YAML::Value << YAML::Flow << YAML::BeginMap;
+      out << YAML::Key << "default" << YAML::Value << a.value;
+      if (!a.help.empty()) out << YAML::Key << "help" << YAML::Value << a.help;
+      out << YAML::EndMap;
+    }
+    out << YAML::EndMap;
+  }
+  out << YAML::Key << "nodes" << YAML::Value << YAML::BeginMap;
+  for (const auto& n : p.nodes) {
+    out << YAML::Key << n.name << YAML::Value << YAML::BeginMap;
+    out << YAML::Key << "type" << YAML::Value << n.type;
+    out << YAML::Key << "params" << YAML::Value << YAML::BeginMap;
+    if (n.stage)
+      for (const auto& spec : n.stage->spec.params()) {
+        auto it = n.params.values().find(spec.name());
+        if (it == n.params.values().end() || std::holds_alternative<std::monostate>(it->second)) continue;
+        out << YAML::Key << spec.name() << YAML::Value;
+        emit_value(out, it->second);
+      }
+    out << YAML::EndMap << YAML::EndMap;
+  }
+  out << YAML::EndMap;
+  out << YAML::Key << "edges" << YAML::Value << YAML::BeginSeq;
+  for (const auto& e : p.edges) out << (e.from_node + "." + e.from_port + " -> " + e.to_node + "." + e.to_port);
+  out << YAML::EndSeq << YAML::EndMap;
+  return std::string(out.c_str()) + "\n";
+}
+
+std::string graph_text(const Pipeline& p) {
+  std::ostringstream os;
+  os << "pipeline " << p.name;
+  if (!p.description.empty()) os << ": " << p.description;
+  os << "\nnodes (in execution order):\n";
+  for (int i : p.topological_order) os << "  " << p.nodes[i].name << "  [" << p.nodes[i].type << "]\n";
+  os << "edges:\n";
+  for (const auto& e : p.edges)
+    os << "  " << e.from_node << "." << e.from_port << " -> " << e.to_node << "." << e.to_port << "  ("
+       << p.nodes[e.from].output_types[e.from_index] << ")\n";
+  return os.str();
+}
+
+std::string graph_dot(const Pipeline& p) {
+  std::ostringstream os;
+  os << "digraph \"" << p.name << "\" {\n  rankdir=LR;\n  node [shape=box, style=rounded, fontname=\"Helvetica\"];\n";
+  for (const auto& n : p.nodes) os << "  \"" << n.name << "\" [label=\"" << n.name << "\\n" << n.type << "\"];\n";
+  for (const auto& e : p.edges)
+    os << "  \"" << e.from_node << "\" -> \"" << e.to_node << "\" [label=\"" << e.from_port << " -> " << e.to_port
+       << "\\n" << p.nodes[e.from].output_types[e.from_index] << "\", fontsize=10];\n";
+  os << "}\n";
+  return os.str();
+}
+
+}  // namespace mspipe

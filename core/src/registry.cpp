@@ -1,0 +1,166 @@
+#include "mspipe/runtime/registry.hpp"
+
+#include <algorithm>
+#include <cstdlib>
+#include <sstream>
+
+#include <boost/dll/runtime_symbol_info.hpp>
+#include <boost/dll/shared_library.hpp>
+
+#include "mspipe/error.hpp"
+#include "mspipe/version.hpp"
+
+namespace mspipe {
+
+namespace fs = std::filesystem;
+
+struct LoadedPlugin {
+  boost::dll::shared_library library;
+};
+
+namespace {
+
+class CollectingRegistrar : public StageRegistrar {
+ public:
+  void add(StageSpecFn spec, StageFactoryFn factory) override { items.push_back({spec, factory}); }
+  std::vector<detail::StageRegistration> items;
+};
+
+bool is_plugin_file(const fs::path& p) {
+  const std::string name = p.filename().string();
+  return name.rfind("mspipe_", 0) == 0 && p.extension() == ".so";
+}
+
+}  // namespace
+
+Registry::Registry() = default;
+
+// Stage types first (their specs may hold strings owned by plugin code paths),
+// then the libraries, last.
+Registry::~Registry() {
+  types_.clear();
+  libraries_.clear();
+}
+
+std::vector<fs::path> Registry::default_search_path() {
+  std::vector<fs::path> folders;
+  std::error_code ec;
+  fs::path exe = fs::canonical("/proc/self/exe", ec);
+  if (!ec) folders.push_back(exe.parent_path().parent_path() / MSPIPE_PLUGIN_SUBDIR);
+  if (const char* env = std::getenv("MSPIPE_PLUGIN_PATH")) {
+    std::stringstream ss(env);
+    std::string item;
+    while (std::getline(ss, item, ':'))
+      if (!item.empty()) folders.emplace_back(item);
+  }
+  return folders;
+}
+
+void Registry::load_folders(const std::vector<fs::path>& folders) {
+  for (const auto& folder : folders) {
+    std::error_code ec;
+    if (!fs::is_directory(folder, ec)) continue;  // a missing folder on the path is not an error
+    std::vector<fs::path> files;
+    for (const auto& entry : fs::directory_iterator(folder, ec))
+      if (entry.is_regular_file() && is_plugin_file(entry.path())) files.push_back(entry.path());
+    std::sort(files.begin(), files.end());  // deterministic order
+    for (const auto& f : files) load_file(f);
+  }
+}
+
+void Registry::load_file(const fs::path& file) {
+  const fs::path canonical = fs::weakly_canonical(file);
+  for (const auto& p : plugins_)
+    if (p.file == canonical) return;  // the same file reached twice through the path
+
+  auto loaded = std::make_shared<LoadedPlugin>();
+  try {
+    loaded->library.load(canonical.string(), boost::dll::load_mode::rtld_local | boost::dll::load_mode::rtld_now);
+  } catch (const std::exception& e) {
+    throw PluginError("cannot load plugin " + canonical.string() + ": " + e.what());
+  }
+  if (!loaded->library.has(kPluginEntrySymbol))
+    throw PluginError("plugin " + canonical.string() + " has no entry '" + kPluginEntrySymbol +
+                      "' (is MSPIPE_PLUGIN missing?)");
+  using EntryFn = const PluginEntry*();
+  const PluginEntry* entry = loaded->library.get_alias<EntryFn>(kPluginEntrySymbol)();
+  if (entry == nullptr) throw PluginError("plugin " + canonical.string() + " returned no entry");
+  if (entry->abi_version != static_cast<std::uint32_t>(core_abi_version()))
+    throw PluginError("plugin " + canonical.string() + " has ABI version " + std::to_string(entry->abi_version) +
+                      " but this mspipe core has ABI version " + std::to_string(core_abi_version()) +
+                      ": rebuild the plugin against this mspipe");
+
+  PluginInfo info;
+  info.file = canonical;
+  info.name = entry->name ? entry->name : "";
+  info.version = entry->version ? entry->version : "";
+  info.build_fingerprint = entry->build_fingerprint ? entry->build_fingerprint : "";
+  info.abi_version = entry->abi_version;
+
+  CollectingRegistrar registrar;
+  entry->register_stages(registrar);
+
+  const std::size_t index = plugins_.size();
+  plugins_.push_back(std::move(info));
+  libraries_.push_back(loaded);
+  try {
+    for (const auto& r : registrar.items) add_from(index, r.spec, r.factory);
+  } catch (...) {
+    // Leave no half-registered plugin behind (the error propagates).
+    for (auto it = types_.begin(); it != types_.end();)
+      it = it->second.plugin == index ? types_.erase(it) : std::next(it);
+    throw;
+  }
+}
+
+void Registry::add(StageSpecFn spec, StageFactoryFn factory, const std::string& origin) {
+  std::size_t index = plugins_.size();
+  for (std::size_t i = 0; i < plugins_.size(); ++i)
+    if (plugins_[i].file == origin && libraries_[i] == nullptr) index = i;
+  if (index == plugins_.size()) {
+    PluginInfo info;
+    info.file = origin;
+    info.name = origin;
+    info.version = MSPIPE_VERSION_STRING;
+    info.build_fingerprint = core_build_fingerprint();
+    info.abi_version = static_cast<std::uint32_t>(core_abi_version());
+    plugins_.push_back(std::move(info));
+    libraries_.push_back(nullptr);
+  }
+  add_from(index, spec, factory);
+}
+
+void Registry::add_from(std::size_t plugin, StageSpecFn spec_fn, StageFactoryFn factory) {
+  StageSpec spec = spec_fn();
+  const std::string type = spec.type();
+  if (type.empty() || type.find_first_of(" \t\n:") != std::string::npos)
+    throw PluginError("plugin " + plugins_[plugin].file.string() + " declares an invalid stage type name '" + type +
+                      "'");
+  auto it = types_.find(type);
+  if (it != types_.end())
+    throw PluginError("stage type '" + type + "' is offered by two plugins: " +
+                      plugins_[it->second.plugin].file.string() + " and " + plugins_[plugin].file.string());
+  types_.emplace(type, StageType{std::move(spec), factory, plugin});
+  plugins_[plugin].stage_types.push_back(type);
+}
+
+const StageType* Registry::find(const std::string& type) const {
+  auto it = types_.find(type);
+  return it == types_.end() ? nullptr : &it->second;
+}
+
+std::vector<std::string> Registry::type_names() const {
+  std::vector<std::string> names;
+  for (const auto& [name, t] : types_) names.push_back(name);
+  return names;
+}
+
+std::shared_ptr<Stage> Registry::create(const StageType& type) const {
+  std::shared_ptr<LoadedPlugin> keep = libraries_.at(type.plugin);
+  std::unique_ptr<Stage> stage = type.factory();
+  if (!stage) throw Error("the factory of stage type '" + type.spec.type() + "' returned nothing");
+  // The deleter holds the library: it stays loaded until the stage is gone.
+  return std::shared_ptr<Stage>(stage.release(), [keep](Stage* s) { delete s; });
+}
+
+}  // namespace mspipe

@@ -1,0 +1,285 @@
+#include <gtest/gtest.h>
+
+#include "test_support.hpp"
+
+using namespace mspipe;
+using mspipe::testing::parse;
+
+namespace {
+
+// The one diagnostic expected, with its exact position and a part of its message.
+void expect_single_error(const std::string& yaml, int line, int column, const std::string& part,
+                         const PipelineOverrides& overrides = {}) {
+  auto p = parse(yaml, overrides);
+  ASSERT_EQ(p.diags.error_count(), 1u) << p.text();
+  const Diagnostic d = p.diags.sorted().front();
+  EXPECT_EQ(d.location.line, line) << p.text();
+  EXPECT_EQ(d.location.column, column) << p.text();
+  EXPECT_NE(d.message.find(part), std::string::npos) << p.text();
+}
+
+const char* kGood = R"(mspipe: 1
+description: two counters zipped
+args:
+  n: {default: 5, help: items}
+nodes:
+  a: {type: test.counter, params: {count: "${n}"}}
+  b: {type: test.counter, params: {count: "${n}", scale: 10}}
+  sum: {type: test.add}
+  sink: {type: test.collect}
+edges:
+  - a.out -> sum.a
+  - b.out -> sum.b
+  - sum.out -> sink.in
+)";
+
+}  // namespace
+
+TEST(Pipeline, ValidFileParses) {
+  auto p = parse(kGood);
+  ASSERT_FALSE(p.diags.has_errors()) << p.text();
+  EXPECT_EQ(p.pipeline.nodes.size(), 4u);
+  EXPECT_EQ(p.pipeline.edges.size(), 3u);
+  EXPECT_EQ(p.pipeline.nodes[0].params.integer("count"), 5);
+  EXPECT_DOUBLE_EQ(p.pipeline.nodes[1].params.real("scale"), 10.0);
+  EXPECT_EQ(p.pipeline.name, "test");
+  // Sources before their consumers.
+  const auto& order = p.pipeline.topological_order;
+  auto pos = [&](int node) { return std::find(order.begin(), order.end(), node) - order.begin(); };
+  EXPECT_LT(pos(0), pos(2));
+  EXPECT_LT(pos(2), pos(3));
+}
+
+TEST(Pipeline, SetOverridesArgument) {
+  PipelineOverrides o;
+  o.set["n"] = "42";
+  auto p = parse(kGood, o);
+  ASSERT_FALSE(p.diags.has_errors()) << p.text();
+  EXPECT_EQ(p.pipeline.nodes[0].params.integer("count"), 42);
+  EXPECT_TRUE(p.pipeline.args[0].overridden);
+}
+
+TEST(Pipeline, SetOfUnknownArgumentSuggests) {
+  PipelineOverrides o;
+  o.set["nn"] = "3";
+  auto p = parse(kGood, o);
+  ASSERT_EQ(p.diags.error_count(), 1u) << p.text();
+  EXPECT_NE(p.text().find("no argument 'nn' (did you mean 'n'?)"), std::string::npos) << p.text();
+}
+
+TEST(PipelineErrors, YamlSyntax) {
+  expect_single_error("mspipe: 1\nnodes:\n  a: {type: test.counter\n", 4, 1, "YAML syntax");
+}
+
+TEST(PipelineErrors, MissingVersion) {
+  expect_single_error("nodes:\n  a: {type: test.counter}\n", 1, 1, "missing 'mspipe: 1'");
+}
+
+TEST(PipelineErrors, WrongVersion) {
+  expect_single_error("mspipe: 2\nnodes:\n  a: {type: test.counter}\n", 1, 9, "unsupported pipeline format version");
+}
+
+TEST(PipelineErrors, UnknownTopLevelKeySuggests) {
+  expect_single_error("mspipe: 1\nnodes:\n  a: {type: test.counter}\nedgse: []\n", 4, 1,
+                      "unknown top-level key 'edgse' (did you mean 'edges'?)");
+}
+
+TEST(PipelineErrors, DuplicateKeyAnywhere) {
+  expect_single_error("mspipe: 1\nnodes:\n  a: {type: test.counter}\n  a: {type: test.counter}\n", 4, 3,
+                      "duplicate key 'a' (first defined at line 3)");
+  expect_single_error("mspipe: 1\nnodes:\n  a: {type: test.counter, params: {count: 1, count: 2}}\n", 3, 46,
+                      "duplicate key 'count'");
+}
+
+TEST(PipelineErrors, UnknownStageTypeSuggests) {
+  expect_single_error("mspipe: 1\nnodes:\n  a: {type: test.countr}\n", 3, 13,
+                      "unknown stage type 'test.countr' (did you mean 'test.counter'?)");
+}
+
+TEST(PipelineErrors, UnknownNodeKey) {
+  expect_single_error("mspipe: 1\nnodes:\n  a: {type: test.counter, parms: {}}\n", 3, 27,
+                      "unknown key of node 'a' 'parms' (did you mean 'params'?)");
+}
+
+TEST(PipelineErrors, UnknownParameterSuggests) {
+  expect_single_error("mspipe: 1\nnodes:\n  a:\n    type: test.counter\n    params:\n      cuont: 3\n", 6, 7,
+                      "stage test.counter has no parameter 'cuont' (did you mean 'count'?)");
+}
+
+TEST(PipelineErrors, WrongParameterType) {
+  expect_single_error("mspipe: 1\nnodes:\n  a:\n    type: test.counter\n    params:\n      count: many\n", 6, 14,
+                      "parameter 'count' must be an integer, got 'many'");
+  expect_single_error("mspipe: 1\nnodes:\n  a:\n    type: test.counter\n    params:\n      count: [1, 2]\n", 6, 14,
+                      "must be of type int, got a list");
+}
+
+TEST(PipelineErrors, OutOfRangeValueNamesBound) {
+  const char* yaml =
+      "mspipe: 1\nnodes:\n  p:\n    type: test.params\n    params:\n      dataset: /data\n      features: 50\n";
+  expect_single_error(yaml, 7, 17, "node 'p': parameter 'features' = 50 is below the minimum 100");
+}
+
+TEST(PipelineErrors, NotAnAllowedValue) {
+  const char* yaml =
+      "mspipe: 1\nnodes:\n  p:\n    type: test.params\n    params: {dataset: /d, mode: rgb}\n";
+  expect_single_error(yaml, 5, 33, "parameter 'mode' = rgb is not one of: monocular, stereo, rgbd");
+}
+
+TEST(PipelineErrors, ListElementConstraints) {
+  const char* yaml =
+      "mspipe: 1\nnodes:\n  p:\n    type: test.params\n    params: {dataset: /d, cameras: [cam0, cam2]}\n";
+  expect_single_error(yaml, 5, 43, "parameter 'cameras' = cam2 is not one of: cam0, cam1");
+}
+
+TEST(PipelineErrors, MissingRequiredParameter) {
+  expect_single_error("mspipe: 1\nnodes:\n  p: {type: test.params}\n", 3, 3,
+                      "node 'p': missing required parameter 'dataset'");
+}
+
+TEST(PipelineErrors, UndefinedArgumentSuggests) {
+  const char* yaml =
+      "mspipe: 1\nargs:\n  count: {default: 3}\nnodes:\n  a: {type: test.counter, params: {count: \"${cuont}\"}}\n";
+  expect_single_error(yaml, 5, 44, "undefined argument '${cuont}' (did you mean 'count'?)");
+}
+
+TEST(PipelineErrors, ArgumentWithoutDefaultNeedsSet) {
+  const char* yaml = "mspipe: 1\nargs:\n  data: {help: folder}\nnodes:\n  a: {type: test.counter}\n";
+  expect_single_error(yaml, 3, 3, "argument 'data' has no default");
+  PipelineOverrides o;
+  o.set["data"] = "/x";
+  EXPECT_FALSE(parse(yaml, o).diags.has_errors());
+}
+
+TEST(PipelineErrors, MalformedEdge) {
+  expect_single_error("mspipe: 1\nnodes:\n  a: {type: test.counter}\nedges:\n  - a.out => b.in\n", 5, 5,
+                      "malformed edge 'a.out => b.in'");
+}
+
+TEST(PipelineErrors, UnknownNodeInEdgeSuggests) {
+  const char* yaml =
+      "mspipe: 1\nnodes:\n  source: {type: test.counter}\n  sink: {type: test.collect}\nedges:\n"
+      "  - sorce.out -> sink.in\n";
+  expect_single_error(yaml, 6, 5, "unknown node 'sorce' (did you mean 'source'?)");
+}
+
+TEST(PipelineErrors, UnknownPortSuggestsAndExplainsDirection) {
+  const char* yaml =
+      "mspipe: 1\nnodes:\n  source: {type: test.counter}\n  sink: {type: test.collect}\nedges:\n"
+      "  - source.otu -> sink.in\n";
+  expect_single_error(yaml, 6, 5, "has no output 'otu' (did you mean 'out'?)");
+  const char* reversed =
+      "mspipe: 1\nnodes:\n  a: {type: test.counter}\n  s: {type: test.add}\n  c: {type: test.collect}\nedges:\n"
+      "  - a.out -> s.a\n  - a.out -> s.b\n  - s.a -> c.in\n";
+  expect_single_error(reversed, 9, 5, "('a' is an input of s)");
+}
+
+TEST(PipelineErrors, TypeMismatchBetweenPorts) {
+  const char* yaml =
+      "mspipe: 1\nnodes:\n  source: {type: test.counter}\n  poses: {type: test.pose_sink}\nedges:\n"
+      "  - source.out -> poses.poses\n";
+  expect_single_error(yaml, 6, 5,
+                      "type mismatch: source.out produces mspipe.Scalar but poses.poses takes mspipe.CameraPose");
+}
+
+TEST(PipelineErrors, TypeMismatchThroughPassThrough) {
+  // jitter.out takes the type of what feeds jitter.in (Scalar), so feeding poses is wrong.
+  const char* yaml =
+      "mspipe: 1\nnodes:\n  source: {type: test.counter}\n  j: {type: test.jitter}\n  poses: {type: test.pose_sink}\n"
+      "edges:\n  - source.out -> j.in\n  - j.out -> poses.poses\n";
+  expect_single_error(yaml, 8, 5, "j.out produces mspipe.Scalar but poses.poses takes mspipe.CameraPose");
+}
+
+TEST(PipelineErrors, UnconnectedRequiredInput) {
+  expect_single_error("mspipe: 1\nnodes:\n  a: {type: test.counter}\n  s: {type: test.add}\nedges:\n  - a.out -> s.a\n",
+                      4, 3, "node 's': required input 'b' (mspipe.Scalar) is not connected");
+}
+
+TEST(PipelineErrors, InputFedTwice) {
+  const char* yaml =
+      "mspipe: 1\nnodes:\n  a: {type: test.counter}\n  b: {type: test.counter}\n  c: {type: test.collect}\n"
+      "edges:\n  - a.out -> c.in\n  - b.out -> c.in\n";
+  expect_single_error(yaml, 8, 5, "input c.in is already fed by a.out (line 7)");
+}
+
+TEST(PipelineErrors, Cycle) {
+  const char* yaml =
+      "mspipe: 1\nnodes:\n  a: {type: test.counter}\n  s: {type: test.add}\n  j: {type: test.jitter}\nedges:\n"
+      "  - a.out -> s.a\n  - s.out -> j.in\n  - j.out -> s.b\n";
+  expect_single_error(yaml, 8, 5, "the edges form a cycle: s -> j -> s");
+}
+
+TEST(PipelineErrors, AllProblemsInOnePass) {
+  const char* yaml = R"(mspipe: 1
+nodes:
+  source: {type: test.countr}
+  sink: {type: test.collect, params: {fille: x}}
+  p: {type: test.params, params: {dataset: /d, ratio: 1.5}}
+edges:
+  - sorce.out -> sink.in
+)";
+  auto p = parse(yaml);
+  const auto d = p.diags.sorted();
+  ASSERT_EQ(d.size(), 4u) << p.text();
+  EXPECT_EQ(format_diagnostic(d[0]),
+            "/pipelines/test.yaml:3:18: error: unknown stage type 'test.countr' (did you mean 'test.counter'?) (see "
+            "`mspipe plugins`)");
+  EXPECT_EQ(d[1].location.line, 4);
+  EXPECT_EQ(d[1].location.column, 39);
+  EXPECT_EQ(d[2].location.line, 5);
+  EXPECT_EQ(d[2].location.column, 55);
+  EXPECT_EQ(d[3].location.line, 7);
+  EXPECT_EQ(d[3].location.column, 5);
+}
+
+TEST(Pipeline, RelativePathsResolveAgainstFileOrWorkingFolder) {
+  const char* yaml =
+      "mspipe: 1\nargs:\n  data: {default: ../data}\nnodes:\n  p: {type: test.params, params: {dataset: \"${data}/seq\"}}\n";
+  auto p = parse(yaml);
+  ASSERT_FALSE(p.diags.has_errors()) << p.text();
+  EXPECT_EQ(p.pipeline.nodes[0].params.path("dataset"), "/data/seq");
+  EXPECT_EQ(p.pipeline.nodes[0].params.path("output"), "/pipelines/out/result.txt");  // default, resolved too
+  PipelineOverrides o;
+  o.set["data"] = "mine";
+  o.working_dir = "/home/user";
+  auto q = parse(yaml, o);
+  ASSERT_FALSE(q.diags.has_errors()) << q.text();
+  EXPECT_EQ(q.pipeline.nodes[0].params.path("dataset"), "/home/user/mine/seq");
+}
+
+TEST(Pipeline, ListArgumentsSubstitute) {
+  const char* yaml =
+      "mspipe: 1\nargs:\n  cams: {default: \"[cam0, cam1]\"}\nnodes:\n"
+      "  p: {type: test.params, params: {dataset: /d, cameras: \"${cams}\", origin: [1, 2.5, 3]}}\n";
+  auto p = parse(yaml);
+  ASSERT_FALSE(p.diags.has_errors()) << p.text();
+  EXPECT_EQ(p.pipeline.nodes[0].params.texts("cameras"), (std::vector<std::string>{"cam0", "cam1"}));
+  EXPECT_EQ(p.pipeline.nodes[0].params.reals("origin"), (std::vector<double>{1, 2.5, 3}));
+}
+
+TEST(Pipeline, ResolvedYamlIsItselfAValidPipelineWithDefaults) {
+  PipelineOverrides o;
+  o.set["n"] = "7";
+  auto p = parse(kGood, o);
+  ASSERT_FALSE(p.diags.has_errors());
+  const std::string resolved = resolved_yaml(p.pipeline);
+  EXPECT_NE(resolved.find("count: 7"), std::string::npos) << resolved;
+  EXPECT_NE(resolved.find("sleep_us: 0"), std::string::npos) << resolved;  // defaults filled in
+  auto again = parse(resolved);
+  ASSERT_FALSE(again.diags.has_errors()) << again.text() << resolved;
+  EXPECT_EQ(again.pipeline.nodes[0].params.integer("count"), 7);
+  EXPECT_EQ(resolved_yaml(again.pipeline), resolved);
+}
+
+TEST(Pipeline, GraphOutputs) {
+  auto p = parse(kGood);
+  const std::string dot = graph_dot(p.pipeline);
+  EXPECT_NE(dot.find("\"a\" -> \"sum\""), std::string::npos) << dot;
+  const std::string text = graph_text(p.pipeline);
+  EXPECT_NE(text.find("sum.out -> sink.in  (mspipe.Scalar)"), std::string::npos) << text;
+}
+
+TEST(Suggestions, ClosestMatch) {
+  EXPECT_EQ(closest_match("sorce", {"source", "sink"}), "source");
+  EXPECT_EQ(closest_match("xyz", {"source", "sink"}), "");
+  EXPECT_EQ(closest_match("Source", {"source"}), "source");
+}

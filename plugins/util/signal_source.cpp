@@ -1,0 +1,89 @@
+#include <chrono>
+#include <cmath>
+#include <thread>
+
+#include "mspipe/plugin.hpp"
+#include "mspipe/payloads/scalar.hpp"
+#include "signal.hpp"
+
+namespace mspipe::util {
+
+SignalGenerator::SignalGenerator(const SignalOptions& options) : options_(options), rng_(options.seed) {}
+
+double SignalGenerator::next(std::uint64_t index) {
+  const double t = timestamp(index);
+  double v = options_.kind == "ramp" ? static_cast<double>(index)
+                                     : options_.amplitude * std::sin(2.0 * M_PI * options_.frequency_hz * t);
+  v += options_.offset;
+  if (options_.noise_std > 0) v += options_.noise_std * noise_(rng_);
+  return v;
+}
+
+void RunningStatistics::add(double x) {
+  ++n_;
+  const double d = x - mean_;
+  mean_ += d / static_cast<double>(n_);
+  m2_ += d * (x - mean_);
+  min_ = n_ == 1 ? x : std::min(min_, x);
+  max_ = n_ == 1 ? x : std::max(max_, x);
+}
+
+namespace {
+
+class SignalSource : public Stage {
+ public:
+  static StageSpec spec() {
+    return StageSpec("util.signal", "Synthetic 1-D signal: ramp, or a sinusoid with noise (breathing-like)")
+        .output<Scalar>("samples", "one value per sample, stamped index / rate_hz")
+        .param(ParamSpec::text("kind", "sine").one_of({"sine", "ramp"}).help("waveform"))
+        .param(ParamSpec::integer("count", 300).min(0).help("number of samples"))
+        .param(ParamSpec::real("rate_hz", 30).greater_than(0).unit("Hz").help("sample rate"))
+        .param(ParamSpec::real("amplitude", 1.0).help("sine amplitude"))
+        .param(ParamSpec::real("frequency_hz", 0.25).min(0).unit("Hz").help("sine frequency"))
+        .param(ParamSpec::real("offset", 0.0).help("added to every sample"))
+        .param(ParamSpec::real("noise_std", 0.0).min(0).help("standard deviation of Gaussian noise"))
+        .param(ParamSpec::integer("seed", 1).min(0).help("noise seed (runs are reproducible)"))
+        .param(ParamSpec::flag("realtime", false).help("pace samples at rate_hz instead of as fast as possible"));
+  }
+
+  void configure(const Params& p) override {
+    SignalOptions o;
+    o.kind = p.text("kind");
+    o.rate_hz = p.real("rate_hz");
+    o.amplitude = p.real("amplitude");
+    o.frequency_hz = p.real("frequency_hz");
+    o.offset = p.real("offset");
+    o.noise_std = p.real("noise_std");
+    o.seed = static_cast<std::uint64_t>(p.integer("seed"));
+    generator_ = std::make_unique<SignalGenerator>(o);
+    count_ = static_cast<std::uint64_t>(p.integer("count"));
+    realtime_ = p.flag("realtime");
+    period_ = std::chrono::duration<double>(1.0 / o.rate_hz);
+    context().expect_items(count_);
+  }
+
+  Flow process(const Inputs&, Outputs& out) override {
+    if (index_ >= count_ || context().stop_requested()) return Flow::kEndOfStream;
+    if (realtime_) {
+      if (index_ == 0) start_ = std::chrono::steady_clock::now();
+      std::this_thread::sleep_until(start_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                 period_ * static_cast<double>(index_)));
+    }
+    const double t = generator_->timestamp(index_);
+    out.emit("samples", Scalar{generator_->next(index_)}, t);
+    ++index_;
+    return Flow::kContinue;
+  }
+
+ private:
+  std::unique_ptr<SignalGenerator> generator_;
+  std::uint64_t count_ = 0, index_ = 0;
+  bool realtime_ = false;
+  std::chrono::duration<double> period_{0};
+  std::chrono::steady_clock::time_point start_;
+};
+
+}  // namespace
+}  // namespace mspipe::util
+
+MSPIPE_STAGE(mspipe::util::SignalSource)

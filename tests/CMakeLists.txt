@@ -1,0 +1,30 @@
+# Test stages, compiled in-process (unit tests) and as plugins (CLI tests).
+add_library(mspipe_test_stages OBJECT stages/test_stages.cpp)
+target_link_libraries(mspipe_test_stages PUBLIC mspipe_core)
+
+set(MSPIPE_TEST_PLUGIN_ROOT ${CMAKE_BINARY_DIR}/test_plugins)
+mspipe_add_plugin(testing SOURCES stages/test_stages.cpp stages/testing_plugin.cpp
+  OUTPUT_DIRECTORY ${MSPIPE_TEST_PLUGIN_ROOT}/testing NO_INSTALL)
+# A plugin built for another ABI version, which the core must refuse.
+mspipe_add_plugin(abi_probe SOURCES stages/abi_probe.cpp
+  OUTPUT_DIRECTORY ${MSPIPE_TEST_PLUGIN_ROOT}/abi_mismatch NO_INSTALL)
+target_compile_definitions(mspipe_abi_probe PRIVATE MSPIPE_ABI_VERSION=999)
+# A plugin offering a stage type that the util plugin offers too.
+mspipe_add_plugin(duplicate SOURCES stages/duplicate_type.cpp
+  OUTPUT_DIRECTORY ${MSPIPE_TEST_PLUGIN_ROOT}/duplicate NO_INSTALL)
+
+add_executable(mspipe_cli_tests cli/test_cli.cpp)
+target_link_libraries(mspipe_cli_tests PRIVATE mspipe_core GTest::gtest_main)
+target_compile_options(mspipe_cli_tests PRIVATE ${MSPIPE_WARNINGS})
+target_compile_definitions(mspipe_cli_tests PRIVATE
+  MSPIPE_BIN="$<TARGET_FILE:mspipe>"
+  MSPIPE_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  MSPIPE_TEST_PLUGIN_ROOT="${MSPIPE_TEST_PLUGIN_ROOT}")
+add_dependencies(mspipe_cli_tests mspipe mspipe_util mspipe_testing mspipe_abi_probe mspipe_duplicate)
+gtest_discover_tests(mspipe_cli_tests DISCOVERY_TIMEOUT 30)
+
+# A third-party plugin built against the installed package (docs/writing-a-stage.md).
+add_test(NAME out_of_tree_plugin
+  COMMAND ${CMAKE_COMMAND} -E env CMAKE_GENERATOR=Ninja
+          bash ${CMAKE_SOURCE_DIR}/tests/out_of_tree/run.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
+set_tests_properties(out_of_tree_plugin PROPERTIES TIMEOUT 600)

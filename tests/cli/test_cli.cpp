@@ -1,0 +1,307 @@
+// The `mspipe` command line as users and CI see it: exit codes, messages,
+// run outputs (docs/contract.md).
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <functional>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path kPlugins = MSPIPE_TEST_PLUGIN_ROOT;
+
+struct Result {
+  int code = -1;
+  std::string output;  // stdout and stderr
+};
+
+std::string quote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+// Runs mspipe with the test plugins on the path (unless `plugin_path` says otherwise).
+Result mspipe(const std::string& args, const std::string& plugin_path = (kPlugins / "testing").string()) {
+  const std::string cmd = "MSPIPE_PLUGIN_PATH=" + quote(plugin_path) + " " + quote(MSPIPE_BIN) + " " + args + " 2>&1";
+  Result r;
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  if (!pipe) return r;
+  char buf[4096];
+  std::size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0) r.output.append(buf, n);
+  const int status = ::pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+fs::path temp_dir(const std::string& name) {
+  auto dir = fs::temp_directory_path() / ("mspipe-cli-" + name + "-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+fs::path write(const fs::path& file, const std::string& text) {
+  std::ofstream(file) << text;
+  return file;
+}
+
+std::string read(const fs::path& file) {
+  std::ifstream in(file);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+bool contains(const std::string& haystack, const std::string& needle) {
+  return haystack.find(needle) != std::string::npos;
+}
+
+// Starts mspipe in the background (for signal tests).
+pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::setenv("MSPIPE_PLUGIN_PATH", (kPlugins / "testing").c_str(), 1);
+    FILE* f = std::fopen(log.c_str(), "w");
+    ::dup2(fileno(f), 1);
+    ::dup2(fileno(f), 2);
+    std::vector<char*> argv{const_cast<char*>(MSPIPE_BIN)};
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    ::execv(MSPIPE_BIN, argv.data());
+    ::_exit(127);
+  }
+  return pid;
+}
+
+bool wait_for(const std::function<bool()>& condition, double seconds) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (std::chrono::steady_clock::now() < end) {
+    if (condition()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return false;
+}
+
+bool has_partial_file(const fs::path& dir) {
+  for (const auto& e : fs::directory_iterator(dir))
+    if (contains(e.path().filename().string(), ".partial-")) return true;
+  return false;
+}
+
+int wait_exit(pid_t pid) {
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+}  // namespace
+
+TEST(Cli, ValidateReportsThreeMistakesWithPositionsAndExits78) {
+  const fs::path dir = temp_dir("validate");
+  const fs::path file = write(dir / "three.yaml", R"(mspipe: 1
+nodes:
+  source: {type: test.countr}
+  sink:
+    type: test.collect
+    params: {file: out.txt, gate_max_sum: lots}
+edges:
+  - source.out -> snk.in
+)");
+  const Result r = mspipe("validate " + file.string());
+  EXPECT_EQ(r.code, 78) << r.output;
+  const std::string f = file.string();
+  EXPECT_TRUE(contains(r.output, f + ":3:18: error: unknown stage type 'test.countr' (did you mean 'test.counter'?)"))
+      << r.output;
+  EXPECT_TRUE(contains(r.output, f + ":6:43: error: parameter 'gate_max_sum' must be a number, got 'lots'"))
+      << r.output;
+  EXPECT_TRUE(contains(r.output, f + ":8:5: error: edge refers to unknown node 'snk' (did you mean 'sink'?)"))
+      << r.output;
+  EXPECT_TRUE(contains(r.output, "3 errors")) << r.output;
+}
+
+TEST(Cli, ValidAndGraph) {
+  const fs::path dir = temp_dir("graph");
+  const fs::path file = write(dir / "ok.yaml",
+                              "mspipe: 1\nnodes:\n  a: {type: test.counter}\n  b: {type: test.collect}\n"
+                              "edges:\n  - a.out -> b.in\n");
+  Result r = mspipe("validate " + file.string());
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(contains(r.output, "valid (2 nodes, 1 edges)")) << r.output;
+  r = mspipe("graph " + file.string() + " --format dot");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(contains(r.output, "digraph \"ok\"")) << r.output;
+  EXPECT_TRUE(contains(r.output, "\"a\" -> \"b\"")) << r.output;
+  EXPECT_EQ(mspipe("graph " + file.string() + " --format svg").code, 2);
+}
+
+TEST(Cli, AbiMismatchIsRefusedNamingFileAndVersions) {
+  const Result r = mspipe("plugins", (kPlugins / "abi_mismatch").string());
+  EXPECT_EQ(r.code, 69) << r.output;
+  EXPECT_TRUE(contains(r.output, (kPlugins / "abi_mismatch" / "mspipe_abi_probe.so").string())) << r.output;
+  EXPECT_TRUE(contains(r.output, "ABI version 999")) << r.output;
+  EXPECT_TRUE(contains(r.output, "core has ABI version 1")) << r.output;
+}
+
+TEST(Cli, DuplicateStageTypeNamesBothFiles) {
+  const Result r = mspipe("plugins", (kPlugins / "duplicate").string());
+  EXPECT_EQ(r.code, 69) << r.output;
+  EXPECT_TRUE(contains(r.output, "stage type 'util.passthrough' is offered by two plugins")) << r.output;
+  EXPECT_TRUE(contains(r.output, "mspipe_util.so")) << r.output;
+  EXPECT_TRUE(contains(r.output, "mspipe_duplicate.so")) << r.output;
+}
+
+TEST(Cli, PluginsListsEveryStageType) {
+  Result r = mspipe("plugins");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(contains(r.output, "util.signal")) << r.output;
+  EXPECT_TRUE(contains(r.output, "test.slow_writer")) << r.output;
+  r = mspipe("plugins --json");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(contains(r.output, "\"type\": \"util.passthrough\"")) << r.output;
+  EXPECT_TRUE(contains(r.output, "\"abi\": 1")) << r.output;
+}
+
+TEST(Cli, InspectListsDeclaredParameters) {
+  Result r = mspipe("inspect test.params");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(contains(r.output, "features (int) = 1000  [100, 20000]")) << r.output;
+  EXPECT_TRUE(contains(r.output, "feature budget")) << r.output;
+  EXPECT_TRUE(contains(r.output, "rate_hz (real) = 30  > 0  [Hz]")) << r.output;
+  EXPECT_TRUE(contains(r.output, "mode (string) = monocular  one of: monocular, stereo, rgbd")) << r.output;
+  EXPECT_TRUE(contains(r.output, "dataset (path) = (required)")) << r.output;
+  EXPECT_TRUE(contains(r.output, "origin (real[]) = [0, 0, 0]  3 elements  [m]")) << r.output;
+  r = mspipe("inspect test.params --json");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(contains(r.output, "{\"name\": \"ratio\", \"type\": \"real\", \"default\": \"0.45\", \"required\": false, "
+                                 "\"range\": \"[0, 1]\", \"unit\": \"\", \"help\": \"selection threshold\"}"))
+      << r.output;
+  r = mspipe("inspect test.paramz");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_TRUE(contains(r.output, "did you mean 'test.params'?")) << r.output;
+}
+
+TEST(Cli, RunWritesOutputsAndSetOverrides) {
+  const fs::path dir = temp_dir("run");
+  const fs::path file = write(dir / "count.yaml",
+                              "mspipe: 1\nargs:\n  n: {default: 5}\nnodes:\n"
+                              "  a: {type: test.counter, params: {count: \"${n}\"}}\n"
+                              "  b: {type: test.collect, params: {file: values.txt}}\nedges:\n  - a.out -> b.in\n");
+  const Result r = mspipe("run " + file.string() + " --set n=12 --out " + (dir / "out").string() + " --quiet");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_EQ(r.output, "");  // --quiet: nothing but warnings and errors
+  const std::string metrics = read(dir / "out" / "metrics.json");
+  EXPECT_TRUE(contains(metrics, "\"b.count\": 12")) << metrics;
+  EXPECT_TRUE(contains(metrics, "\"run.frames\": 12")) << metrics;
+  EXPECT_TRUE(contains(metrics, "\"a.time_ms_median\": ")) << metrics;
+  EXPECT_TRUE(contains(metrics, "\"b.time_ms_p95\": ")) << metrics;
+  EXPECT_TRUE(contains(read(dir / "out" / "pipeline.resolved.yaml"), "count: 12"));
+  EXPECT_EQ(read(dir / "out" / "values.txt").substr(0, 4), "0\n1\n");
+  const Result bad = mspipe("run " + file.string() + " --set m=1 --out " + (dir / "out2").string());
+  EXPECT_EQ(bad.code, 78) << bad.output;
+  EXPECT_TRUE(contains(bad.output, "no argument 'm' (did you mean 'n'?)")) << bad.output;
+}
+
+TEST(Cli, ThrowingStageExits1NamingTheNode) {
+  const fs::path dir = temp_dir("throw");
+  const fs::path file = write(dir / "fail.yaml",
+                              "mspipe: 1\nnodes:\n  a: {type: test.counter, params: {count: 100}}\n"
+                              "  exploder: {type: test.fail, params: {at: 4}}\nedges:\n  - a.out -> exploder.in\n");
+  for (const char* mode : {"", " --sequential"}) {
+    const Result r = mspipe("run " + file.string() + mode + " --out " + (dir / "out").string());
+    EXPECT_EQ(r.code, 1) << r.output;
+    EXPECT_TRUE(contains(r.output, "node 'exploder' failed: process: deliberate failure at item 4")) << r.output;
+    EXPECT_TRUE(contains(read(dir / "out" / "metrics.json"), "\"run.status\": \"stage_failed\""));
+  }
+}
+
+TEST(Cli, MalformedInputExits65AndGateExits3) {
+  const fs::path dir = temp_dir("codes");
+  const fs::path data = write(dir / "data.yaml",
+                              "mspipe: 1\nnodes:\n  a: {type: test.counter}\n"
+                              "  reader: {type: test.fail, params: {at: 1, kind: data}}\nedges:\n  - a.out -> reader.in\n");
+  Result r = mspipe("run " + data.string() + " --out " + (dir / "o1").string());
+  EXPECT_EQ(r.code, 65) << r.output;
+  EXPECT_TRUE(contains(r.output, "input.txt:7: expected 8 columns, found 3")) << r.output;
+  const fs::path gate = write(dir / "gate.yaml",
+                              "mspipe: 1\nnodes:\n  a: {type: test.counter}\n"
+                              "  b: {type: test.collect, params: {gate_max_sum: 1}}\nedges:\n  - a.out -> b.in\n");
+  r = mspipe("run " + gate.string() + " --out " + (dir / "o2").string());
+  EXPECT_EQ(r.code, 3) << r.output;
+}
+
+TEST(Cli, KilledMidWriteLeavesNoHalfWrittenArtifact) {
+  const fs::path dir = temp_dir("kill");
+  const fs::path file = write(dir / "slow.yaml",
+                              "mspipe: 1\nnodes:\n  a: {type: test.counter, params: {count: 3}}\n"
+                              "  w: {type: test.slow_writer, params: {file: report.txt, chunks: 100, chunk_ms: 50}}\n"
+                              "edges:\n  - a.out -> w.in\n");
+  const fs::path out = dir / "out";
+  const pid_t pid = spawn({"run", file.string(), "--out", out.string()}, dir / "log.txt");
+  ASSERT_TRUE(wait_for([&] { return fs::exists(out) && has_partial_file(out); }, 20)) << read(dir / "log.txt");
+  ::kill(pid, SIGKILL);
+  wait_exit(pid);
+  EXPECT_FALSE(fs::exists(out / "report.txt"));
+  EXPECT_FALSE(fs::exists(out / "metrics.json"));
+  EXPECT_TRUE(fs::exists(out / "pipeline.resolved.yaml"));  // written whole before the run started
+}
+
+TEST(Cli, InterruptStopsSourcesAndFlushesOutputs) {
+  const fs::path dir = temp_dir("interrupt");
+  const fs::path file = write(dir / "long.yaml",
+                              "mspipe: 1\nnodes:\n  a: {type: test.counter, params: {count: 100000000, sleep_us: 200}}\n"
+                              "  w: {type: test.slow_writer, params: {file: report.txt, chunks: 3, chunk_ms: 10}}\n"
+                              "  c: {type: test.collect, params: {file: values.txt}}\n"
+                              "edges:\n  - a.out -> w.in\n  - a.out -> c.in\n");
+  const fs::path out = dir / "out";
+  const pid_t pid = spawn({"run", file.string(), "--out", out.string()}, dir / "log.txt");
+  std::this_thread::sleep_for(std::chrono::milliseconds(400));
+  ::kill(pid, SIGINT);
+  EXPECT_EQ(wait_exit(pid), 130) << read(dir / "log.txt");
+  const std::string report = read(out / "report.txt");
+  EXPECT_TRUE(contains(report, "complete")) << report;
+  const std::string metrics = read(out / "metrics.json");
+  EXPECT_TRUE(contains(metrics, "\"run.status\": \"interrupted\"")) << metrics;
+  EXPECT_FALSE(has_partial_file(out));
+  EXPECT_FALSE(read(out / "values.txt").empty());
+}
+
+TEST(Cli, DemoPipelineRunsIdenticallyInBothModes) {
+  const fs::path dir = temp_dir("demo");
+  const std::string demo = std::string(MSPIPE_SOURCE_DIR) + "/pipelines/demo.yaml";
+  Result r = mspipe("run " + demo + " --out " + (dir / "par").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  r = mspipe("run " + demo + " --sequential --out " + (dir / "seq").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const std::string a = read(dir / "par" / "breathing.csv"), b = read(dir / "seq" / "breathing.csv");
+  EXPECT_FALSE(a.empty());
+  EXPECT_EQ(a, b);
+}
+
+TEST(Cli, UsageErrorsExit2AndHelpWorksEverywhere) {
+  EXPECT_EQ(mspipe("frobnicate").code, 2);
+  EXPECT_TRUE(contains(mspipe("valdate x.yaml").output, "did you mean 'validate'?"));
+  EXPECT_EQ(mspipe("run").code, 2);
+  EXPECT_EQ(mspipe("run /nonexistent.yaml").code, 2);
+  EXPECT_EQ(mspipe("plugins --bogus").code, 2);
+  EXPECT_EQ(mspipe("run x.yaml --set novalue").code, 2);
+  for (const char* cmd : {"run", "validate", "plugins", "inspect", "graph"}) {
+    const Result r = mspipe(std::string(cmd) + " --help");
+    EXPECT_EQ(r.code, 0) << cmd;
+    EXPECT_TRUE(contains(r.output, std::string("usage: mspipe ") + cmd)) << r.output;
+  }
+  EXPECT_EQ(mspipe("--help").code, 0);
+  const Result v = mspipe("--version");
+  EXPECT_EQ(v.code, 0);
+  EXPECT_TRUE(contains(v.output, "mspipe 0.1.0 (plugin ABI 1")) << v.output;
+}

@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Installs mspipe from the build tree into a temporary prefix, builds
+# examples/out-of-tree-plugin against the installed package (find_package),
+# and runs its pipeline with the installed mspipe.
+set -euo pipefail
+build_dir=$1
+source_dir=$2
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+cmake --install "$build_dir" --prefix "$work/prefix" > "$work/install.log"
+cmake -S "$source_dir/examples/out-of-tree-plugin" -B "$work/build" -G Ninja \
+  -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release > "$work/configure.log" \
+  || { cat "$work/configure.log"; exit 1; }
+cmake --build "$work/build" > "$work/build.log" || { cat "$work/build.log"; exit 1; }
+
+export MSPIPE_PLUGIN_PATH="$work/build/plugins"
+"$work/prefix/bin/mspipe" plugins | grep -q "example.scale"
+"$work/prefix/bin/mspipe" inspect example.scale | grep -q "factor (real) = 2"
+"$work/prefix/bin/mspipe" run "$source_dir/examples/out-of-tree-plugin/scale.yaml" --out "$work/run" --quiet
+grep -q '"stats.mean": 9' "$work/run/metrics.json" || { cat "$work/run/metrics.json"; exit 1; }
+echo "out-of-tree plugin: built against the installed package, loaded and run"

@@ -1,0 +1,3 @@
+#include "mspipe/plugin.hpp"
+
+MSPIPE_PLUGIN("testing", "1.0.0")
