@@ -150,7 +150,7 @@ class Parser {
             error(a.location, "argument name '" + a.name + "' must be letters, digits and '_'");
             continue;
           }
-          const YAML::Node& def = it->second;
+          const YAML::Node def = it->second;  // a copy: the iterator yields a temporary
           bool has_default = false;
           if (def.IsMap()) {
             check_keys(def, {"default", "help"}, "key of argument '" + a.name + "'");
@@ -364,7 +364,7 @@ class Parser {
       n.location = at(it->first);
       if (!seen.insert(n.name).second) continue;  // duplicate already reported
       if (!is_identifier(n.name)) error(n.location, "node name '" + n.name + "' must be letters, digits and '_'");
-      const YAML::Node& body = it->second;
+      const YAML::Node body = it->second;  // a copy: the iterator yields a temporary
       if (!body.IsMap()) {
         error(at(body).line ? at(body) : n.location, "node '" + n.name + "' must be {type: STAGE_TYPE, params: {...}}");
         pipeline_.nodes.push_back(std::move(n));
