@@ -171,8 +171,11 @@ std::string utc_stamp() {
 std::atomic<bool> g_stop{false};
 std::atomic<int> g_interrupts{0};
 
-void on_interrupt(int) {
-  if (g_interrupts.fetch_add(1) >= 1) _exit(kInterrupted);  // second Ctrl-C: now
+std::atomic<int> g_signal{0};
+
+void on_interrupt(int signo) {
+  if (g_interrupts.fetch_add(1) >= 1) _exit(128 + signo);  // second Ctrl-C: now
+  g_signal = signo;
   g_stop = true;
 }
 
@@ -194,6 +197,7 @@ int cmd_run(const Cli& cli) {
 
   struct sigaction sa {};
   sa.sa_handler = on_interrupt;
+  sa.sa_flags = SA_RESTART;  // blocking reads in stages are resumed, not failed with EINTR
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
@@ -246,7 +250,7 @@ int cmd_run(const Cli& cli) {
       return kGate;
     case RunResult::Status::kInterrupted:
       std::cerr << "mspipe: interrupted; outputs flushed" << where << "\n";
-      return kInterrupted;
+      return 128 + (g_signal ? g_signal.load() : SIGINT);  // 130 for Ctrl-C, 143 for SIGTERM
   }
   return kStageFailed;
 }

@@ -70,14 +70,23 @@ class Parser {
   }
 
   Pipeline parse(const std::string& text) {
+    std::istringstream lines(text);
+    for (std::string line; std::getline(lines, line);) source_lines_.push_back(line);
     YAML::Node root;
     try {
-      root = YAML::Load(text);
+      std::vector<YAML::Node> documents = YAML::LoadAll(text);
+      if (documents.size() > 1) {
+        error(at(documents[1]), "a pipeline file holds one YAML document; remove the '---' before line " +
+                                    std::to_string(at(documents[1]).line));
+        return std::move(pipeline_);
+      }
+      if (!documents.empty()) root = documents[0];
     } catch (const YAML::ParserException& e) {
       error(at(e.mark), "YAML syntax: " + e.msg);
       return std::move(pipeline_);
     }
-    check_duplicate_keys(root);
+    std::vector<YAML::Node> ancestors, visited;
+    if (!check_structure(root, ancestors, visited)) return std::move(pipeline_);
     if (!root.IsMap()) {
       error(root.IsDefined() && !root.IsNull() ? at(root) : SourceLocation{1, 1},
             "a pipeline file is a map with 'mspipe', 'nodes' and 'edges'");
@@ -85,7 +94,12 @@ class Parser {
     }
     check_keys(root, {"mspipe", "description", "args", "nodes", "edges"}, "top-level key");
     parse_version(root);
-    if (auto d = root["description"]) pipeline_.description = d.IsScalar() ? d.Scalar() : "";
+    if (auto d = root["description"]) {
+      if (d.IsScalar())
+        pipeline_.description = d.Scalar();
+      else if (!d.IsNull())
+        error(at(d), "'description' must be text, got " + std::string(kind_name(d)));
+    }
     parse_args(root["args"]);
     parse_nodes(root);
     parse_edges(root["edges"]);
@@ -97,21 +111,44 @@ class Parser {
   void error(SourceLocation loc, std::string message) { diags_.error(file_, loc, std::move(message)); }
 
   // yaml-cpp 0.7 keeps the last of duplicate keys silently; a duplicate is
-  // almost always a copy-paste mistake, so every one is an error.
-  void check_duplicate_keys(const YAML::Node& node) {
+  // almost always a copy-paste mistake, so every one is an error. Also refuses
+  // keys that are not scalars and aliases that contain themselves (which would
+  // make every later walk loop). Shared alias targets are walked once.
+  bool check_structure(const YAML::Node& node, std::vector<YAML::Node>& ancestors, std::vector<YAML::Node>& visited) {
+    if (!node.IsMap() && !node.IsSequence()) return true;
+    for (const auto& a : ancestors)
+      if (a.is(node)) {
+        error(at(node), "a YAML alias refers to a node that contains it");
+        return false;
+      }
+    for (const auto& v : visited)
+      if (v.is(node)) return true;
+    visited.push_back(node);
+    ancestors.push_back(node);
+    bool ok = true;
     if (node.IsMap()) {
       std::map<std::string, SourceLocation> seen;
-      for (auto it = node.begin(); it != node.end(); ++it) {
-        const std::string key = scalar_text(it->first);
+      for (auto it = node.begin(); it != node.end() && ok; ++it) {
+        if (!it->first.IsScalar()) {
+          error(at(it->first), "map keys must be plain names, got " + std::string(kind_name(it->first)));
+          ok = false;
+          break;
+        }
+        const std::string key = it->first.Scalar();
         auto [pos, inserted] = seen.emplace(key, at(it->first));
         if (!inserted)
           error(at(it->first),
                 "duplicate key '" + key + "' (first defined at line " + std::to_string(pos->second.line) + ")");
-        check_duplicate_keys(it->second);
+        ok = check_structure(it->second, ancestors, visited);
       }
-    } else if (node.IsSequence()) {
-      for (const auto& child : node) check_duplicate_keys(child);
+    } else {
+      for (const auto& child : node) {
+        ok = check_structure(child, ancestors, visited);
+        if (!ok) break;
+      }
     }
+    ancestors.pop_back();
+    return ok;
   }
 
   void check_keys(const YAML::Node& map, const std::vector<std::string>& allowed, const std::string& what) {
@@ -156,7 +193,13 @@ class Parser {
             check_keys(def, {"default", "help"}, "key of argument '" + a.name + "'");
             if (auto d = def["default"]) {
               has_default = true;
+              if (d.IsMap()) error(at(d), "the default of argument '" + a.name + "' must be a value or a list, got a map");
               a.value = d.IsNull() ? "" : scalar_text(d);
+              // Defaults may use arguments declared before them: root: /data, seq: "${root}/v1".
+              if (d.IsScalar()) {
+                bool from_cli = false;
+                substitute(d, a.value, from_cli);
+              }
             }
             if (auto h = def["help"]) a.help = scalar_text(h);
           } else if (def.IsScalar() || def.IsSequence()) {
@@ -194,7 +237,16 @@ class Parser {
   bool substitute(const YAML::Node& scalar, std::string& text, bool& from_command_line) {
     from_command_line = false;
     const SourceLocation loc = at(scalar);
-    const int quote = scalar.Tag() == "!" ? 1 : 0;  // quoted scalars start one column later
+    // The column of "${" is exact for plain and quoted one-line scalars; for
+    // block scalars and escaped text the error points at the scalar's start.
+    char first = ' ';
+    if (loc.line >= 1 && static_cast<std::size_t>(loc.line) <= source_lines_.size() &&
+        static_cast<std::size_t>(loc.column) <= source_lines_[loc.line - 1].size())
+      first = source_lines_[loc.line - 1][loc.column - 1];
+    const bool quoted = first == '"' || first == '\'';
+    const bool exact_columns = first != '|' && first != '>' && first != '!' && first != '&' &&
+                               text.find('\n') == std::string::npos &&
+                               !(first == '"' && text.find('\\') != std::string::npos);
     std::string out;
     bool ok = true;
     std::size_t pos = 0;
@@ -202,7 +254,8 @@ class Parser {
       const std::size_t open = text.find("${", pos);
       if (open == std::string::npos) break;
       const std::size_t close = text.find('}', open + 2);
-      const SourceLocation here{loc.line, loc.column + quote + static_cast<int>(open)};
+      const SourceLocation here =
+          exact_columns ? SourceLocation{loc.line, loc.column + (quoted ? 1 : 0) + static_cast<int>(open)} : loc;
       if (close == std::string::npos) {
         error(here, "unterminated '${' in '" + text + "'");
         return false;
@@ -571,37 +624,45 @@ class Parser {
   }
 
   void report_cycle(const std::vector<bool>& placed) {
-    // Walk from an unplaced node along edges between unplaced nodes until a node repeats.
+    // Every node left unplaced by Kahn's algorithm has an unplaced predecessor,
+    // so walking backwards from any of them must come round to a cycle.
     const auto& edges = pipeline_.edges;
-    int start = -1;
-    for (std::size_t i = 0; i < placed.size() && start < 0; ++i)
-      if (!placed[i]) start = static_cast<int>(i);
-    std::vector<int> path{start};
-    std::vector<const PipelineEdge*> via;
-    std::map<int, std::size_t> seen{{start, 0}};
+    int current = -1;
+    for (std::size_t i = 0; i < placed.size() && current < 0; ++i)
+      if (!placed[i]) current = static_cast<int>(i);
+    std::vector<const PipelineEdge*> back;  // edges walked, newest last
+    std::map<int, std::size_t> seen{{current, 0}};
     while (true) {
       const PipelineEdge* step = nullptr;
       for (const auto& e : edges)
-        if (e.from == path.back() && !placed[e.to]) {
+        if (e.to == current && !placed[e.from]) {
           step = &e;
           break;
         }
-      if (!step) break;
-      via.push_back(step);
-      if (auto s = seen.find(step->to); s != seen.end()) {
-        std::string text;
-        for (std::size_t k = s->second; k < path.size(); ++k) text += pipeline_.nodes[path[k]].name + " -> ";
-        text += pipeline_.nodes[step->to].name;
-        error(via[s->second]->location, "the edges form a cycle: " + text);
+      if (!step) break;  // cannot happen: see above
+      back.push_back(step);
+      current = step->from;
+      if (auto s = seen.find(current); s != seen.end()) {
+        // back[s->second .. end) is the cycle, walked against its direction.
+        std::vector<const PipelineEdge*> cycle(back.begin() + static_cast<std::ptrdiff_t>(s->second), back.end());
+        std::reverse(cycle.begin(), cycle.end());
+        const PipelineEdge* first = *std::min_element(cycle.begin(), cycle.end(), [](auto* a, auto* b) {
+          return a->location.line < b->location.line;
+        });
+        const auto start = std::find(cycle.begin(), cycle.end(), first);
+        std::rotate(cycle.begin(), start, cycle.end());
+        std::string text = cycle.front()->from_node;
+        for (const auto* e : cycle) text += " -> " + e->to_node;
+        error(first->location, "the edges form a cycle: " + text);
         return;
       }
-      seen[step->to] = path.size();
-      path.push_back(step->to);
+      seen[current] = back.size();
     }
     error({}, "the edges form a cycle");
   }
 
   std::string file_;
+  std::vector<std::string> source_lines_;
   std::string node_name_;  // the node whose parameters are being converted
   // Inputs named by an edge that is wrong on its other end: not reported again as unconnected.
   std::set<std::pair<int, int>> attempted_inputs_;

@@ -77,7 +77,8 @@ void Registry::load_file(const fs::path& file) {
   try {
     loaded->library.load(canonical.string(), boost::dll::load_mode::rtld_local | boost::dll::load_mode::rtld_now);
   } catch (const std::exception& e) {
-    throw PluginError("cannot load plugin " + canonical.string() + ": " + e.what());
+    throw PluginError("cannot load plugin " + canonical.string() + ": " + e.what() +
+                      " (a plugin built against another mspipe version? rebuild it against this one)");
   }
   if (!loaded->library.has(kPluginEntrySymbol))
     throw PluginError("plugin " + canonical.string() + " has no entry '" + kPluginEntrySymbol +
@@ -98,7 +99,11 @@ void Registry::load_file(const fs::path& file) {
   info.abi_version = entry->abi_version;
 
   CollectingRegistrar registrar;
-  entry->register_stages(registrar);
+  try {
+    entry->register_stages(registrar);
+  } catch (const std::exception& e) {
+    throw PluginError("plugin " + canonical.string() + " failed to register its stages: " + e.what());
+  }
 
   const std::size_t index = plugins_.size();
   plugins_.push_back(std::move(info));
@@ -109,6 +114,8 @@ void Registry::load_file(const fs::path& file) {
     // Leave no half-registered plugin behind (the error propagates).
     for (auto it = types_.begin(); it != types_.end();)
       it = it->second.plugin == index ? types_.erase(it) : std::next(it);
+    plugins_.pop_back();
+    libraries_.pop_back();
     throw;
   }
 }
@@ -131,7 +138,12 @@ void Registry::add(StageSpecFn spec, StageFactoryFn factory, const std::string& 
 }
 
 void Registry::add_from(std::size_t plugin, StageSpecFn spec_fn, StageFactoryFn factory) {
-  StageSpec spec = spec_fn();
+  StageSpec spec("", "");
+  try {
+    spec = spec_fn();
+  } catch (const std::exception& e) {
+    throw PluginError("plugin " + plugins_[plugin].file.string() + ": a stage declaration threw: " + e.what());
+  }
   const std::string type = spec.type();
   if (type.empty() || type.find_first_of(" \t\n:") != std::string::npos)
     throw PluginError("plugin " + plugins_[plugin].file.string() + " declares an invalid stage type name '" + type +
@@ -153,6 +165,10 @@ std::vector<std::string> Registry::type_names() const {
   std::vector<std::string> names;
   for (const auto& [name, t] : types_) names.push_back(name);
   return names;
+}
+
+std::shared_ptr<const void> Registry::library_handle(const StageType& type) const {
+  return libraries_.at(type.plugin);
 }
 
 std::shared_ptr<Stage> Registry::create(const StageType& type) const {

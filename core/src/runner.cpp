@@ -40,6 +40,9 @@ struct Link {
 // One node while a pipeline runs: its stage, its input queues and its context.
 class NodeRuntime final : public StageContext {
  public:
+  // The stage goes first: its destructor may still use this context.
+  ~NodeRuntime() override { stage.reset(); }
+
   NodeRuntime(RunState& run, const PipelineNode& node) : run_(run), decl(node), outputs(node.stage->spec) {
     outputs.set_resolved_types(node.output_types);
     const auto& inputs = node.stage->spec.inputs();
@@ -104,6 +107,7 @@ class NodeRuntime final : public StageContext {
         tick[p] = &port.value;
       } else {
         any_stream = true;
+        ++consumed;
         tick_holder[p] = std::move(port.queue.front());
         port.queue.pop_front();
         tick[p] = &tick_holder[p];
@@ -148,7 +152,10 @@ class NodeRuntime final : public StageContext {
 
   std::vector<float> times_ms;
   double finish_ms = 0;
-  std::uint64_t dropped = 0;
+  // Streaming packets received and taken into ticks: their difference, the
+  // items dropped, is the same in both modes (arrival timing does not matter).
+  std::uint64_t received = 0, consumed = 0;
+  std::size_t index = 0;  // in pipeline order
   std::atomic<std::uint64_t> items{0};     // items emitted (sources)
   std::atomic<std::uint64_t> expected{0};  // declared by the source
   std::mutex metrics_mutex;
@@ -167,7 +174,7 @@ struct RunState {
   std::mutex failure_mutex;
   RunResult::Status failure = RunResult::Status::kOk;
   std::string failed_node, failure_message;
-  std::vector<std::string> gates;
+  std::vector<std::pair<std::size_t, std::string>> gates;  // node index, message
 
   RunState(const Pipeline& p, const RunOptions& o) : pipeline(p), options(o), log(o.log ? *o.log : std::cerr) {}
 
@@ -205,7 +212,7 @@ void NodeRuntime::warn(const std::string& message) {
 }
 void NodeRuntime::fail_quality_gate(const std::string& why) {
   std::lock_guard<std::mutex> lock(run_.failure_mutex);
-  run_.gates.push_back(decl.name + ": " + why);
+  run_.gates.emplace_back(index, decl.name + ": " + why);
 }
 bool NodeRuntime::stop_requested() const { return run_.stop_requested(); }
 
@@ -230,8 +237,9 @@ bool guarded(RunState& run, NodeRuntime& node, const char* phase, F&& f) {
 void push(RunState& run, NodeRuntime& to, std::size_t port, const Packet& packet) {
   std::unique_lock<std::mutex> lock(to.mutex, std::defer_lock);
   if (run.parallel) lock.lock();
-  if (to.closed) return;
   InPort& ip = to.in[port];
+  if (!ip.latched) ++to.received;
+  if (to.closed) return;
   if (ip.latched) {
     ip.value = packet;
     ip.has_value = true;
@@ -294,14 +302,9 @@ void finish_node(RunState& run, NodeRuntime& node) {
     std::unique_lock<std::mutex> lock(node.mutex, std::defer_lock);
     if (run.parallel) lock.lock();
     node.closed = true;
-    node.dropped = node.queued_items();
     for (auto& p : node.in) p.queue.clear();
     if (run.parallel) node.space_cv.notify_all();
   }
-  if (node.dropped > 0)
-    node.warn(std::to_string(node.dropped) +
-              " queued items were dropped: one input ended while others still had items (inputs are zipped one "
-              "item each)");
   for (const auto& p : node.in)
     if (p.connected && p.latched && !p.has_value) node.warn("a latched input received no value, so no item was processed");
   const auto t0 = Clock::now();
@@ -437,6 +440,8 @@ RunResult run_pipeline(const Pipeline& pipeline, const Registry& registry, const
   for (const auto& decl : pipeline.nodes) {
     if (!decl.stage) throw UsageError("run_pipeline: node '" + decl.name + "' has an unknown stage type");
     run.nodes.push_back(std::make_unique<NodeRuntime>(run, decl));
+    run.nodes.back()->index = run.nodes.size() - 1;
+    if (auto lib = registry.library_handle(*decl.stage)) result.libraries.push_back(std::move(lib));
   }
   for (const auto& e : pipeline.edges) {
     run.nodes[e.from]->links[e.from_index].push_back({run.nodes[e.to].get(), static_cast<std::size_t>(e.to_index)});
@@ -458,15 +463,27 @@ RunResult run_pipeline(const Pipeline& pipeline, const Registry& registry, const
       n->stage = registry.create(*n->decl.stage);
       n->stage->attach_context(n.get());
       n->stage->configure(n->decl.params);
-    } catch (const std::exception& e) {
-      const bool data = dynamic_cast<const DataError*>(&e) != nullptr;
-      const bool config = dynamic_cast<const ConfigError*>(&e) != nullptr;
+    } catch (...) {
+      std::string what = "unknown exception";
+      bool data = false, config = false;
+      try {
+        throw;
+      } catch (const DataError& e) {
+        data = true;
+        what = e.what();
+      } catch (const ConfigError& e) {
+        config = true;
+        what = e.what();
+      } catch (const std::exception& e) {
+        what = e.what();
+      } catch (...) {
+      }
       const auto status = data     ? RunResult::Status::kDataError
                           : config ? RunResult::Status::kConfigError
                                    : RunResult::Status::kStageFailed;
       if (config_status == RunResult::Status::kOk || status == RunResult::Status::kDataError) config_status = status;
       if (result.failed_node.empty()) result.failed_node = n->decl.name;
-      config_problems.push_back("node '" + n->decl.name + "' (" + n->decl.type + "): configure: " + e.what());
+      config_problems.push_back("node '" + n->decl.name + "' (" + n->decl.type + "): configure: " + what);
     }
   }
 
@@ -522,7 +539,9 @@ RunResult run_pipeline(const Pipeline& pipeline, const Registry& registry, const
     result.status = RunResult::Status::kInterrupted;
   } else if (!run.gates.empty()) {
     result.status = RunResult::Status::kQualityGateFailed;
-    for (const auto& g : run.gates) result.message += (result.message.empty() ? "" : "\n") + g;
+    std::stable_sort(run.gates.begin(), run.gates.end(),
+                     [](const auto& a, const auto& b) { return a.first < b.first; });  // same order in both modes
+    for (const auto& g : run.gates) result.message += (result.message.empty() ? "" : "\n") + g.second;
   }
 
   static const char* kStatusNames[] = {"ok", "stage_failed", "data_error", "config_error", "quality_gate_failed",
@@ -540,7 +559,12 @@ RunResult run_pipeline(const Pipeline& pipeline, const Registry& registry, const
     m.emplace_back(name + ".time_ms_median", percentile(n->times_ms, 0.5));
     m.emplace_back(name + ".time_ms_p95", percentile(n->times_ms, 0.95));
     m.emplace_back(name + ".finish_ms", n->finish_ms);
-    if (n->dropped) m.emplace_back(name + ".dropped_items", static_cast<double>(n->dropped));
+    if (const std::uint64_t dropped = n->received - n->consumed; dropped > 0 && config_problems.empty()) {
+      m.emplace_back(name + ".dropped_items", static_cast<double>(dropped));
+      n->warn(std::to_string(dropped) +
+              " items were dropped: one input ended while others still had items (streaming inputs are zipped, "
+              "one item from each per call)");
+    }
     std::lock_guard<std::mutex> lock(n->metrics_mutex);
     for (auto& [k, v] : n->stage_metrics) m.emplace_back(name + "." + k, v);
   }

@@ -283,3 +283,46 @@ TEST(Suggestions, ClosestMatch) {
   EXPECT_EQ(closest_match("xyz", {"source", "sink"}), "");
   EXPECT_EQ(closest_match("Source", {"source"}), "source");
 }
+
+TEST(PipelineErrors, SelfReferencingAliasIsAnErrorNotACrash) {
+  auto p = parse("mspipe: 1\nnodes: &n {a: *n}\n");
+  ASSERT_EQ(p.diags.error_count(), 1u) << p.text();
+  EXPECT_NE(p.text().find("alias refers to a node that contains it"), std::string::npos) << p.text();
+  auto q = parse("mspipe: 1\n? [a, b]\n: 1\nnodes: {}\n");
+  EXPECT_NE(q.text().find("map keys must be plain names"), std::string::npos) << q.text();
+}
+
+TEST(PipelineErrors, SecondYamlDocument) {
+  expect_single_error("mspipe: 1\nnodes:\n  a: {type: test.counter}\n---\nedges: []\n", 5, 1,
+                      "a pipeline file holds one YAML document");
+}
+
+TEST(PipelineErrors, NonTextDescription) {
+  expect_single_error("mspipe: 1\ndescription: [a, b]\nnodes:\n  a: {type: test.counter}\n", 2, 14,
+                      "'description' must be text");
+}
+
+TEST(Pipeline, ArgumentDefaultsUseEarlierArguments) {
+  const char* yaml =
+      "mspipe: 1\nargs:\n  root: {default: /data}\n  seq: {default: \"${root}/v1\"}\nnodes:\n"
+      "  p: {type: test.params, params: {dataset: \"${seq}\"}}\n";
+  auto p = parse(yaml);
+  ASSERT_FALSE(p.diags.has_errors()) << p.text();
+  EXPECT_EQ(p.pipeline.nodes[0].params.path("dataset"), "/data/v1");
+  // A later argument is not visible (no loops possible).
+  expect_single_error("mspipe: 1\nargs:\n  a: {default: \"${b}\"}\n  b: {default: x}\nnodes:\n  n: {type: test.counter}\n",
+                      3, 17, "undefined argument '${b}'");
+}
+
+TEST(PipelineErrors, CycleFoundFromDownstreamNode) {
+  // The first node in the file is downstream of the cycle: the report still names it with a position.
+  const char* yaml =
+      "mspipe: 1\nnodes:\n  sink: {type: test.collect}\n  src: {type: test.counter}\n  s: {type: test.add}\n"
+      "  j: {type: test.jitter}\nedges:\n  - src.out -> s.a\n  - s.out -> j.in\n  - j.out -> s.b\n  - j.out -> sink.in\n";
+  expect_single_error(yaml, 9, 5, "the edges form a cycle: s -> j -> s");
+}
+
+TEST(PipelineErrors, BlockScalarSubstitutionPointsAtScalar) {
+  expect_single_error("mspipe: 1\nnodes:\n  a:\n    type: test.params\n    params:\n      dataset: >-\n        ${nope}\n",
+                      6, 16, "undefined argument '${nope}'");
+}

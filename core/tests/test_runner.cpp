@@ -223,3 +223,19 @@ TEST(Runner, MetricsHaveTimingsForEveryNode) {
   EXPECT_NE(json.find("\"run.status\": \"ok\""), std::string::npos);
   EXPECT_NE(json.find("\"sink.count\": 500"), std::string::npos) << json;
 }
+
+TEST(Runner, DroppedItemsCountedTheSameInBothModes) {
+  const char* yaml = R"(mspipe: 1
+nodes:
+  a: {type: test.counter, params: {count: 3}}
+  b: {type: test.counter, params: {count: 10}}
+  sum: {type: test.add}
+edges:
+  - a.out -> sum.a
+  - b.out -> sum.b
+)";
+  for (bool sequential : {true, false}) {
+    const RunResult r = run(yaml, sequential, "dropped");
+    EXPECT_DOUBLE_EQ(metric(r, "sum.dropped_items"), 7) << (sequential ? "sequential" : "parallel");
+  }
+}

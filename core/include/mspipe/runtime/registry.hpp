@@ -61,6 +61,9 @@ class MSPIPE_API Registry {
 
   /// A new stage of that type, holding its library loaded for as long as it lives.
   std::shared_ptr<Stage> create(const StageType& type) const;
+  /// A handle that keeps the library of `type` loaded while it lives (for
+  /// values made by its code that outlive the stage); null when built in.
+  std::shared_ptr<const void> library_handle(const StageType& type) const;
 
  private:
   void add_from(std::size_t plugin, StageSpecFn spec, StageFactoryFn factory);

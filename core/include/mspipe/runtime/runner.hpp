@@ -57,6 +57,8 @@ struct RunResult {
   std::vector<std::pair<std::string, MetricValue>> metrics;
   /// Values emitted on outputs nobody consumes, per "node.port" (tests, embedding).
   std::map<std::string, std::vector<Packet>> unconsumed;
+  /// Keeps the plugins that made those values loaded as long as the result lives.
+  std::vector<std::shared_ptr<const void>> libraries;
 };
 
 /// Runs `pipeline` (which must have no errors). Never throws for stage
