@@ -8,7 +8,8 @@ add_library(mspipe_core SHARED
   src/pipeline.cpp
   src/registry.cpp
   src/runner.cpp
-  src/stage.cpp)
+  src/stage.cpp
+  src/tum.cpp)
 add_library(mspipe::core ALIAS mspipe_core)
 set_target_properties(mspipe_core PROPERTIES
   OUTPUT_NAME mspipe_core

@@ -1,1 +1,3 @@
 add_subdirectory(util)
+add_subdirectory(sensors)
+add_subdirectory(eval)

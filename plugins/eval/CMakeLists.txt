@@ -1,0 +1,1 @@
+# Placeholder until eval.trajectory lands.
