@@ -181,6 +181,13 @@ void on_interrupt(int signo) {
 
 int cmd_run(const Cli& cli) {
   check_options(cli, true, true, false, false);
+  // First, so that a Ctrl-C during start-up also ends the run cleanly.
+  struct sigaction sa {};
+  sa.sa_handler = on_interrupt;
+  sa.sa_flags = SA_RESTART;  // blocking reads in stages are resumed, not failed with EINTR
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
   Registry registry;
   load_registry(registry);
   Pipeline pipeline;
@@ -195,12 +202,6 @@ int cmd_run(const Cli& cli) {
   }
   write_file_atomically(out / "pipeline.resolved.yaml", resolved_yaml(pipeline));
 
-  struct sigaction sa {};
-  sa.sa_handler = on_interrupt;
-  sa.sa_flags = SA_RESTART;  // blocking reads in stages are resumed, not failed with EINTR
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
 
   RunOptions options;
   options.sequential = cli.sequential;

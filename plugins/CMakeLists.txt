@@ -1,3 +1,5 @@
 add_subdirectory(util)
 add_subdirectory(sensors)
-add_subdirectory(eval)
+if(NOT MSPIPE_DEV_SKIP_HELPERS)  # TEMP during integration
+  add_subdirectory(eval)
+endif()

@@ -1,9 +1,52 @@
-# The synthetic endoscopic scene: an object library (plain renderer code and
-# its stage) plus its tests, linked into the sensors plugin below.
-add_subdirectory(synthetic)
+# Plain reader/writer/fusion code, shared by the plugin and its tests.
+add_library(mspipe_sensors_lib OBJECT
+  calibration_file.cpp
+  euroc_dataset.cpp
+  frame_recorder.cpp
+  image_sequence.cpp
+  recording_metadata.cpp
+  rectifier.cpp
+  sequence_source.cpp
+  tof_stereo_fusion.cpp
+  tum_rgbd_dataset.cpp
+  video_sequence.cpp)
+target_link_libraries(mspipe_sensors_lib PUBLIC mspipe_core opencv_imgproc opencv_imgcodecs opencv_videoio opencv_calib3d)
+target_include_directories(mspipe_sensors_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(mspipe_sensors_lib SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
+target_compile_options(mspipe_sensors_lib PRIVATE ${MSPIPE_WARNINGS})
+set_target_properties(mspipe_sensors_lib PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+
+# The synthetic endoscopic scene: its own object library and tests.
+if(NOT MSPIPE_DEV_SKIP_HELPERS)  # TEMP during integration
+  add_subdirectory(synthetic)
+else()
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/empty.cpp "")
+  add_library(mspipe_sensors_synthetic OBJECT ${CMAKE_CURRENT_BINARY_DIR}/empty.cpp)
+  target_link_libraries(mspipe_sensors_synthetic PRIVATE mspipe_core)
+endif()
 
 mspipe_add_plugin(sensors
   SOURCES plugin.cpp
+          euroc_source.cpp
+          images_source.cpp
+          record_stage.cpp
+          tof_stereo_fusion_stage.cpp
+          tum_rgbd_source.cpp
+          video_source.cpp
+          $<TARGET_OBJECTS:mspipe_sensors_lib>
           $<TARGET_OBJECTS:mspipe_sensors_synthetic>
-  LIBRARIES opencv_imgproc opencv_imgcodecs ${PCL_LIBRARIES})
-target_include_directories(mspipe_sensors PRIVATE ${PCL_INCLUDE_DIRS})
+  LIBRARIES opencv_imgproc opencv_imgcodecs opencv_videoio opencv_calib3d ${PCL_COMMON_LIBRARIES})
+target_include_directories(mspipe_sensors PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(mspipe_sensors SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+
+if(MSPIPE_BUILD_TESTS)
+  add_executable(mspipe_sensors_tests
+    tests/test_datasets.cpp
+    tests/test_recorder.cpp
+    tests/test_tof_fusion.cpp
+    $<TARGET_OBJECTS:mspipe_sensors_lib>)
+  target_link_libraries(mspipe_sensors_tests PRIVATE mspipe_sensors_lib GTest::gtest_main ${PCL_COMMON_LIBRARIES})
+  target_compile_options(mspipe_sensors_tests PRIVATE ${MSPIPE_WARNINGS})
+  target_compile_definitions(mspipe_sensors_tests PRIVATE MSPIPE_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data")
+  gtest_discover_tests(mspipe_sensors_tests DISCOVERY_TIMEOUT 60)
+endif()

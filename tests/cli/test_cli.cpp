@@ -265,7 +265,9 @@ TEST(Cli, InterruptStopsSourcesAndFlushesOutputs) {
                               "edges:\n  - a.out -> w.in\n  - a.out -> c.in\n");
   const fs::path out = dir / "out";
   const pid_t pid = spawn({"run", file.string(), "--out", out.string()}, dir / "log.txt");
-  std::this_thread::sleep_for(std::chrono::milliseconds(400));
+  // Interrupt once the run has started (slow machines take a while to load plugins).
+  ASSERT_TRUE(wait_for([&] { return fs::exists(out / "pipeline.resolved.yaml"); }, 30));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
   ::kill(pid, SIGINT);
   EXPECT_EQ(wait_exit(pid), 130) << read(dir / "log.txt");
   const std::string report = read(out / "report.txt");

@@ -1,0 +1,125 @@
+#include "calibration_file.hpp"
+
+#include <opencv2/core.hpp>
+
+#include "mspipe/artifact.hpp"
+#include "mspipe/error.hpp"
+
+namespace mspipe::sensors {
+
+namespace {
+
+cv::Mat read_matrix(const cv::FileStorage& fs, const std::filesystem::path& file, std::initializer_list<const char*> keys,
+                    bool required) {
+  for (const char* key : keys) {
+    cv::FileNode n = fs[key];
+    if (n.empty()) continue;
+    cv::Mat m;
+    try {
+      n >> m;
+    } catch (const cv::Exception&) {
+    }
+    if (m.empty() && n.isMap() && !n["data"].empty()) {  // a rows/cols/data map without the opencv-matrix tag
+      std::vector<double> data;
+      n["data"] >> data;
+      const int rows = static_cast<int>(n["rows"]), cols = static_cast<int>(n["cols"]);
+      if (rows * cols == static_cast<int>(data.size())) m = cv::Mat(data, true).reshape(1, rows);
+    }
+    if (m.empty() && n.isSeq()) {
+      std::vector<double> data;
+      n >> data;
+      m = cv::Mat(data, true);
+    }
+    if (m.empty()) throw DataError(file.string(), std::string("key '") + key + "' is not a matrix");
+    m.convertTo(m, CV_64F);
+    return m;
+  }
+  if (required) throw DataError(file.string(), std::string("missing key '") + *keys.begin() + "'");
+  return {};
+}
+
+CameraModel camera_from(const cv::Mat& K, const cv::Mat& D, int width, int height, const std::string& model,
+                        const std::filesystem::path& file) {
+  if (K.rows != 3 || K.cols != 3) throw DataError(file.string(), "a camera matrix must be 3x3");
+  CameraModel c;
+  c.width = width;
+  c.height = height;
+  c.fx = K.at<double>(0, 0);
+  c.fy = K.at<double>(1, 1);
+  c.cx = K.at<double>(0, 2);
+  c.cy = K.at<double>(1, 2);
+  if (!D.empty()) {
+    c.distortion.assign(D.begin<double>(), D.end<double>());
+    c.distortion_model =
+        model == "equidistant" ? CameraModel::Distortion::kEquidistant : CameraModel::Distortion::kRadialTangential;
+  }
+  if (!c.valid()) throw DataError(file.string(), "camera matrix or image size is not valid");
+  return c;
+}
+
+cv::Mat K_of(const CameraModel& c) {
+  return (cv::Mat_<double>(3, 3) << c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1);
+}
+
+}  // namespace
+
+Calibration read_calibration_file(const std::filesystem::path& file) {
+  cv::FileStorage fs;
+  try {
+    if (!fs.open(file.string(), cv::FileStorage::READ)) throw DataError(file.string(), "cannot open calibration file");
+  } catch (const cv::Exception& e) {
+    throw DataError(file.string(), std::string("not a readable YAML/XML calibration: ") + e.what());
+  }
+  const int width = static_cast<int>(fs["image_width"]), height = static_cast<int>(fs["image_height"]);
+  if (width <= 0 || height <= 0) throw DataError(file.string(), "missing or invalid image_width / image_height");
+  std::string model;
+  if (!fs["distortion_model"].empty()) fs["distortion_model"] >> model;
+  Calibration cal;
+  const cv::Mat K1 = read_matrix(fs, file, {"camera_matrix", "M1", "K1"}, true);
+  const cv::Mat D1 = read_matrix(fs, file, {"distortion_coefficients", "D1"}, false);
+  cal.cameras.push_back(camera_from(K1, D1, width, height, model, file));
+  const cv::Mat K2 = read_matrix(fs, file, {"camera_matrix_right", "M2", "K2"}, false);
+  if (!K2.empty()) {
+    const cv::Mat D2 = read_matrix(fs, file, {"distortion_coefficients_right", "D2"}, false);
+    cal.cameras.push_back(camera_from(K2, D2, width, height, model, file));
+    const cv::Mat R = read_matrix(fs, file, {"R"}, true), T = read_matrix(fs, file, {"T"}, true);
+    if (R.total() != 9 || T.total() != 3) throw DataError(file.string(), "R must be 3x3 and T 3x1");
+    Eigen::Isometry3d right_from_left = Eigen::Isometry3d::Identity();
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) right_from_left.linear()(r, c) = R.at<double>(r, c);
+      right_from_left.translation()(r) = T.at<double>(r);
+    }
+    cal.transforms["cam0_cam1"] = right_from_left.inverse();
+  }
+  return cal;
+}
+
+void write_calibration_file(const std::filesystem::path& file, const Calibration& cal) {
+  if (cal.cameras.empty()) throw Error("write_calibration_file: no camera");
+  AtomicPath out(file);
+  {
+    cv::FileStorage fs(out.temp_path().string(), cv::FileStorage::WRITE);
+    const CameraModel& c = cal.cameras[0];
+    fs << "image_width" << c.width << "image_height" << c.height;
+    fs << "distortion_model"
+       << (c.distortion_model == CameraModel::Distortion::kEquidistant ? "equidistant" : "radial-tangential");
+    fs << "camera_matrix" << K_of(c) << "distortion_coefficients" << cv::Mat(c.distortion, true);
+    if (cal.cameras.size() > 1) {
+      const CameraModel& r = cal.cameras[1];
+      fs << "camera_matrix_right" << K_of(r) << "distortion_coefficients_right" << cv::Mat(r.distortion, true);
+      auto it = cal.transforms.find("cam0_cam1");
+      const Eigen::Isometry3d right_from_left =
+          it == cal.transforms.end() ? Eigen::Isometry3d::Identity() : it->second.inverse();
+      cv::Mat R(3, 3, CV_64F), T(3, 1, CV_64F);
+      for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j) R.at<double>(i, j) = right_from_left.linear()(i, j);
+        T.at<double>(i) = right_from_left.translation()(i);
+      }
+      fs << "R" << R << "T" << T;
+    }
+    for (const auto& [name, value] : cal.errors) fs << name << value;
+  }
+  out.commit();
+}
+
+}  // namespace mspipe::sensors

@@ -1,0 +1,174 @@
+#include "euroc_dataset.hpp"
+
+#include <fstream>
+#include <sstream>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "mspipe/error.hpp"
+#include "mspipe/io/tum.hpp"
+
+namespace mspipe::sensors {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::vector<double> read_numbers(const cv::FileStorage& f, const char* key, const fs::path& file, std::size_t count) {
+  std::vector<double> v;
+  cv::FileNode n = f[key];
+  if (!n.empty() && n.isMap()) n = n["data"];
+  if (!n.empty()) n >> v;
+  if (v.size() != count)
+    throw DataError(file.string(), std::string("'") + key + "' must have " + std::to_string(count) + " numbers, has " +
+                                       std::to_string(v.size()));
+  return v;
+}
+
+std::string trim(std::string s) {
+  const auto b = s.find_first_not_of(" \t\r");
+  const auto e = s.find_last_not_of(" \t\r");
+  return b == std::string::npos ? std::string() : s.substr(b, e - b + 1);
+}
+
+// Body-frame ground truth (EuRoC's data.csv: t[ns], p xyz, q wxyz, ...), as
+// camera-to-world of the body.
+Trajectory read_euroc_groundtruth_csv(const fs::path& file) {
+  std::ifstream in(file);
+  if (!in) throw DataError(file.string(), "cannot open");
+  Trajectory t;
+  std::string line;
+  int number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    line = trim(line);
+    if (line.empty() || line[0] == '#') continue;
+    std::stringstream ss(line);
+    std::vector<double> v;
+    for (std::string cell; std::getline(ss, cell, ',');) {
+      try {
+        v.push_back(std::stod(cell));
+      } catch (const std::exception&) {
+        throw DataError(file.string(), number, "not a number: '" + cell + "'");
+      }
+    }
+    if (v.size() < 8) throw DataError(file.string(), number, "expected at least 8 columns");
+    StampedPose p;
+    p.timestamp = v[0] * 1e-9;
+    p.T_world_camera.translation() = Eigen::Vector3d(v[1], v[2], v[3]);
+    p.T_world_camera.linear() = Eigen::Quaterniond(v[4], v[5], v[6], v[7]).normalized().toRotationMatrix();
+    t.poses.push_back(p);
+  }
+  return t;
+}
+
+}  // namespace
+
+EurocCamera read_euroc_camera(const fs::path& folder) {
+  EurocCamera cam;
+  cam.name = folder.filename().string();
+  const fs::path yaml = folder / "sensor.yaml";
+  if (!fs::exists(yaml)) throw DataError(yaml.string(), "missing (is this an EuRoC/ASL camera folder?)");
+  cv::FileStorage f;
+  try {
+    f.open(yaml.string(), cv::FileStorage::READ);
+  } catch (const cv::Exception& e) {
+    throw DataError(yaml.string(), std::string("unreadable: ") + e.what());
+  }
+  if (!f.isOpened()) throw DataError(yaml.string(), "cannot open");
+  const auto intr = read_numbers(f, "intrinsics", yaml, 4);
+  const auto res = read_numbers(f, "resolution", yaml, 2);
+  const auto tbs = read_numbers(f, "T_BS", yaml, 16);
+  cam.model.fx = intr[0];
+  cam.model.fy = intr[1];
+  cam.model.cx = intr[2];
+  cam.model.cy = intr[3];
+  cam.model.width = static_cast<int>(res[0]);
+  cam.model.height = static_cast<int>(res[1]);
+  std::string dist_model;
+  if (!f["distortion_model"].empty()) f["distortion_model"] >> dist_model;
+  if (!f["distortion_coefficients"].empty()) f["distortion_coefficients"] >> cam.model.distortion;
+  if (!cam.model.distortion.empty())
+    cam.model.distortion_model = dist_model == "equidistant" ? CameraModel::Distortion::kEquidistant
+                                                             : CameraModel::Distortion::kRadialTangential;
+  if (!f["rate_hz"].empty()) cam.rate_hz = static_cast<double>(f["rate_hz"]);
+  Eigen::Matrix4d T;
+  for (int i = 0; i < 16; ++i) T(i / 4, i % 4) = tbs[i];
+  cam.T_body_camera.matrix() = T;
+
+  const fs::path csv = folder / "data.csv";
+  std::ifstream in(csv);
+  if (!in) throw DataError(csv.string(), "cannot open");
+  std::string line;
+  int number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    line = trim(line);
+    if (line.empty() || line[0] == '#') continue;
+    const auto comma = line.find(',');
+    if (comma == std::string::npos) throw DataError(csv.string(), number, "expected 'timestamp,filename'");
+    std::int64_t ns = 0;
+    try {
+      std::size_t used = 0;
+      ns = std::stoll(line.substr(0, comma), &used);
+      if (used != comma) throw std::invalid_argument("trailing");
+    } catch (const std::exception&) {
+      throw DataError(csv.string(), number, "bad timestamp '" + line.substr(0, comma) + "'");
+    }
+    if (!cam.timestamps_ns.empty() && ns <= cam.timestamps_ns.back())
+      throw DataError(csv.string(), number, "timestamps must increase");
+    cam.timestamps_ns.push_back(ns);
+    cam.images.push_back(folder / "data" / trim(line.substr(comma + 1)));
+  }
+  if (cam.timestamps_ns.empty()) throw DataError(csv.string(), "no frames listed");
+  return cam;
+}
+
+EurocSequence::EurocSequence(const fs::path& root, const std::vector<std::string>& cameras) {
+  if (cameras.empty() || cameras.size() > 2) throw ConfigError("cameras: give one (mono) or two (stereo) camera folders");
+  mav0_ = fs::exists(root / "mav0") ? root / "mav0" : root;
+  if (!fs::is_directory(mav0_)) throw DataError(root.string(), "no such dataset folder");
+  for (const auto& c : cameras) cameras_.push_back(read_euroc_camera(mav0_ / c));
+  if (cameras_.size() == 2) {
+    const auto& a = cameras_[0].timestamps_ns;
+    const auto& b = cameras_[1].timestamps_ns;
+    if (a != b)
+      throw DataError((mav0_ / cameras[1] / "data.csv").string(),
+                      "the stereo cameras' timestamps differ from " + cameras[0] + "'s (" + std::to_string(a.size()) +
+                          " vs " + std::to_string(b.size()) + " frames)");
+  }
+  // Ground truth: body frame -> camera frame of the first camera, T_WC = T_WB T_BS.
+  const fs::path gt_dir = mav0_ / "state_groundtruth_estimate0";
+  std::optional<Trajectory> body;
+  if (fs::exists(gt_dir / "data.csv"))
+    body = read_euroc_groundtruth_csv(gt_dir / "data.csv");
+  else if (fs::exists(gt_dir / "groundtruth_tum.txt"))
+    body = read_tum_trajectory(gt_dir / "groundtruth_tum.txt");
+  if (body) {
+    for (auto& p : body->poses) p.T_world_camera = p.T_world_camera * cameras_[0].T_body_camera;
+    groundtruth_ = std::move(body);
+  }
+}
+
+std::optional<Frame> EurocSequence::read(std::size_t index) {
+  if (index >= size()) return std::nullopt;
+  Frame f;
+  f.timestamp = static_cast<double>(cameras_[0].timestamps_ns[index]) * 1e-9;
+  f.source = cameras_[0].images[index].string();
+  auto load = [](const fs::path& p) {
+    cv::Mat m = cv::imread(p.string(), cv::IMREAD_UNCHANGED);
+    if (m.empty()) throw DataError(p.string(), "cannot read image");
+    return m;
+  };
+  f.image = load(cameras_[0].images[index]);
+  f.camera = cameras_[0].model;
+  if (cameras_.size() == 2) {
+    f.right = load(cameras_[1].images[index]);
+    f.camera_right = cameras_[1].model;
+    f.T_left_right = cameras_[0].T_body_camera.inverse() * cameras_[1].T_body_camera;
+  }
+  return f;
+}
+
+}  // namespace mspipe::sensors

@@ -1,0 +1,103 @@
+#include "frame_recorder.hpp"
+
+#include <unistd.h>
+
+#include <cstdio>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "mspipe/error.hpp"
+#include "mspipe/io/tum.hpp"
+
+namespace mspipe::sensors {
+
+namespace fs = std::filesystem;
+
+FrameRecorder::FrameRecorder(fs::path folder, RecorderOptions options)
+    : final_(std::move(folder)), options_(std::move(options)) {
+  temp_ = final_.parent_path() / ("." + final_.filename().string() + ".partial-" + std::to_string(::getpid()));
+  fs::remove_all(temp_);
+  fs::create_directories(temp_);
+  meta_.source = options_.source;
+  meta_.depth_scale = options_.depth_scale;
+}
+
+FrameRecorder::~FrameRecorder() {
+  if (!finished_) {
+    std::error_code ec;
+    fs::remove_all(temp_, ec);
+  }
+}
+
+std::ofstream& FrameRecorder::list(const std::string& name) {
+  auto& slot = lists_[name];
+  if (!slot) {
+    slot = std::make_unique<std::ofstream>(temp_ / (name + ".txt"));
+    *slot << "# timestamp filename (written by mspipe sensors.record)\n";
+    fs::create_directories(temp_ / name);
+  }
+  return *slot;
+}
+
+void FrameRecorder::add(const Frame& frame) {
+  char stem[32];
+  std::snprintf(stem, sizeof stem, "%06zu", count_);
+  char stamp[32];
+  std::snprintf(stamp, sizeof stamp, "%.9f", frame.timestamp);
+  auto write = [&](const std::string& kind, const cv::Mat& image, const std::string& ext) {
+    if (image.empty()) return;
+    const std::string rel = kind + "/" + stem + ext;
+    std::ofstream& entries = list(kind);  // creates the folder on first use
+    if (!cv::imwrite((temp_ / rel).string(), image)) throw Error("cannot write " + (temp_ / rel).string());
+    entries << stamp << ' ' << rel << '\n';
+  };
+  if (frame.image.empty()) throw DataError(frame.source.empty() ? "(frame)" : frame.source, "frame has no image");
+  write("rgb", frame.image, ".png");
+  if (!frame.depth.empty()) {
+    if (options_.float_depth) {
+      write("depth", frame.depth, ".tiff");
+    } else {
+      cv::Mat d16;
+      frame.depth.convertTo(d16, CV_16U, options_.depth_scale);
+      write("depth", d16, ".png");
+    }
+  }
+  write("right", frame.right, ".png");
+  write("labels", frame.labels, ".png");
+  write("mask", frame.mask, ".png");
+  if (count_ == 0) {
+    meta_.camera = frame.camera;
+    if (!frame.right.empty()) {
+      meta_.camera_right = frame.camera_right;
+      meta_.T_left_right = frame.T_left_right;
+    }
+  }
+  ++count_;
+}
+
+void FrameRecorder::add_pose(const CameraPose& pose) {
+  if (pose.valid) poses_.poses.push_back({pose.timestamp, pose.T_world_camera});
+}
+
+void FrameRecorder::finish() {
+  for (auto& [name, stream] : lists_) {
+    stream->flush();
+    if (!*stream) throw Error("cannot write " + (temp_ / (name + ".txt")).string());
+    stream->close();
+  }
+  if (!poses_.poses.empty()) write_tum_trajectory(temp_ / "groundtruth.txt", poses_);
+  meta_.frames = count_;
+  write_recording_metadata(temp_ / "metadata.yaml", meta_);
+  std::error_code ec;
+  if (fs::exists(final_)) {
+    // Replace only an older recording, never a folder of something else.
+    if (!fs::exists(final_ / "metadata.yaml") && !fs::is_empty(final_))
+      throw Error("will not replace " + final_.string() + ": it exists and is not an mspipe recording");
+    fs::remove_all(final_, ec);
+  }
+  fs::rename(temp_, final_, ec);
+  if (ec) throw Error("cannot move the recording into " + final_.string() + ": " + ec.message());
+  finished_ = true;
+}
+
+}  // namespace mspipe::sensors

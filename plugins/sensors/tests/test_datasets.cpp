@@ -1,0 +1,166 @@
+// Dataset readers on the real data in ../shared/data.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "calibration_file.hpp"
+#include "euroc_dataset.hpp"
+#include "image_sequence.hpp"
+#include "mspipe/error.hpp"
+#include "mspipe/io/tum.hpp"
+#include "rectifier.hpp"
+#include "tum_rgbd_dataset.hpp"
+
+using namespace mspipe;
+using namespace mspipe::sensors;
+namespace fs = std::filesystem;
+
+namespace {
+const fs::path kData = MSPIPE_SHARED_DATA;
+#define REQUIRE_DATA(sub)                                                              \
+  if (!fs::exists(kData / sub)) GTEST_SKIP() << "shared data missing: " << (kData / sub) \
+                                             << " (tests on real data skip without ../shared/data)"
+
+fs::path temp_dir(const std::string& name) {
+  auto d = fs::temp_directory_path() / ("mspipe-sensors-" + name + "-" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+}  // namespace
+
+TEST(Euroc, ReadsTheFortyStereoFramesWithTimestampsAndIntrinsics) {
+  REQUIRE_DATA("euroc_v101_micro");
+  EurocSequence seq(kData / "euroc_v101_micro", {"cam0", "cam1"});
+  ASSERT_EQ(seq.size(), 40u);
+  const auto& cam0 = seq.cameras()[0].model;
+  EXPECT_DOUBLE_EQ(cam0.fx, 458.654);
+  EXPECT_DOUBLE_EQ(cam0.fy, 457.296);
+  EXPECT_DOUBLE_EQ(cam0.cx, 367.215);
+  EXPECT_DOUBLE_EQ(cam0.cy, 248.375);
+  EXPECT_EQ(cam0.width, 752);
+  EXPECT_EQ(cam0.height, 480);
+  ASSERT_EQ(cam0.distortion.size(), 4u);
+  EXPECT_DOUBLE_EQ(cam0.distortion[0], -0.28340811);
+  auto first = seq.read(0);
+  ASSERT_TRUE(first);
+  EXPECT_NEAR(first->timestamp, 1403715273.262142976, 1e-6);
+  EXPECT_EQ(first->image.cols, 752);
+  EXPECT_EQ(first->image.type(), CV_8UC1);
+  EXPECT_EQ(first->kind(), Frame::Kind::kStereo);
+  // The stereo baseline of the VI-sensor is about 11 cm along the camera's x axis.
+  EXPECT_NEAR(first->T_left_right.translation().norm(), 0.110, 0.002);
+  EXPECT_GT(first->T_left_right.translation().x(), 0.10);
+  std::optional<Frame> last;
+  for (std::size_t i = 1; i < seq.size(); ++i) last = seq.read(i);
+  ASSERT_TRUE(last);
+  EXPECT_NEAR(last->timestamp - first->timestamp, 39 * 0.05, 1e-3);  // 20 Hz
+  EXPECT_FALSE(seq.read(40));
+}
+
+TEST(Euroc, GroundTruthIsInTheCameraFrameThroughTBS) {
+  REQUIRE_DATA("euroc_v101_micro");
+  EurocSequence seq(kData / "euroc_v101_micro", {"cam0"});
+  const auto gt = seq.groundtruth();
+  ASSERT_TRUE(gt);
+  const Trajectory body = read_tum_trajectory(kData / "euroc_v101_micro/mav0/state_groundtruth_estimate0/groundtruth_tum.txt");
+  ASSERT_EQ(gt->poses.size(), body.poses.size());
+  const Eigen::Isometry3d T_BS = seq.cameras()[0].T_body_camera;
+  for (std::size_t i = 0; i < body.poses.size(); i += 97) {
+    // T_WC = T_WB T_BS: the camera centre is the body centre plus R_WB t_BS, and its axes are R_WB R_BS.
+    const Eigen::Isometry3d& B = body.poses[i].T_world_camera;
+    const Eigen::Isometry3d& C = gt->poses[i].T_world_camera;
+    EXPECT_NEAR((C.translation() - (B.translation() + B.linear() * T_BS.translation())).norm(), 0, 1e-9);
+    EXPECT_NEAR((C.linear() - B.linear() * T_BS.linear()).norm(), 0, 1e-9);
+    // The camera's optical axis (z) is the body's x axis rotated by R_BS, i.e. nearly the body's y... check the
+    // published T_BS: camera z maps to body (0.0041, 0.0257, 0.9997).
+    EXPECT_NEAR((C.linear().col(2) - B.linear() * Eigen::Vector3d(0.00414029679422, 0.025715529948, 0.999660727178)).norm(), 0, 1e-9);
+  }
+}
+
+TEST(Euroc, MissingFolderIsADataError) {
+  EXPECT_THROW(EurocSequence("/nonexistent/euroc", {"cam0"}), DataError);
+  const fs::path dir = temp_dir("euroc-bad");
+  fs::create_directories(dir / "mav0/cam0/data");
+  std::ofstream(dir / "mav0/cam0/sensor.yaml")
+      << "%YAML:1.0\nT_BS:\n  cols: 4\n  rows: 4\n  data: [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]\n"
+         "resolution: [10, 10]\nintrinsics: [1, 1, 5, 5]\n";
+  std::ofstream(dir / "mav0/cam0/data.csv") << "#timestamp [ns],filename\n100,a.png\nbanana,b.png\n";
+  try {
+    EurocSequence seq(dir, {"cam0"});
+    FAIL() << "no error";
+  } catch (const DataError& e) {
+    EXPECT_EQ(e.line(), 3);
+    EXPECT_NE(std::string(e.what()).find("data.csv:3: bad timestamp 'banana'"), std::string::npos) << e.what();
+  }
+}
+
+TEST(TumRgbd, AssociationTakesBestPairsWithinTolerance) {
+  const std::vector<double> rgb{0.00, 0.033, 0.066, 0.100};
+  const std::vector<double> depth{0.005, 0.030, 0.031, 0.150};
+  const auto pairs = associate_by_time(rgb, depth, 0.02);
+  // 0.066 and 0.100 have nothing within 0.02 s; 0.033 takes the nearer 0.031.
+  ASSERT_EQ(pairs.size(), 2u);
+  EXPECT_EQ(pairs[0], (std::pair<std::size_t, std::size_t>{0, 0}));
+  EXPECT_EQ(pairs[1], (std::pair<std::size_t, std::size_t>{1, 2}));
+  // Best pairs first: depth 0.006 goes to rgb 0.010 (0.004 away), not to rgb 0.000 (0.006 away).
+  const auto greedy = associate_by_time({0.0, 0.010}, {0.006}, 0.02);
+  ASSERT_EQ(greedy.size(), 1u);
+  EXPECT_EQ(greedy[0], (std::pair<std::size_t, std::size_t>{1, 0}));
+}
+
+TEST(TumRgbd, MalformedListLineIsReportedWithItsLine) {
+  const fs::path dir = temp_dir("tum-bad");
+  std::ofstream(dir / "rgb.txt") << "# comment\n1.0 rgb/1.png\n2.0\n";
+  try {
+    read_timed_list(dir / "rgb.txt");
+    FAIL() << "no error";
+  } catch (const DataError& e) {
+    EXPECT_EQ(e.line(), 3);
+  }
+}
+
+TEST(Images, FolderAndGlobWithNaturalOrderAndNameTimestamps) {
+  REQUIRE_DATA("euroc_v101_micro");
+  ImageSequenceOptions o;
+  o.left = (kData / "euroc_v101_micro/mav0/cam0/data/*.png").string();
+  o.right = (kData / "euroc_v101_micro/mav0/cam1/data").string();
+  o.timestamps = "names";
+  ImageSequence seq(o);
+  ASSERT_EQ(seq.size(), 40u);
+  auto f = seq.read(0);
+  ASSERT_TRUE(f);
+  EXPECT_NEAR(f->timestamp, 1403715273.262142976, 1e-6);
+  EXPECT_FALSE(f->right.empty());
+  o.left = (kData / "euroc_v101_micro/mav0/cam0/data/*.jpg").string();
+  EXPECT_THROW(ImageSequence{o}, DataError);
+}
+
+TEST(Calibration, ReadsOpenCvSampleIntrinsicsAndUndistorts) {
+  REQUIRE_DATA("calib/opencv_stereo_chessboard");
+  const Calibration cal = read_calibration_file(kData / "calib/opencv_stereo_chessboard/left_intrinsics.yml");
+  ASSERT_EQ(cal.cameras.size(), 1u);
+  EXPECT_NEAR(cal.cameras[0].fx, 535.9157, 1e-3);
+  EXPECT_EQ(cal.cameras[0].distortion.size(), 5u);
+  // Round trip through our writer.
+  const fs::path out = temp_dir("calib") / "cal.yaml";
+  write_calibration_file(out, cal);
+  const Calibration again = read_calibration_file(out);
+  EXPECT_DOUBLE_EQ(again.cameras[0].cx, cal.cameras[0].cx);
+  EXPECT_EQ(again.cameras[0].distortion, cal.cameras[0].distortion);
+  // Undistortion keeps the size, drops the distortion model, moves pixels.
+  Rectifier r(cal.cameras[0]);
+  Frame f;
+  f.image = cv::imread((kData / "calib/opencv_stereo_chessboard/left01.jpg").string(), cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(f.image.empty());
+  const Frame u = r.apply(f);
+  EXPECT_EQ(u.image.size(), f.image.size());
+  EXPECT_TRUE(u.camera.distortion.empty());
+  EXPECT_GT(cv::norm(u.image, f.image, cv::NORM_L1), 0.0);
+  EXPECT_THROW(read_calibration_file(kData / "images/templ.png"), DataError);
+}

@@ -1,0 +1,28 @@
+// Any video file OpenCV can read; timestamps from the container (or index / rate).
+#pragma once
+
+#include <filesystem>
+
+#include <opencv2/videoio.hpp>
+
+#include "frame_sequence.hpp"
+
+namespace mspipe::sensors {
+
+class VideoSequence : public FrameSequence {
+ public:
+  /// rate_hz <= 0: use the file's frame rate.
+  VideoSequence(const std::filesystem::path& file, const CameraModel& camera, double rate_hz);
+  std::size_t size() const override { return count_; }
+  std::optional<Frame> read(std::size_t index) override;
+  double rate_hz() const { return rate_; }
+
+ private:
+  std::filesystem::path file_;
+  cv::VideoCapture capture_;
+  CameraModel camera_;
+  double rate_ = 0;
+  std::size_t count_ = 0, position_ = 0;
+};
+
+}  // namespace mspipe::sensors
