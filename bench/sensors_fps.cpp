@@ -1,0 +1,88 @@
+// Frames per second of the dataset readers (and the synthetic scene, when
+// built): each reads its whole sequence N times, as fast as it can.
+//
+//   mspipe_bench_sensors [--data ../shared/data] [--repeats R]
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <functional>
+#include <memory>
+
+#include <opencv2/videoio.hpp>
+
+#include "euroc_dataset.hpp"
+#include "frame_recorder.hpp"
+#include "image_sequence.hpp"
+#include "tum_rgbd_dataset.hpp"
+#include "video_sequence.hpp"
+
+using namespace mspipe;
+using namespace mspipe::sensors;
+namespace fs = std::filesystem;
+
+namespace {
+
+void measure(const char* name, int repeats, const std::function<std::unique_ptr<FrameSequence>()>& open) {
+  std::size_t frames = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int r = 0; r < repeats; ++r) {
+    auto seq = open();
+    for (std::size_t i = 0;; ++i) {
+      auto f = seq->read(i);
+      if (!f) break;
+      ++frames;
+    }
+  }
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("%-44s %8zu frames %10.1f frames/s\n", name, frames, frames / s);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  fs::path data = fs::path(MSPIPE_SOURCE_DIR) / ".." / "shared" / "data";
+  int repeats = 3;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    if (!std::strcmp(argv[i], "--data")) data = argv[i + 1];
+    if (!std::strcmp(argv[i], "--repeats")) repeats = std::atoi(argv[i + 1]);
+  }
+  const fs::path euroc = data / "euroc_v101_micro";
+  if (!fs::exists(euroc)) {
+    std::fprintf(stderr, "no data at %s (give --data)\n", data.c_str());
+    return 1;
+  }
+  std::printf("readers, %d passes each (decoding included)\n", repeats);
+  measure("sensors.euroc mono 752x480 PNG", repeats, [&] { return std::make_unique<EurocSequence>(euroc, std::vector<std::string>{"cam0"}); });
+  measure("sensors.euroc stereo 752x480 PNG", repeats,
+          [&] { return std::make_unique<EurocSequence>(euroc, std::vector<std::string>{"cam0", "cam1"}); });
+  measure("sensors.images folder 752x480 PNG", repeats, [&] {
+    ImageSequenceOptions o;
+    o.left = (euroc / "mav0/cam0/data").string();
+    return std::make_unique<ImageSequence>(o);
+  });
+
+  // A TUM RGB-D folder and a video, made here from the EuRoC frames.
+  const fs::path tmp = fs::temp_directory_path() / "mspipe-bench-sensors";
+  fs::create_directories(tmp);
+  {
+    EurocSequence seq(euroc, {"cam0"});
+    FrameRecorder rec(tmp / "tum", {});
+    cv::VideoWriter video((tmp / "v.avi").string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 20, cv::Size(752, 480), false);
+    for (std::size_t i = 0; i < seq.size(); ++i) {
+      Frame f = *seq.read(i);
+      f.depth = cv::Mat(f.image.size(), CV_32F, cv::Scalar(1.0f));
+      rec.add(f);
+      if (video.isOpened()) video.write(f.image);
+    }
+    rec.finish();
+  }
+  measure("sensors.tum_rgbd 752x480 PNG + float depth", repeats,
+          [&] { return std::make_unique<TumRgbdSequence>(tmp / "tum", TumRgbdOptions{}); });
+  if (fs::exists(tmp / "v.avi") && fs::file_size(tmp / "v.avi") > 0)
+    measure("sensors.video MJPG 752x480", repeats,
+            [&] { return std::make_unique<VideoSequence>(tmp / "v.avi", CameraModel{}, 0); });
+  else
+    std::printf("sensors.video: no video writer backend here, skipped\n");
+  return 0;
+}
