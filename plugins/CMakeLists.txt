@@ -1,5 +1,3 @@
 add_subdirectory(util)
 add_subdirectory(sensors)
-if(NOT MSPIPE_DEV_SKIP_HELPERS)  # TEMP during integration
-  add_subdirectory(eval)
-endif()
+add_subdirectory(eval)

@@ -28,3 +28,17 @@ add_test(NAME out_of_tree_plugin
   COMMAND ${CMAKE_COMMAND} -E env CMAKE_GENERATOR=Ninja
           bash ${CMAKE_SOURCE_DIR}/tests/out_of_tree/run.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
 set_tests_properties(out_of_tree_plugin PROPERTIES TIMEOUT 600)
+
+# Canned pipelines, end to end (they skip without ../shared/data).
+function(mspipe_pipeline_test name pipeline)
+  add_test(NAME pipeline_${name}
+    COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh $<TARGET_FILE:mspipe>
+            ${CMAKE_SOURCE_DIR}/pipelines/${pipeline} ${CMAKE_BINARY_DIR}/pipeline_runs/${name} ${ARGN})
+  set_tests_properties(pipeline_${name} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+endfunction()
+mspipe_pipeline_test(eval_trajectory eval_trajectory.yaml ate.ate_rmse_m ate.rpe_trans_rmse_m)
+mspipe_pipeline_test(eval_trajectory_sim3 eval_trajectory.yaml ate.scale --
+  --set estimate=${CMAKE_SOURCE_DIR}/../shared/data/trajectories/fr2_desk_ORB_kf_mono.txt
+  --set groundtruth=${CMAKE_SOURCE_DIR}/../shared/data/trajectories/fr2_desk_groundtruth.txt
+  --set alignment=sim3)
+mspipe_pipeline_test(euroc_replay euroc_replay.yaml record.frames euroc.items)

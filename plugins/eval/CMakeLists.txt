@@ -1,1 +1,26 @@
-# Placeholder until eval.trajectory lands.
+# Evaluation stages. The metrics are a plain library (association, alignment,
+# ATE/RPE, plot), tested without the framework; trajectory_stage.cpp adapts it.
+set(MSPIPE_EVAL_LIBRARY_SOURCES
+  trajectory_association.cpp
+  trajectory_alignment.cpp
+  trajectory_metrics.cpp
+  trajectory_plot.cpp)
+
+mspipe_add_plugin(eval
+  SOURCES plugin.cpp ${MSPIPE_EVAL_LIBRARY_SOURCES} trajectory_stage.cpp
+  LIBRARIES opencv_imgproc opencv_imgcodecs)
+
+if(MSPIPE_BUILD_TESTS)
+  list(TRANSFORM MSPIPE_EVAL_LIBRARY_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
+  add_executable(mspipe_eval_tests
+    tests/test_association.cpp
+    tests/test_alignment_metrics.cpp
+    tests/test_tum_reference.cpp
+    tests/test_plot.cpp
+    ${MSPIPE_EVAL_LIBRARY_SOURCES})
+  target_include_directories(mspipe_eval_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(mspipe_eval_tests PRIVATE mspipe_core GTest::gtest_main opencv_imgproc opencv_imgcodecs)
+  target_compile_options(mspipe_eval_tests PRIVATE ${MSPIPE_WARNINGS})
+  target_compile_definitions(mspipe_eval_tests PRIVATE MSPIPE_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data")
+  gtest_discover_tests(mspipe_eval_tests DISCOVERY_TIMEOUT 60)
+endif()
