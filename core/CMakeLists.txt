@@ -2,6 +2,7 @@
 # parsing/validation and the scheduler. Plugins and the CLI link it.
 add_library(mspipe_core SHARED
   src/artifact.cpp
+  src/calibration_yaml.cpp
   src/diagnostics.cpp
   src/error.cpp
   src/params.cpp

@@ -40,6 +40,8 @@ class TrajectoryStage : public Stage {
         .input<Trajectory>("estimate", "estimated trajectory", kPortLatched | kPortOptional)
         .input<CameraPose>("poses", "estimated poses as a stream (valid=false: not tracked)", kPortOptional)
         .input<Trajectory>("groundtruth", "ground-truth trajectory", kPortLatched | kPortOptional)
+        .input<CameraPose>("groundtruth_poses", "ground truth as a stream (e.g. a simulator's), zipped with 'poses'",
+                           kPortOptional)
         .param(ParamSpec::path("estimate_file").optional().help("TUM estimate, when no estimate input is connected"))
         .param(ParamSpec::path("groundtruth_file").optional().help("TUM ground truth, when its input is unconnected"))
         .param(ParamSpec::text("alignment", "se3").one_of({"none", "se3", "sim3"}).help(
@@ -70,6 +72,7 @@ class TrajectoryStage : public Stage {
   Flow process(const Inputs& in, Outputs&) override {
     if (auto estimate = in.get<Trajectory>("estimate")) estimate_ = std::move(estimate);
     if (auto groundtruth = in.get<Trajectory>("groundtruth")) groundtruth_ = std::move(groundtruth);
+    if (auto g = in.get<CameraPose>("groundtruth_poses")) streamed_groundtruth_.poses.push_back({g->timestamp, g->T_world_camera});
     if (auto pose = in.get<CameraPose>("poses")) {
       span_begin_ = std::min(span_begin_, pose->timestamp);
       span_end_ = std::max(span_end_, pose->timestamp);
@@ -105,6 +108,9 @@ class TrajectoryStage : public Stage {
     if (groundtruth_) {
       groundtruth = *groundtruth_;
       groundtruth_name = "input 'groundtruth'";
+    } else if (!streamed_groundtruth_.poses.empty()) {
+      groundtruth = streamed_groundtruth_;
+      groundtruth_name = "input 'groundtruth_poses'";
     } else if (!groundtruth_file_.empty()) {
       groundtruth = read_tum_trajectory(groundtruth_file_);
       groundtruth_name = groundtruth_file_;
@@ -170,6 +176,7 @@ class TrajectoryStage : public Stage {
   TrajectoryEvalOptions options_;
   std::optional<double> fail_above_;
   std::shared_ptr<const Trajectory> estimate_, groundtruth_;
+  Trajectory streamed_groundtruth_;
   Trajectory streamed_;
   std::size_t stream_poses_ = 0;
   double span_begin_ = std::numeric_limits<double>::infinity();

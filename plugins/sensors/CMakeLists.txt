@@ -1,6 +1,5 @@
 # Plain reader/writer/fusion code, shared by the plugin and its tests.
 add_library(mspipe_sensors_lib OBJECT
-  calibration_file.cpp
   euroc_dataset.cpp
   frame_recorder.cpp
   image_sequence.cpp

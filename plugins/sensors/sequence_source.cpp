@@ -2,7 +2,7 @@
 
 #include <thread>
 
-#include "calibration_file.hpp"
+#include "mspipe/io/calibration_yaml.hpp"
 #include "mspipe/error.hpp"
 
 namespace mspipe::sensors {

@@ -8,7 +8,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
-#include "calibration_file.hpp"
+#include "mspipe/io/calibration_yaml.hpp"
 #include "euroc_dataset.hpp"
 #include "image_sequence.hpp"
 #include "mspipe/error.hpp"

@@ -1,11 +1,13 @@
-#include "calibration_file.hpp"
+#include "mspipe/io/calibration_yaml.hpp"
+
+#include <set>
 
 #include <opencv2/core.hpp>
 
 #include "mspipe/artifact.hpp"
 #include "mspipe/error.hpp"
 
-namespace mspipe::sensors {
+namespace mspipe {
 
 namespace {
 
@@ -75,12 +77,12 @@ Calibration read_calibration_file(const std::filesystem::path& file) {
   std::string model;
   if (!fs["distortion_model"].empty()) fs["distortion_model"] >> model;
   Calibration cal;
-  const cv::Mat K1 = read_matrix(fs, file, {"camera_matrix", "M1", "K1"}, true);
-  const cv::Mat D1 = read_matrix(fs, file, {"distortion_coefficients", "D1"}, false);
+  const cv::Mat K1 = read_matrix(fs, file, {"K_left", "camera_matrix", "M1", "K1"}, true);
+  const cv::Mat D1 = read_matrix(fs, file, {"D_left", "distortion_coefficients", "D1"}, false);
   cal.cameras.push_back(camera_from(K1, D1, width, height, model, file));
-  const cv::Mat K2 = read_matrix(fs, file, {"camera_matrix_right", "M2", "K2"}, false);
+  const cv::Mat K2 = read_matrix(fs, file, {"K_right", "camera_matrix_right", "M2", "K2"}, false);
   if (!K2.empty()) {
-    const cv::Mat D2 = read_matrix(fs, file, {"distortion_coefficients_right", "D2"}, false);
+    const cv::Mat D2 = read_matrix(fs, file, {"D_right", "distortion_coefficients_right", "D2"}, false);
     cal.cameras.push_back(camera_from(K2, D2, width, height, model, file));
     const cv::Mat R = read_matrix(fs, file, {"R"}, true), T = read_matrix(fs, file, {"T"}, true);
     if (R.total() != 9 || T.total() != 3) throw DataError(file.string(), "R must be 3x3 and T 3x1");
@@ -90,6 +92,31 @@ Calibration read_calibration_file(const std::filesystem::path& file) {
       right_from_left.translation()(r) = T.at<double>(r);
     }
     cal.transforms["cam0_cam1"] = right_from_left.inverse();
+  }
+  // Every other 4x4 matrix is a named transform; every other number an error figure.
+  static const std::set<std::string> known = {"K_left", "camera_matrix", "M1", "K1", "D_left", "distortion_coefficients",
+                                              "D1", "K_right", "camera_matrix_right", "M2", "K2", "D_right",
+                                              "distortion_coefficients_right", "D2", "R", "T", "image_width",
+                                              "image_height"};
+  for (const auto& node : fs.root()) {
+    const std::string name = node.name();
+    if (known.count(name)) continue;
+    if (node.isReal() || node.isInt()) {
+      cal.errors[name] = static_cast<double>(node);
+    } else if (node.isMap() && !node["rows"].empty()) {
+      cv::Mat m;
+      try {
+        node >> m;
+      } catch (const cv::Exception&) {
+        continue;
+      }
+      if (m.rows == 4 && m.cols == 4) {
+        m.convertTo(m, CV_64F);
+        Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+        for (int i = 0; i < 16; ++i) T.matrix()(i / 4, i % 4) = m.at<double>(i / 4, i % 4);
+        cal.transforms[name] = T;
+      }
+    }
   }
   return cal;
 }
@@ -103,10 +130,10 @@ void write_calibration_file(const std::filesystem::path& file, const Calibration
     fs << "image_width" << c.width << "image_height" << c.height;
     fs << "distortion_model"
        << (c.distortion_model == CameraModel::Distortion::kEquidistant ? "equidistant" : "radial-tangential");
-    fs << "camera_matrix" << K_of(c) << "distortion_coefficients" << cv::Mat(c.distortion, true);
+    fs << "K_left" << K_of(c) << "D_left" << cv::Mat(c.distortion, true).reshape(1, 1);
     if (cal.cameras.size() > 1) {
       const CameraModel& r = cal.cameras[1];
-      fs << "camera_matrix_right" << K_of(r) << "distortion_coefficients_right" << cv::Mat(r.distortion, true);
+      fs << "K_right" << K_of(r) << "D_right" << cv::Mat(r.distortion, true).reshape(1, 1);
       auto it = cal.transforms.find("cam0_cam1");
       const Eigen::Isometry3d right_from_left =
           it == cal.transforms.end() ? Eigen::Isometry3d::Identity() : it->second.inverse();
@@ -117,9 +144,15 @@ void write_calibration_file(const std::filesystem::path& file, const Calibration
       }
       fs << "R" << R << "T" << T;
     }
+    for (const auto& [name, T] : cal.transforms) {
+      if (name == "cam0_cam1") continue;  // written as R, T
+      cv::Mat m(4, 4, CV_64F);
+      for (int i = 0; i < 16; ++i) m.at<double>(i / 4, i % 4) = T.matrix()(i / 4, i % 4);
+      fs << name << m;
+    }
     for (const auto& [name, value] : cal.errors) fs << name << value;
   }
   out.commit();
 }
 
-}  // namespace mspipe::sensors
+}  // namespace mspipe

@@ -1,0 +1,53 @@
+// The semantic label set of the thesis's Table 7.1 ("Semantic Scene Color
+// Encoding"): one id, name and BGR colour per structure of a prostatectomy
+// scene. Used by the synthetic endoscope's ground truth and by segmentation.
+//
+// The thesis names the colours only ("Magenta", "Dark Teal", ...); the BGR
+// values below are the usual values of those colour names. Ids follow the
+// table's order, from 0 (background) on.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "mspipe/payloads/label_image.hpp"
+
+namespace mspipe {
+
+/// Table 7.1 as a label table: label id i is element i.
+inline const std::vector<LabelInfo>& surgical_labels() {
+  static const std::vector<LabelInfo> table = {
+      {0, "background", cv::Vec3b(0, 0, 0)},          // Black: background (the rectum too)
+      {1, "instrument", cv::Vec3b(0, 255, 0)},        // Green: da Vinci tools
+      {2, "saras_instrument", cv::Vec3b(255, 0, 0)},  // Blue: SARAS tools
+      {3, "pelvic_bone", cv::Vec3b(128, 0, 128)},     // Purple
+      {4, "pelvic_floor", cv::Vec3b(128, 128, 0)},    // Teal: pelvic floor muscle
+      {5, "fat", cv::Vec3b(128, 128, 128)},           // Grey: anterior prostatic fat
+      {6, "vas_deferens", cv::Vec3b(0, 0, 255)},      // Red: vas deferens and seminal vesicles
+      {7, "ureter", cv::Vec3b(0, 215, 255)},          // Gold
+      {8, "catheter", cv::Vec3b(80, 0, 80)},          // Dark purple
+      {9, "bladder", cv::Vec3b(255, 0, 255)},         // Magenta
+      {10, "bladder_neck", cv::Vec3b(80, 80, 0)},     // Dark teal
+      {11, "prostate", cv::Vec3b(19, 69, 139)},       // Brown
+      {12, "prostate_neck", cv::Vec3b(0, 100, 0)},    // Dark green
+      {13, "urethra", cv::Vec3b(0, 255, 102)},        // Bright green
+  };
+  return table;
+}
+
+/// The id of the label called `name`, or -1 when the table has none.
+inline int surgical_label_id(const std::string& name) {
+  for (const LabelInfo& l : surgical_labels())
+    if (l.name == name) return l.id;
+  return -1;
+}
+
+/// The label names indexed by id (for TriangleMesh::label_names).
+inline std::vector<std::string> surgical_label_names() {
+  std::vector<std::string> names;
+  for (const LabelInfo& l : surgical_labels()) names.push_back(l.name);
+  return names;
+}
+
+}  // namespace mspipe
