@@ -26,9 +26,7 @@ std::int64_t g_items = 100000;
 // Emits the same immutable value again and again (no allocation per item).
 class Source : public Stage {
  public:
-  static StageSpec spec() {
-    return StageSpec("bench.source", "emits items").output<Scalar>("out", "items");
-  }
+  static StageSpec spec() { return StageSpec("bench.source", "emits items").output<Scalar>("out", "items"); }
   Flow process(const Inputs&, Outputs& out) override {
     if (i_++ >= g_items) return Flow::kEndOfStream;
     out.emit_packet(std::size_t{0}, packet_);
@@ -74,9 +72,12 @@ std::unique_ptr<Stage> make() {
 int main(int argc, char** argv) {
   int stages = 10, repeats = 5;
   for (int i = 1; i + 1 < argc; i += 2) {
-    if (!std::strcmp(argv[i], "--items")) g_items = std::atoll(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--stages")) stages = std::atoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--repeats")) repeats = std::atoi(argv[i + 1]);
+    if (!std::strcmp(argv[i], "--items"))
+      g_items = std::atoll(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--stages"))
+      stages = std::atoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--repeats"))
+      repeats = std::atoi(argv[i + 1]);
     else {
       std::cerr << "usage: mspipe_bench_overhead [--items N] [--stages K] [--repeats R]\n";
       return 2;

@@ -15,6 +15,7 @@
 #include "frame_recorder.hpp"
 #include "image_sequence.hpp"
 #include "tum_rgbd_dataset.hpp"
+#include "synthetic_endoscope.hpp"
 #include "video_sequence.hpp"
 
 using namespace mspipe;
@@ -40,6 +41,14 @@ void measure(const char* name, int repeats, const std::function<std::unique_ptr<
 
 }  // namespace
 
+void measure_synthetic(const char* name, int frames, const synthetic::SyntheticEndoscopeOptions& o) {
+  const synthetic::SyntheticEndoscope scene(o);
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int k = 0; k < frames; ++k) scene.render(static_cast<std::uint64_t>(k));
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("%-44s %8d frames %10.1f frames/s\n", name, frames, frames / s);
+}
+
 int main(int argc, char** argv) {
   fs::path data = fs::path(MSPIPE_SOURCE_DIR) / ".." / "shared" / "data";
   int repeats = 3;
@@ -47,15 +56,27 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--data")) data = argv[i + 1];
     if (!std::strcmp(argv[i], "--repeats")) repeats = std::atoi(argv[i + 1]);
   }
+  std::printf("synthetic endoscope, 640x480, all outputs (depth, labels, mask, ToF, ground-truth points)\n");
+  synthetic::SyntheticEndoscopeOptions mono;
+  measure_synthetic("sensors.synthetic_endoscope mono", 100, mono);
+  synthetic::SyntheticEndoscopeOptions stereo = mono;
+  stereo.stereo = true;
+  measure_synthetic("sensors.synthetic_endoscope stereo", 100, stereo);
+  synthetic::SyntheticEndoscopeOptions breathing = mono;
+  breathing.breathing.enabled = true;
+  measure_synthetic("sensors.synthetic_endoscope mono + breathing", 100, breathing);
+
   const fs::path euroc = data / "euroc_v101_micro";
   if (!fs::exists(euroc)) {
     std::fprintf(stderr, "no data at %s (give --data)\n", data.c_str());
     return 1;
   }
   std::printf("readers, %d passes each (decoding included)\n", repeats);
-  measure("sensors.euroc mono 752x480 PNG", repeats, [&] { return std::make_unique<EurocSequence>(euroc, std::vector<std::string>{"cam0"}); });
-  measure("sensors.euroc stereo 752x480 PNG", repeats,
-          [&] { return std::make_unique<EurocSequence>(euroc, std::vector<std::string>{"cam0", "cam1"}); });
+  measure("sensors.euroc mono 752x480 PNG", repeats,
+          [&] { return std::make_unique<EurocSequence>(euroc, std::vector<std::string>{"cam0"}); });
+  measure("sensors.euroc stereo 752x480 PNG", repeats, [&] {
+    return std::make_unique<EurocSequence>(euroc, std::vector<std::string>{"cam0", "cam1"});
+  });
   measure("sensors.images folder 752x480 PNG", repeats, [&] {
     ImageSequenceOptions o;
     o.left = (euroc / "mav0/cam0/data").string();
@@ -68,7 +89,8 @@ int main(int argc, char** argv) {
   {
     EurocSequence seq(euroc, {"cam0"});
     FrameRecorder rec(tmp / "tum", {});
-    cv::VideoWriter video((tmp / "v.avi").string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 20, cv::Size(752, 480), false);
+    cv::VideoWriter video((tmp / "v.avi").string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 20, cv::Size(752, 480),
+                          false);
     for (std::size_t i = 0; i < seq.size(); ++i) {
       Frame f = *seq.read(i);
       f.depth = cv::Mat(f.image.size(), CV_32F, cv::Scalar(1.0f));

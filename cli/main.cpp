@@ -19,7 +19,16 @@ using namespace mspipe;
 
 namespace {
 
-enum Exit { kOk = 0, kStageFailed = 1, kUsage = 2, kGate = 3, kData = 65, kPlugin = 69, kConfig = 78, kInterrupted = 130 };
+enum Exit {
+  kOk = 0,
+  kStageFailed = 1,
+  kUsage = 2,
+  kGate = 3,
+  kData = 65,
+  kPlugin = 69,
+  kConfig = 78,
+  kInterrupted = 130
+};
 
 const char* kMainHelp = R"(mspipe — perception pipelines for surgical robots
 
@@ -139,9 +148,7 @@ void check_options(const Cli& cli, bool takes_set, bool takes_run_flags, bool ta
   if (!takes_format && cli.format != "text") usage_error("--format belongs to 'graph'");
 }
 
-void load_registry(Registry& registry) {
-  registry.load_folders(Registry::default_search_path());
-}
+void load_registry(Registry& registry) { registry.load_folders(Registry::default_search_path()); }
 
 bool load(const Cli& cli, const Registry& registry, Pipeline& pipeline) {
   if (cli.positional.size() != 1) usage_error("'" + cli.command + "' takes one pipeline file");
@@ -202,7 +209,6 @@ int cmd_run(const Cli& cli) {
   }
   write_file_atomically(out / "pipeline.resolved.yaml", resolved_yaml(pipeline));
 
-
   RunOptions options;
   options.sequential = cli.sequential;
   options.out_dir = out;
@@ -240,8 +246,8 @@ int cmd_run(const Cli& cli) {
       std::cerr << "mspipe: error: node '" << result.failed_node << "' failed: " << result.message << where << "\n";
       return kStageFailed;
     case RunResult::Status::kDataError:
-      std::cerr << "mspipe: error: node '" << result.failed_node << "': unreadable or malformed input: "
-                << result.message << where << "\n";
+      std::cerr << "mspipe: error: node '" << result.failed_node
+                << "': unreadable or malformed input: " << result.message << where << "\n";
       return kData;
     case RunResult::Status::kConfigError:
       std::cerr << "mspipe: error: " << result.message << "\n";
@@ -309,8 +315,9 @@ int cmd_plugins(const Cli& cli) {
             << ")\n";
   if (plugins.empty()) std::cout << "no plugins found (searched the plugin folder and MSPIPE_PLUGIN_PATH)\n";
   for (const auto& p : plugins) {
-    std::cout << "\n" << p.file.string() << "\n  plugin " << p.name << " " << p.version << ", ABI " << p.abi_version
-              << "; " << p.build_fingerprint << "\n";
+    std::cout << "\n"
+              << p.file.string() << "\n  plugin " << p.name << " " << p.version << ", ABI " << p.abi_version << "; "
+              << p.build_fingerprint << "\n";
     if (fingerprint_core(p.build_fingerprint) != fingerprint_core(core_build_fingerprint()))
       std::cout << "  warning: built with other compiler or library versions than this core\n";
     for (const auto& type : p.stage_types) {
@@ -355,8 +362,8 @@ int cmd_inspect(const Cli& cli) {
       return out + "]";
     };
     std::cout << "{\"type\": " << json_quote(s.type()) << ", \"summary\": " << json_quote(s.summary())
-              << ", \"description\": " << json_quote(s.description_text()) << ", \"plugin\": "
-              << json_quote(plugin.file.string()) << ",\n \"inputs\": " << ports(s.inputs(), true)
+              << ", \"description\": " << json_quote(s.description_text())
+              << ", \"plugin\": " << json_quote(plugin.file.string()) << ",\n \"inputs\": " << ports(s.inputs(), true)
               << ",\n \"outputs\": " << ports(s.outputs(), false) << ",\n \"params\": [";
     for (std::size_t i = 0; i < s.params().size(); ++i) {
       const auto& p = s.params()[i];
@@ -406,8 +413,8 @@ int main(int argc, char** argv) {
               << core_build_fingerprint() << ")\n";
     return kOk;
   }
-  if (argc >= 2 && (std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0 ||
-                    std::strcmp(argv[1], "help") == 0)) {
+  if (argc >= 2 &&
+      (std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0 || std::strcmp(argv[1], "help") == 0)) {
     std::cout << kMainHelp;
     return kOk;
   }

@@ -1,14 +1,29 @@
 mspipe: 1
-description: Built-in demo - a breathing-like signal, its statistics and a CSV recording
+description: >-
+  Demo on the built-in synthetic endoscopic scene: a stereo endoscope pivoting about its remote centre of
+  motion over breathing tissue with two instruments; the ToF depth is coloured from both cameras
+  (occlusion-aware), the robot's kinematic camera poses are scored against ground truth, and the
+  sequence is recorded to disk
 args:
-  samples: {default: 600, help: number of samples}
-  rate: {default: 30, help: sample rate in Hz}
+  frames: {default: 150, help: number of frames (30 per second)}
+  seed: {default: 7, help: scene seed (runs are reproducible)}
 nodes:
-  breathing:
-    type: util.signal
-    params: {kind: sine, count: "${samples}", rate_hz: "${rate}", amplitude: 7.5, frequency_hz: 0.29, noise_std: 0.3, seed: 7}
-  stats: {type: util.statistics}
-  record: {type: util.write_csv, params: {file: breathing.csv}}
+  scene:
+    type: sensors.synthetic_endoscope
+    params:
+      frames: "${frames}"
+      seed: "${seed}"
+      stereo: true
+      instruments: 2
+      breathing: true
+      kinematic_translation_std_m: 0.001
+  fusion: {type: sensors.tof_stereo_fusion}
+  kinematics_error: {type: eval.trajectory, params: {alignment: none, plot_file: kinematics_vs_groundtruth.png}}
+  record: {type: sensors.record, params: {folder: synthetic}}
 edges:
-  - breathing.samples -> stats.in
-  - breathing.samples -> record.in
+  - scene.tof -> fusion.tof
+  - scene.frames -> fusion.stereo
+  - scene.kinematics -> kinematics_error.poses
+  - scene.groundtruth -> kinematics_error.groundtruth_poses
+  - scene.frames -> record.frames
+  - scene.groundtruth -> record.poses

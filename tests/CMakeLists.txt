@@ -32,7 +32,7 @@ set_tests_properties(out_of_tree_plugin PROPERTIES TIMEOUT 600)
 # Canned pipelines, end to end (they skip without ../shared/data).
 function(mspipe_pipeline_test name pipeline)
   add_test(NAME pipeline_${name}
-    COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh $<TARGET_FILE:mspipe>
+    COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh --needs-data $<TARGET_FILE:mspipe>
             ${CMAKE_SOURCE_DIR}/pipelines/${pipeline} ${CMAKE_BINARY_DIR}/pipeline_runs/${name} ${ARGN})
   set_tests_properties(pipeline_${name} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 endfunction()
@@ -42,3 +42,11 @@ mspipe_pipeline_test(eval_trajectory_sim3 eval_trajectory.yaml ate.scale --
   --set groundtruth=${CMAKE_SOURCE_DIR}/../shared/data/trajectories/fr2_desk_groundtruth.txt
   --set alignment=sim3)
 mspipe_pipeline_test(euroc_replay euroc_replay.yaml record.frames euroc.items)
+# The built-in synthetic scene needs no data.
+add_test(NAME pipeline_demo
+  COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh $<TARGET_FILE:mspipe> ${CMAKE_SOURCE_DIR}/pipelines/demo.yaml
+          ${CMAKE_BINARY_DIR}/pipeline_runs/demo fusion.points kinematics_error.ate_rmse_m record.frames -- --set frames=30)
+add_test(NAME pipeline_synthetic_record
+  COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh $<TARGET_FILE:mspipe>
+          ${CMAKE_SOURCE_DIR}/pipelines/synthetic_record.yaml ${CMAKE_BINARY_DIR}/pipeline_runs/synthetic_record
+          record.frames -- --set frames=10)

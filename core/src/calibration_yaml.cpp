@@ -11,8 +11,8 @@ namespace mspipe {
 
 namespace {
 
-cv::Mat read_matrix(const cv::FileStorage& fs, const std::filesystem::path& file, std::initializer_list<const char*> keys,
-                    bool required) {
+cv::Mat read_matrix(const cv::FileStorage& fs, const std::filesystem::path& file,
+                    std::initializer_list<const char*> keys, bool required) {
   for (const char* key : keys) {
     cv::FileNode n = fs[key];
     if (n.empty()) continue;
@@ -59,9 +59,7 @@ CameraModel camera_from(const cv::Mat& K, const cv::Mat& D, int width, int heigh
   return c;
 }
 
-cv::Mat K_of(const CameraModel& c) {
-  return (cv::Mat_<double>(3, 3) << c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1);
-}
+cv::Mat K_of(const CameraModel& c) { return (cv::Mat_<double>(3, 3) << c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1); }
 
 }  // namespace
 
@@ -94,9 +92,23 @@ Calibration read_calibration_file(const std::filesystem::path& file) {
     cal.transforms["cam0_cam1"] = right_from_left.inverse();
   }
   // Every other 4x4 matrix is a named transform; every other number an error figure.
-  static const std::set<std::string> known = {"K_left", "camera_matrix", "M1", "K1", "D_left", "distortion_coefficients",
-                                              "D1", "K_right", "camera_matrix_right", "M2", "K2", "D_right",
-                                              "distortion_coefficients_right", "D2", "R", "T", "image_width",
+  static const std::set<std::string> known = {"K_left",
+                                              "camera_matrix",
+                                              "M1",
+                                              "K1",
+                                              "D_left",
+                                              "distortion_coefficients",
+                                              "D1",
+                                              "K_right",
+                                              "camera_matrix_right",
+                                              "M2",
+                                              "K2",
+                                              "D_right",
+                                              "distortion_coefficients_right",
+                                              "D2",
+                                              "R",
+                                              "T",
+                                              "image_width",
                                               "image_height"};
   for (const auto& node : fs.root()) {
     const std::string name = node.name();

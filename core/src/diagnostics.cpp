@@ -15,9 +15,8 @@ void Diagnostics::warning(const std::string& file, SourceLocation at, std::strin
 bool Diagnostics::has_errors() const { return error_count() > 0; }
 
 std::size_t Diagnostics::error_count() const {
-  return static_cast<std::size_t>(std::count_if(items_.begin(), items_.end(), [](const Diagnostic& d) {
-    return d.severity == Diagnostic::Severity::kError;
-  }));
+  return static_cast<std::size_t>(std::count_if(
+      items_.begin(), items_.end(), [](const Diagnostic& d) { return d.severity == Diagnostic::Severity::kError; }));
 }
 
 std::vector<Diagnostic> Diagnostics::sorted() const {

@@ -10,14 +10,22 @@ namespace mspipe {
 
 const char* to_string(ParamType type) {
   switch (type) {
-    case ParamType::kBool: return "bool";
-    case ParamType::kInt: return "int";
-    case ParamType::kReal: return "real";
-    case ParamType::kString: return "string";
-    case ParamType::kPath: return "path";
-    case ParamType::kIntList: return "int[]";
-    case ParamType::kRealList: return "real[]";
-    case ParamType::kStringList: return "string[]";
+    case ParamType::kBool:
+      return "bool";
+    case ParamType::kInt:
+      return "int";
+    case ParamType::kReal:
+      return "real";
+    case ParamType::kString:
+      return "string";
+    case ParamType::kPath:
+      return "path";
+    case ParamType::kIntList:
+      return "int[]";
+    case ParamType::kRealList:
+      return "real[]";
+    case ParamType::kStringList:
+      return "string[]";
   }
   return "?";
 }
@@ -175,14 +183,21 @@ namespace {
 
 bool type_matches(ParamType type, const ParamValue& v) {
   switch (type) {
-    case ParamType::kBool: return std::holds_alternative<bool>(v);
-    case ParamType::kInt: return std::holds_alternative<std::int64_t>(v);
-    case ParamType::kReal: return std::holds_alternative<double>(v);
+    case ParamType::kBool:
+      return std::holds_alternative<bool>(v);
+    case ParamType::kInt:
+      return std::holds_alternative<std::int64_t>(v);
+    case ParamType::kReal:
+      return std::holds_alternative<double>(v);
     case ParamType::kString:
-    case ParamType::kPath: return std::holds_alternative<std::string>(v);
-    case ParamType::kIntList: return std::holds_alternative<std::vector<std::int64_t>>(v);
-    case ParamType::kRealList: return std::holds_alternative<std::vector<double>>(v);
-    case ParamType::kStringList: return std::holds_alternative<std::vector<std::string>>(v);
+    case ParamType::kPath:
+      return std::holds_alternative<std::string>(v);
+    case ParamType::kIntList:
+      return std::holds_alternative<std::vector<std::int64_t>>(v);
+    case ParamType::kRealList:
+      return std::holds_alternative<std::vector<double>>(v);
+    case ParamType::kStringList:
+      return std::holds_alternative<std::vector<std::string>>(v);
   }
   return false;
 }
@@ -194,8 +209,7 @@ std::optional<std::string> ParamSpec::check_element(const ParamValue& value) con
   auto check_number = [&](double x, const std::string& shown) -> std::optional<std::string> {
     if (std::isnan(x)) return prefix + shown + " is not a number";
     if (min_) {
-      if (min_exclusive_ && !(x > *min_))
-        return prefix + shown + " must be greater than " + format_number(*min_);
+      if (min_exclusive_ && !(x > *min_)) return prefix + shown + " must be greater than " + format_number(*min_);
       if (!min_exclusive_ && x < *min_) return prefix + shown + " is below the minimum " + format_number(*min_);
     }
     if (max_ && x > *max_) return prefix + shown + " is above the maximum " + format_number(*max_);
@@ -269,9 +283,7 @@ double Params::real(const std::string& name) const {
   if (auto i = std::get_if<std::int64_t>(&v)) return static_cast<double>(*i);
   return get_as<double>(v, name, "real");
 }
-const std::string& Params::text(const std::string& name) const {
-  return get_as<std::string>(at(name), name, "string");
-}
+const std::string& Params::text(const std::string& name) const { return get_as<std::string>(at(name), name, "string"); }
 const std::string& Params::path(const std::string& name) const { return get_as<std::string>(at(name), name, "path"); }
 const std::vector<std::int64_t>& Params::integers(const std::string& name) const {
   return get_as<std::vector<std::int64_t>>(at(name), name, "int[]");

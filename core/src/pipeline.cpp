@@ -32,16 +32,22 @@ SourceLocation at(const YAML::Node& n) { return at(n.Mark()); }
 
 bool is_identifier(const std::string& s) {
   if (s.empty() || !(std::isalpha(static_cast<unsigned char>(s[0])) || s[0] == '_')) return false;
-  return std::all_of(s.begin(), s.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; });
+  return std::all_of(s.begin(), s.end(),
+                     [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; });
 }
 
 const char* kind_name(const YAML::Node& n) {
   switch (n.Type()) {
-    case YAML::NodeType::Map: return "a map";
-    case YAML::NodeType::Sequence: return "a list";
-    case YAML::NodeType::Null: return "nothing";
-    case YAML::NodeType::Scalar: return "a scalar";
-    default: return "an undefined value";
+    case YAML::NodeType::Map:
+      return "a map";
+    case YAML::NodeType::Sequence:
+      return "a list";
+    case YAML::NodeType::Null:
+      return "nothing";
+    case YAML::NodeType::Scalar:
+      return "a scalar";
+    default:
+      return "an undefined value";
   }
 }
 
@@ -157,7 +163,8 @@ class Parser {
       if (std::find(allowed.begin(), allowed.end(), key) == allowed.end()) {
         std::string list;
         for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-        error(at(it->first), "unknown " + what + " '" + key + "'" + did_you_mean(key, allowed) + "; expected one of: " + list);
+        error(at(it->first),
+              "unknown " + what + " '" + key + "'" + did_you_mean(key, allowed) + "; expected one of: " + list);
       }
     }
   }
@@ -177,7 +184,8 @@ class Parser {
     std::set<std::string> declared;
     if (args && !args.IsNull()) {
       if (!args.IsMap()) {
-        error(at(args), "'args' must be a map of name: {default: VALUE, help: TEXT}, got " + std::string(kind_name(args)));
+        error(at(args),
+              "'args' must be a map of name: {default: VALUE, help: TEXT}, got " + std::string(kind_name(args)));
       } else {
         for (auto it = args.begin(); it != args.end(); ++it) {
           PipelineArg a;
@@ -193,7 +201,8 @@ class Parser {
             check_keys(def, {"default", "help"}, "key of argument '" + a.name + "'");
             if (auto d = def["default"]) {
               has_default = true;
-              if (d.IsMap()) error(at(d), "the default of argument '" + a.name + "' must be a value or a list, got a map");
+              if (d.IsMap())
+                error(at(d), "the default of argument '" + a.name + "' must be a value or a list, got a map");
               a.value = d.IsNull() ? "" : scalar_text(d);
               // Defaults may use arguments declared before them: root: /data, seq: "${root}/v1".
               if (d.IsScalar()) {
@@ -309,22 +318,23 @@ class Parser {
         if (text.empty() || *end != '\0' || errno == ERANGE) return bad("a number");
         return ParamValue{v};
       }
-      case ParamType::kString: return ParamValue{std::move(text)};
+      case ParamType::kString:
+        return ParamValue{std::move(text)};
       case ParamType::kPath: {
         if (text.empty()) return ParamValue{std::string()};
         fs::path p(text);
         if (p.is_relative()) p = (from_command_line ? overrides_.working_dir : pipeline_dir_) / p;
         return ParamValue{p.lexically_normal().string()};
       }
-      default: return std::nullopt;
+      default:
+        return std::nullopt;
     }
   }
 
   std::optional<ParamValue> convert(const ParamSpec& spec, const YAML::Node& node) {
     const SourceLocation loc = at(node);
     const ParamType type = spec.type();
-    const bool is_list =
-        type == ParamType::kIntList || type == ParamType::kRealList || type == ParamType::kStringList;
+    const bool is_list = type == ParamType::kIntList || type == ParamType::kRealList || type == ParamType::kStringList;
     if (node.IsMap() || (!is_list && node.IsSequence())) {
       error(loc, "parameter '" + spec.name() + "' must be of type " + to_string(type) + ", got " + kind_name(node));
       return std::nullopt;
@@ -547,7 +557,8 @@ class Parser {
       for (const auto& x : ports) names.push_back(x.name);
       std::string hint = did_you_mean(port, names);
       const bool other_side = is_from ? spec.input_index(port) >= 0 : spec.output_index(port) >= 0;
-      if (other_side) hint += std::string(" ('") + port + "' is an " + (is_from ? "input" : "output") + " of " + node + ")";
+      if (other_side)
+        hint += std::string(" ('") + port + "' is an " + (is_from ? "input" : "output") + " of " + node + ")";
       std::string list;
       for (const auto& x : names) list += (list.empty() ? "" : ", ") + x;
       error(loc, "node '" + node + "' (" + spec.type() + ") has no " + (is_from ? "output" : "input") + " '" + port +
@@ -611,7 +622,8 @@ class Parser {
         if (outputs[o].same_as.empty()) continue;
         const int in = n.stage->spec.input_index(outputs[o].same_as);
         auto f = feeding.find({i, in});
-        if (in >= 0 && f != feeding.end()) n.output_types[o] = nodes[f->second->from].output_types[f->second->from_index];
+        if (in >= 0 && f != feeding.end())
+          n.output_types[o] = nodes[f->second->from].output_types[f->second->from_index];
       }
     }
     for (const auto& e : edges) {
@@ -646,9 +658,8 @@ class Parser {
         // back[s->second .. end) is the cycle, walked against its direction.
         std::vector<const PipelineEdge*> cycle(back.begin() + static_cast<std::ptrdiff_t>(s->second), back.end());
         std::reverse(cycle.begin(), cycle.end());
-        const PipelineEdge* first = *std::min_element(cycle.begin(), cycle.end(), [](auto* a, auto* b) {
-          return a->location.line < b->location.line;
-        });
+        const PipelineEdge* first = *std::min_element(
+            cycle.begin(), cycle.end(), [](auto* a, auto* b) { return a->location.line < b->location.line; });
         const auto start = std::find(cycle.begin(), cycle.end(), first);
         std::rotate(cycle.begin(), start, cycle.end());
         std::string text = cycle.front()->from_node;
@@ -772,7 +783,8 @@ std::string graph_dot(const Pipeline& p) {
   for (const auto& n : p.nodes) os << "  \"" << n.name << "\" [label=\"" << n.name << "\\n" << n.type << "\"];\n";
   for (const auto& e : p.edges)
     os << "  \"" << e.from_node << "\" -> \"" << e.to_node << "\" [label=\"" << e.from_port << " -> " << e.to_port
-       << "\\n" << p.nodes[e.from].output_types[e.from_index] << "\", fontsize=10];\n";
+       << "\\n"
+       << p.nodes[e.from].output_types[e.from_index] << "\", fontsize=10];\n";
   os << "}\n";
   return os.str();
 }

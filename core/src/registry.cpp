@@ -167,9 +167,7 @@ std::vector<std::string> Registry::type_names() const {
   return names;
 }
 
-std::shared_ptr<const void> Registry::library_handle(const StageType& type) const {
-  return libraries_.at(type.plugin);
-}
+std::shared_ptr<const void> Registry::library_handle(const StageType& type) const { return libraries_.at(type.plugin); }
 
 std::shared_ptr<Stage> Registry::create(const StageType& type) const {
   std::shared_ptr<LoadedPlugin> keep = libraries_.at(type.plugin);

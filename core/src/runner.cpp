@@ -137,7 +137,7 @@ class NodeRuntime final : public StageContext {
   std::shared_ptr<Stage> stage;
   Outputs outputs;
   std::vector<InPort> in;
-  std::vector<std::vector<Link>> links;  // per output
+  std::vector<std::vector<Link>> links;          // per output
   std::vector<std::vector<Packet>*> unconsumed;  // per output, when kept and unlinked
   std::vector<Packet> tick_holder;
   std::vector<const Packet*> tick;
@@ -155,7 +155,7 @@ class NodeRuntime final : public StageContext {
   // Streaming packets received and taken into ticks: their difference, the
   // items dropped, is the same in both modes (arrival timing does not matter).
   std::uint64_t received = 0, consumed = 0;
-  std::size_t index = 0;  // in pipeline order
+  std::size_t index = 0;                   // in pipeline order
   std::atomic<std::uint64_t> items{0};     // items emitted (sources)
   std::atomic<std::uint64_t> expected{0};  // declared by the source
   std::mutex metrics_mutex;
@@ -249,9 +249,8 @@ void push(RunState& run, NodeRuntime& to, std::size_t port, const Packet& packet
     // Wait for room only while the consumer can make progress without us;
     // otherwise (it waits on another input) queue past the bound, so that
     // graphs whose inputs run at different rates cannot deadlock.
-    to.space_cv.wait(lock, [&] {
-      return run.aborted || to.closed || ip.queue.size() < run.options.queue_capacity || !to.ready();
-    });
+    to.space_cv.wait(
+        lock, [&] { return run.aborted || to.closed || ip.queue.size() < run.options.queue_capacity || !to.ready(); });
     if (run.aborted || to.closed) return;
   }
   const bool was_ready = to.ready();
@@ -306,7 +305,8 @@ void finish_node(RunState& run, NodeRuntime& node) {
     if (run.parallel) node.space_cv.notify_all();
   }
   for (const auto& p : node.in)
-    if (p.connected && p.latched && !p.has_value) node.warn("a latched input received no value, so no item was processed");
+    if (p.connected && p.latched && !p.has_value)
+      node.warn("a latched input received no value, so no item was processed");
   const auto t0 = Clock::now();
   if (!guarded(run, node, "finish", [&] { node.stage->finish(node.outputs); })) return;
   node.finish_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -384,11 +384,21 @@ std::string json_escape(const std::string& s) {
   std::string out;
   for (char c : s) {
     switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
-      case '\r': out += "\\r"; break;
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
+      case '\r':
+        out += "\\r";
+        break;
       default:
         if (static_cast<unsigned char>(c) < 0x20) {
           char buf[8];
@@ -544,8 +554,8 @@ RunResult run_pipeline(const Pipeline& pipeline, const Registry& registry, const
     for (const auto& g : run.gates) result.message += (result.message.empty() ? "" : "\n") + g.second;
   }
 
-  static const char* kStatusNames[] = {"ok", "stage_failed", "data_error", "config_error", "quality_gate_failed",
-                                       "interrupted"};
+  static const char* kStatusNames[] = {"ok",           "stage_failed",        "data_error",
+                                       "config_error", "quality_gate_failed", "interrupted"};
   auto& m = result.metrics;
   m.emplace_back("run.status", std::string(kStatusNames[static_cast<int>(result.status)]));
   m.emplace_back("run.mode", std::string(run.parallel ? "parallel" : "sequential"));

@@ -2,8 +2,8 @@
 
 #include <cmath>
 
-#include "mspipe/params.hpp"
 #include "mspipe/error.hpp"
+#include "mspipe/params.hpp"
 
 using namespace mspipe;
 
@@ -53,8 +53,8 @@ TEST(ParamSpec, TypeMismatchAndRequired) {
 }
 
 TEST(Params, DefaultsAccessorsAndMisuse) {
-  std::vector<ParamSpec> schema = {ParamSpec::integer("n", 3), ParamSpec::real("x", 1.5),
-                                   ParamSpec::text("s", "a"), ParamSpec::real("g").optional()};
+  std::vector<ParamSpec> schema = {ParamSpec::integer("n", 3), ParamSpec::real("x", 1.5), ParamSpec::text("s", "a"),
+                                   ParamSpec::real("g").optional()};
   Params p(schema);
   EXPECT_EQ(p.integer("n"), 3);
   EXPECT_DOUBLE_EQ(p.real("x"), 1.5);

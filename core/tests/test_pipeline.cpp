@@ -120,8 +120,7 @@ TEST(PipelineErrors, OutOfRangeValueNamesBound) {
 }
 
 TEST(PipelineErrors, NotAnAllowedValue) {
-  const char* yaml =
-      "mspipe: 1\nnodes:\n  p:\n    type: test.params\n    params: {dataset: /d, mode: rgb}\n";
+  const char* yaml = "mspipe: 1\nnodes:\n  p:\n    type: test.params\n    params: {dataset: /d, mode: rgb}\n";
   expect_single_error(yaml, 5, 33, "parameter 'mode' = rgb is not one of: monocular, stereo, rgbd");
 }
 
@@ -233,7 +232,8 @@ edges:
 
 TEST(Pipeline, RelativePathsResolveAgainstFileOrWorkingFolder) {
   const char* yaml =
-      "mspipe: 1\nargs:\n  data: {default: ../data}\nnodes:\n  p: {type: test.params, params: {dataset: \"${data}/seq\"}}\n";
+      "mspipe: 1\nargs:\n  data: {default: ../data}\nnodes:\n  p: {type: test.params, params: {dataset: "
+      "\"${data}/seq\"}}\n";
   auto p = parse(yaml);
   ASSERT_FALSE(p.diags.has_errors()) << p.text();
   EXPECT_EQ(p.pipeline.nodes[0].params.path("dataset"), "/data/seq");
@@ -310,19 +310,22 @@ TEST(Pipeline, ArgumentDefaultsUseEarlierArguments) {
   ASSERT_FALSE(p.diags.has_errors()) << p.text();
   EXPECT_EQ(p.pipeline.nodes[0].params.path("dataset"), "/data/v1");
   // A later argument is not visible (no loops possible).
-  expect_single_error("mspipe: 1\nargs:\n  a: {default: \"${b}\"}\n  b: {default: x}\nnodes:\n  n: {type: test.counter}\n",
-                      3, 17, "undefined argument '${b}'");
+  expect_single_error(
+      "mspipe: 1\nargs:\n  a: {default: \"${b}\"}\n  b: {default: x}\nnodes:\n  n: {type: test.counter}\n", 3, 17,
+      "undefined argument '${b}'");
 }
 
 TEST(PipelineErrors, CycleFoundFromDownstreamNode) {
   // The first node in the file is downstream of the cycle: the report still names it with a position.
   const char* yaml =
       "mspipe: 1\nnodes:\n  sink: {type: test.collect}\n  src: {type: test.counter}\n  s: {type: test.add}\n"
-      "  j: {type: test.jitter}\nedges:\n  - src.out -> s.a\n  - s.out -> j.in\n  - j.out -> s.b\n  - j.out -> sink.in\n";
+      "  j: {type: test.jitter}\nedges:\n  - src.out -> s.a\n  - s.out -> j.in\n  - j.out -> s.b\n  - j.out -> "
+      "sink.in\n";
   expect_single_error(yaml, 9, 5, "the edges form a cycle: s -> j -> s");
 }
 
 TEST(PipelineErrors, BlockScalarSubstitutionPointsAtScalar) {
-  expect_single_error("mspipe: 1\nnodes:\n  a:\n    type: test.params\n    params:\n      dataset: >-\n        ${nope}\n",
-                      6, 16, "undefined argument '${nope}'");
+  expect_single_error(
+      "mspipe: 1\nnodes:\n  a:\n    type: test.params\n    params:\n      dataset: >-\n        ${nope}\n", 6, 16,
+      "undefined argument '${nope}'");
 }

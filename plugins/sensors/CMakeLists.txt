@@ -16,13 +16,7 @@ target_compile_options(mspipe_sensors_lib PRIVATE ${MSPIPE_WARNINGS})
 set_target_properties(mspipe_sensors_lib PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 
 # The synthetic endoscopic scene: its own object library and tests.
-if(NOT MSPIPE_DEV_SKIP_HELPERS)  # TEMP during integration
-  add_subdirectory(synthetic)
-else()
-  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/empty.cpp "")
-  add_library(mspipe_sensors_synthetic OBJECT ${CMAKE_CURRENT_BINARY_DIR}/empty.cpp)
-  target_link_libraries(mspipe_sensors_synthetic PRIVATE mspipe_core)
-endif()
+add_subdirectory(synthetic)
 
 mspipe_add_plugin(sensors
   SOURCES plugin.cpp

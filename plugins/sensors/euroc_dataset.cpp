@@ -126,7 +126,8 @@ EurocCamera read_euroc_camera(const fs::path& folder) {
 }
 
 EurocSequence::EurocSequence(const fs::path& root, const std::vector<std::string>& cameras) {
-  if (cameras.empty() || cameras.size() > 2) throw ConfigError("cameras: give one (mono) or two (stereo) camera folders");
+  if (cameras.empty() || cameras.size() > 2)
+    throw ConfigError("cameras: give one (mono) or two (stereo) camera folders");
   mav0_ = fs::exists(root / "mav0") ? root / "mav0" : root;
   if (!fs::is_directory(mav0_)) throw DataError(root.string(), "no such dataset folder");
   for (const auto& c : cameras) cameras_.push_back(read_euroc_camera(mav0_ / c));
@@ -134,9 +135,9 @@ EurocSequence::EurocSequence(const fs::path& root, const std::vector<std::string
     const auto& a = cameras_[0].timestamps_ns;
     const auto& b = cameras_[1].timestamps_ns;
     if (a != b)
-      throw DataError((mav0_ / cameras[1] / "data.csv").string(),
-                      "the stereo cameras' timestamps differ from " + cameras[0] + "'s (" + std::to_string(a.size()) +
-                          " vs " + std::to_string(b.size()) + " frames)");
+      throw DataError((mav0_ / cameras[1] / "data.csv").string(), "the stereo cameras' timestamps differ from " +
+                                                                      cameras[0] + "'s (" + std::to_string(a.size()) +
+                                                                      " vs " + std::to_string(b.size()) + " frames)");
   }
   // Ground truth: body frame -> camera frame of the first camera, T_WC = T_WB T_BS.
   const fs::path gt_dir = mav0_ / "state_groundtruth_estimate0";

@@ -20,8 +20,8 @@
 namespace mspipe::sensors {
 
 struct RecorderOptions {
-  bool float_depth = true;      ///< TIFF float metres (exact) instead of 16-bit PNG
-  double depth_scale = 5000.0;  ///< for 16-bit PNG depth
+  bool float_depth = true;                    ///< TIFF float metres (exact) instead of 16-bit PNG
+  double depth_scale = 5000.0;                ///< for 16-bit PNG depth
   std::map<std::string, std::string> source;  ///< copied into metadata.yaml
 };
 

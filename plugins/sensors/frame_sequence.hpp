@@ -32,9 +32,9 @@ struct SourceOptions {
   std::size_t first = 0;
   long long last = -1;  ///< inclusive; -1: to the end
   std::size_t stride = 1;
-  bool realtime = false;        ///< pace frames by their timestamps
-  std::string calibration;      ///< calibration YAML to undistort/rectify with ("" none)
-  bool undistort = false;       ///< undistort (stereo: rectify) with the dataset's own camera models
+  bool realtime = false;    ///< pace frames by their timestamps
+  std::string calibration;  ///< calibration YAML to undistort/rectify with ("" none)
+  bool undistort = false;   ///< undistort (stereo: rectify) with the dataset's own camera models
 
   /// Whether source index `i` is selected / the last to consider.
   bool selected(std::size_t i) const { return i >= first && (i - first) % stride == 0; }

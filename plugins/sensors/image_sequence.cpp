@@ -68,8 +68,9 @@ std::vector<fs::path> list_images(const std::string& pattern) {
   for (const auto& e : fs::directory_iterator(folder))
     if (e.is_regular_file() && is_image(e.path()) && wildcard_match(name_pattern.c_str(), e.path().filename().c_str()))
       files.push_back(e.path());
-  std::sort(files.begin(), files.end(),
-            [](const fs::path& a, const fs::path& b) { return natural_less(a.filename().string(), b.filename().string()); });
+  std::sort(files.begin(), files.end(), [](const fs::path& a, const fs::path& b) {
+    return natural_less(a.filename().string(), b.filename().string());
+  });
   if (files.empty()) throw DataError(pattern, "no images found");
   return files;
 }
@@ -94,7 +95,8 @@ double ImageSequence::timestamp(std::size_t index) const {
   if (options_.timestamps != "names") return static_cast<double>(index) / options_.rate_hz;
   const std::string stem = left_[index].stem().string();
   const auto b = stem.find_first_of("0123456789");
-  if (b == std::string::npos) throw DataError(left_[index].string(), "no number in the file name to take a timestamp from");
+  if (b == std::string::npos)
+    throw DataError(left_[index].string(), "no number in the file name to take a timestamp from");
   const auto e = stem.find_first_not_of("0123456789.", b);
   try {
     return std::stod(stem.substr(b, e == std::string::npos ? std::string::npos : e - b)) * options_.name_unit_s;

@@ -16,8 +16,8 @@ namespace mspipe::sensors {
 std::vector<std::filesystem::path> list_images(const std::string& pattern);
 
 struct ImageSequenceOptions {
-  std::string left;   ///< folder or glob
-  std::string right;  ///< folder or glob for the right images ("" mono)
+  std::string left;                 ///< folder or glob
+  std::string right;                ///< folder or glob for the right images ("" mono)
   std::string timestamps = "rate";  ///< "rate" or "names"
   double rate_hz = 30.0;
   double name_unit_s = 1e-9;  ///< seconds per unit of the number in a file name

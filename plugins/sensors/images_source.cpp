@@ -11,9 +11,13 @@ class ImagesSource : public SequenceSource {
     StageSpec s = base_spec("sensors.images", "A folder or glob of images, mono or left/right pairs");
     s.param(ParamSpec::path("images").help("folder, or a path with * and ? in the file name (left images)"))
         .param(ParamSpec::path("right", "").help("folder or glob of the right images (stereo); '' for mono"))
-        .param(ParamSpec::text("timestamps", "rate").one_of({"rate", "names"}).help("from a fixed rate, or the number in each file name"))
+        .param(ParamSpec::text("timestamps", "rate")
+                   .one_of({"rate", "names"})
+                   .help("from a fixed rate, or the number in each file name"))
         .param(ParamSpec::real("rate_hz", 30).greater_than(0).unit("Hz").help("frame rate for timestamps: rate"))
-        .param(ParamSpec::text("name_unit", "ns").one_of({"s", "ms", "us", "ns"}).help("unit of the numbers in file names"));
+        .param(ParamSpec::text("name_unit", "ns")
+                   .one_of({"s", "ms", "us", "ns"})
+                   .help("unit of the numbers in file names"));
     return add_intrinsics_params(s);
   }
 

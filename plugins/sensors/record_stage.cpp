@@ -10,8 +10,10 @@ class Record : public Stage {
     return StageSpec("sensors.record", "Writes a frame stream to a folder that sensors.tum_rgbd replays exactly")
         .input<Frame>("frames", "frames to record")
         .input<CameraPose>("poses", "poses to write as groundtruth.txt", kPortOptional)
-        .param(ParamSpec::text("folder", "recording").help("folder name in the run's output folder (or an absolute path)"))
-        .param(ParamSpec::text("depth_format", "float").one_of({"float", "png16"})
+        .param(
+            ParamSpec::text("folder", "recording").help("folder name in the run's output folder (or an absolute path)"))
+        .param(ParamSpec::text("depth_format", "float")
+                   .one_of({"float", "png16"})
                    .help("depth as 32-bit float TIFF metres (exact) or 16-bit PNG scaled by depth_scale"))
         .param(ParamSpec::real("depth_scale", 5000).greater_than(0).unit("1/m").help("for png16 depth"));
   }

@@ -15,9 +15,9 @@ void write_camera(cv::FileStorage& fs, const char* key, const CameraModel& c) {
   fs << key << "{";
   fs << "width" << c.width << "height" << c.height << "fx" << c.fx << "fy" << c.fy << "cx" << c.cx << "cy" << c.cy;
   fs << "distortion_model"
-     << (c.distortion_model == CameraModel::Distortion::kNone             ? "none"
+     << (c.distortion_model == CameraModel::Distortion::kNone          ? "none"
          : c.distortion_model == CameraModel::Distortion::kEquidistant ? "equidistant"
-                                                                         : "radial-tangential");
+                                                                       : "radial-tangential");
   fs << "distortion" << c.distortion;
   fs << "}";
 }
@@ -54,7 +54,8 @@ void write_recording_metadata(const fs::path& file, const RecordingMetadata& met
       for (int i = 0; i < 16; ++i) T.at<double>(i / 4, i % 4) = meta.T_left_right.matrix()(i / 4, i % 4);
       fs << "T_left_right" << T;
     }
-    fs << "source" << "{";
+    fs << "source"
+       << "{";
     for (const auto& [k, v] : meta.source) fs << k << v;
     fs << "}";
   }

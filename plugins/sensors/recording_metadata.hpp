@@ -7,8 +7,8 @@
 #include <optional>
 #include <string>
 
-#include "mspipe/payloads/camera_model.hpp"
 #include <Eigen/Geometry>
+#include "mspipe/payloads/camera_model.hpp"
 
 namespace mspipe::sensors {
 

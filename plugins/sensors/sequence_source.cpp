@@ -2,14 +2,15 @@
 
 #include <thread>
 
-#include "mspipe/io/calibration_yaml.hpp"
 #include "mspipe/error.hpp"
+#include "mspipe/io/calibration_yaml.hpp"
 
 namespace mspipe::sensors {
 
 std::size_t SourceOptions::expected_count(std::size_t size) const {
   std::size_t end = size;
-  if (last >= 0) end = size == 0 ? static_cast<std::size_t>(last) + 1 : std::min(size, static_cast<std::size_t>(last) + 1);
+  if (last >= 0)
+    end = size == 0 ? static_cast<std::size_t>(last) + 1 : std::min(size, static_cast<std::size_t>(last) + 1);
   if (end == 0 || end <= first) return 0;
   return (end - first + stride - 1) / stride;
 }
@@ -22,8 +23,8 @@ StageSpec& add_source_params(StageSpec& spec) {
       .param(ParamSpec::path("calibration", "")
                  .help("calibration YAML (camera_matrix, distortion_coefficients[, stereo R, T]) to undistort or "
                        "rectify with; replaces the dataset's camera models"))
-      .param(ParamSpec::flag("undistort", false)
-                 .help("undistort (stereo: rectify) with the dataset's own camera models"));
+      .param(
+          ParamSpec::flag("undistort", false).help("undistort (stereo: rectify) with the dataset's own camera models"));
 }
 
 SourceOptions read_source_options(const Params& p) {
@@ -40,7 +41,8 @@ SourceOptions read_source_options(const Params& p) {
 }
 
 StageSpec& add_intrinsics_params(StageSpec& spec) {
-  for (const char* k : {"fx", "fy"}) spec.param(ParamSpec::real(k).optional().greater_than(0).unit("px").help("focal length"));
+  for (const char* k : {"fx", "fy"})
+    spec.param(ParamSpec::real(k).optional().greater_than(0).unit("px").help("focal length"));
   for (const char* k : {"cx", "cy"}) spec.param(ParamSpec::real(k).optional().unit("px").help("principal point"));
   return spec;
 }

@@ -45,10 +45,10 @@ Eigen::Isometry3d transform_from_numbers(const std::vector<double>& n) {
   }
   if (n.size() != 6) throw ConfigError("an extrinsic is 6 numbers (x y z roll pitch yaw) or 16 (4x4 row-major)");
   const double d = M_PI / 180.0;
-  T.linear() = (Eigen::AngleAxisd(n[5] * d, Eigen::Vector3d::UnitZ()) *
-                Eigen::AngleAxisd(n[4] * d, Eigen::Vector3d::UnitY()) *
-                Eigen::AngleAxisd(n[3] * d, Eigen::Vector3d::UnitX()))
-                   .toRotationMatrix();
+  T.linear() =
+      (Eigen::AngleAxisd(n[5] * d, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(n[4] * d, Eigen::Vector3d::UnitY()) *
+       Eigen::AngleAxisd(n[3] * d, Eigen::Vector3d::UnitX()))
+          .toRotationMatrix();
   T.translation() = Eigen::Vector3d(n[0], n[1], n[2]);
   return T;
 }

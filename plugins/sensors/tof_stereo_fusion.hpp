@@ -14,8 +14,8 @@
 namespace mspipe::sensors {
 
 struct ColourCamera {
-  cv::Mat image;  ///< CV_8UC3 BGR (or CV_8UC1 grey)
-  CameraModel model;  ///< pinhole, distortion-free (rectify first)
+  cv::Mat image;                                                   ///< CV_8UC3 BGR (or CV_8UC1 grey)
+  CameraModel model;                                               ///< pinhole, distortion-free (rectify first)
   Eigen::Isometry3d T_camera_tof = Eigen::Isometry3d::Identity();  ///< maps ToF points into this camera
 };
 

@@ -1,5 +1,5 @@
-#include "mspipe/plugin.hpp"
 #include "mspipe/payloads/frame.hpp"
+#include "mspipe/plugin.hpp"
 #include "tof_stereo_fusion.hpp"
 
 namespace mspipe::sensors {
@@ -17,8 +17,9 @@ class TofStereoFusion : public Stage {
         .input<Frame>("tof", "ToF depth frames")
         .input<Frame>("stereo", "colour stereo frames (image, right, camera models, T_left_right)")
         .output<PointCloud>("cloud", "coloured points in the left camera's frame")
-        .param(ParamSpec::reals("tof_to_left", {}).help(
-            "ToF pose in the left camera: x y z roll pitch yaw (m, deg) or 16 numbers; [] to use the ToF frame's"))
+        .param(ParamSpec::reals("tof_to_left", {})
+                   .help("ToF pose in the left camera: x y z roll pitch yaw (m, deg) or 16 numbers; [] to use the ToF "
+                         "frame's"))
         .param(ParamSpec::real("visibility_tolerance_m", 0.005).greater_than(0).unit("m").help("z-buffer tolerance"))
         .param(ParamSpec::integer("splat_radius_px", 1).range(0, 10).unit("px").help("z-buffer footprint of a point"))
         .param(ParamSpec::flag("keep_uncoloured", false).help("keep points neither camera sees (grey)"));

@@ -107,8 +107,8 @@ TumRgbdSequence::TumRgbdSequence(const fs::path& folder, const TumRgbdOptions& o
     if (!sorted_by_time(others[k])) throw DataError(list.string(), "timestamps are not in increasing order");
     pairs[k] = associate_by_time(rgb_times, times_of(others[k]), options.max_difference);
     if (pairs[k].empty())
-      throw DataError(list.string(), "no entry within " + std::to_string(options.max_difference) +
-                                         " s of an rgb.txt timestamp");
+      throw DataError(list.string(),
+                      "no entry within " + std::to_string(options.max_difference) + " s of an rgb.txt timestamp");
   }
   // Keep the rgb frames that have a partner in every list present (depth is the one that matters).
   std::vector<std::vector<long>> partner(4, std::vector<long>(rgb_.size(), -1));

@@ -28,12 +28,11 @@ std::vector<TimedFile> read_timed_list(const std::filesystem::path& list);
 /// Pairs (index into a, index into b) with |t_a - t_b| <= max_difference, best
 /// pairs first, each element used once; sorted by a's time.
 std::vector<std::pair<std::size_t, std::size_t>> associate_by_time(const std::vector<double>& a,
-                                                                   const std::vector<double>& b,
-                                                                   double max_difference);
+                                                                   const std::vector<double>& b, double max_difference);
 
 struct TumRgbdOptions {
-  double depth_scale = 5000.0;    ///< 16-bit depth units per metre
-  double max_difference = 0.02;   ///< association tolerance, seconds
+  double depth_scale = 5000.0;        ///< 16-bit depth units per metre
+  double max_difference = 0.02;       ///< association tolerance, seconds
   std::optional<CameraModel> camera;  ///< intrinsics; else metadata.yaml, else TUM's defaults
 };
 

@@ -8,8 +8,8 @@ namespace {
 class TumRgbdSource : public SequenceSource {
  public:
   static StageSpec spec() {
-    StageSpec s = base_spec("sensors.tum_rgbd",
-                            "TUM RGB-D folder replay (rgb.txt/depth.txt), also what sensors.record writes");
+    StageSpec s =
+        base_spec("sensors.tum_rgbd", "TUM RGB-D folder replay (rgb.txt/depth.txt), also what sensors.record writes");
     s.param(ParamSpec::path("path").help("folder holding rgb.txt and depth.txt"))
         .param(ParamSpec::real("depth_scale", 5000).greater_than(0).unit("1/m").help("16-bit depth units per metre"))
         .param(ParamSpec::real("max_difference", 0.02).min(0).unit("s").help("rgb/depth association tolerance"));

@@ -2,8 +2,8 @@
 #include <cmath>
 #include <thread>
 
-#include "mspipe/plugin.hpp"
 #include "mspipe/payloads/scalar.hpp"
+#include "mspipe/plugin.hpp"
 #include "signal.hpp"
 
 namespace mspipe::util {

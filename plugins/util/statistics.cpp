@@ -1,7 +1,7 @@
 #include <cmath>
 
-#include "mspipe/plugin.hpp"
 #include "mspipe/payloads/scalar.hpp"
+#include "mspipe/plugin.hpp"
 #include "signal.hpp"
 
 namespace mspipe::util {

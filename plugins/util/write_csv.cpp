@@ -1,8 +1,8 @@
 #include <iomanip>
 
 #include "mspipe/artifact.hpp"
-#include "mspipe/plugin.hpp"
 #include "mspipe/payloads/scalar.hpp"
+#include "mspipe/plugin.hpp"
 
 namespace mspipe::util {
 namespace {

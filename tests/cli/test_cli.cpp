@@ -6,10 +6,10 @@
 #include <unistd.h>
 
 #include <chrono>
-#include <functional>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <thread>
 
@@ -183,8 +183,9 @@ TEST(Cli, InspectListsDeclaredParameters) {
   EXPECT_TRUE(contains(r.output, "origin (real[]) = [0, 0, 0]  3 elements  [m]")) << r.output;
   r = mspipe("inspect test.params --json");
   EXPECT_EQ(r.code, 0) << r.output;
-  EXPECT_TRUE(contains(r.output, "{\"name\": \"ratio\", \"type\": \"real\", \"default\": \"0.45\", \"required\": false, "
-                                 "\"range\": \"[0, 1]\", \"unit\": \"\", \"help\": \"selection threshold\"}"))
+  EXPECT_TRUE(contains(r.output,
+                       "{\"name\": \"ratio\", \"type\": \"real\", \"default\": \"0.45\", \"required\": false, "
+                       "\"range\": \"[0, 1]\", \"unit\": \"\", \"help\": \"selection threshold\"}"))
       << r.output;
   r = mspipe("inspect test.paramz");
   EXPECT_EQ(r.code, 2) << r.output;
@@ -227,9 +228,10 @@ TEST(Cli, ThrowingStageExits1NamingTheNode) {
 
 TEST(Cli, MalformedInputExits65AndGateExits3) {
   const fs::path dir = temp_dir("codes");
-  const fs::path data = write(dir / "data.yaml",
-                              "mspipe: 1\nnodes:\n  a: {type: test.counter}\n"
-                              "  reader: {type: test.fail, params: {at: 1, kind: data}}\nedges:\n  - a.out -> reader.in\n");
+  const fs::path data =
+      write(dir / "data.yaml",
+            "mspipe: 1\nnodes:\n  a: {type: test.counter}\n"
+            "  reader: {type: test.fail, params: {at: 1, kind: data}}\nedges:\n  - a.out -> reader.in\n");
   Result r = mspipe("run " + data.string() + " --out " + (dir / "o1").string());
   EXPECT_EQ(r.code, 65) << r.output;
   EXPECT_TRUE(contains(r.output, "input.txt:7: expected 8 columns, found 3")) << r.output;
@@ -258,11 +260,12 @@ TEST(Cli, KilledMidWriteLeavesNoHalfWrittenArtifact) {
 
 TEST(Cli, InterruptStopsSourcesAndFlushesOutputs) {
   const fs::path dir = temp_dir("interrupt");
-  const fs::path file = write(dir / "long.yaml",
-                              "mspipe: 1\nnodes:\n  a: {type: test.counter, params: {count: 100000000, sleep_us: 200}}\n"
-                              "  w: {type: test.slow_writer, params: {file: report.txt, chunks: 3, chunk_ms: 10}}\n"
-                              "  c: {type: test.collect, params: {file: values.txt}}\n"
-                              "edges:\n  - a.out -> w.in\n  - a.out -> c.in\n");
+  const fs::path file =
+      write(dir / "long.yaml",
+            "mspipe: 1\nnodes:\n  a: {type: test.counter, params: {count: 100000000, sleep_us: 200}}\n"
+            "  w: {type: test.slow_writer, params: {file: report.txt, chunks: 3, chunk_ms: 10}}\n"
+            "  c: {type: test.collect, params: {file: values.txt}}\n"
+            "edges:\n  - a.out -> w.in\n  - a.out -> c.in\n");
   const fs::path out = dir / "out";
   const pid_t pid = spawn({"run", file.string(), "--out", out.string()}, dir / "log.txt");
   // Interrupt once the run has started (slow machines take a while to load plugins).

@@ -1,15 +1,18 @@
 #!/usr/bin/env bash
 # Runs a canned pipeline end to end with the built mspipe and checks that
-# metrics.json has the given keys; skips (exit 77) when ../shared/data is absent.
-#   run.sh MSPIPE PIPELINE OUT_DIR KEY... [-- MSPIPE_ARGS...]
+# metrics.json has the given keys; with --needs-data it skips (exit 77) when
+# ../shared/data is absent.
+#   run.sh [--needs-data] MSPIPE PIPELINE OUT_DIR KEY... [-- MSPIPE_ARGS...]
 set -euo pipefail
+needs_data=0
+[ "$1" = "--needs-data" ] && { needs_data=1; shift; }
 mspipe=$1 pipeline=$2 out=$3
 shift 3
 keys=()
 while [ $# -gt 0 ] && [ "$1" != "--" ]; do keys+=("$1"); shift; done
 [ "${1:-}" = "--" ] && shift
 data="$(cd "$(dirname "$pipeline")/.." && pwd)/../shared/data"
-if [ ! -d "$data" ]; then echo "skipped: $data is missing"; exit 77; fi
+if [ $needs_data = 1 ] && [ ! -d "$data" ]; then echo "skipped: $data is missing"; exit 77; fi
 rm -rf "$out"
 "$mspipe" run "$pipeline" --out "$out" --quiet "$@"
 for k in "${keys[@]}"; do

@@ -1,6 +1,6 @@
 // Compiled with a different MSPIPE_ABI_VERSION: the core must refuse it.
-#include "mspipe/plugin.hpp"
 #include "mspipe/payloads/scalar.hpp"
+#include "mspipe/plugin.hpp"
 
 namespace {
 class AbiProbe : public mspipe::Stage {

@@ -8,10 +8,10 @@
 #include <thread>
 
 #include "mspipe/artifact.hpp"
-#include "mspipe/plugin.hpp"
 #include "mspipe/payloads/frame.hpp"
 #include "mspipe/payloads/pose.hpp"
 #include "mspipe/payloads/scalar.hpp"
+#include "mspipe/plugin.hpp"
 
 namespace mspipe::testing {
 namespace {

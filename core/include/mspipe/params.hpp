@@ -20,8 +20,8 @@ enum class ParamType { kBool, kInt, kReal, kString, kPath, kIntList, kRealList, 
 /// "bool", "int", "real", "string", "path", "int[]", "real[]", "string[]".
 MSPIPE_API const char* to_string(ParamType type);
 
-using ParamValue = std::variant<std::monostate, bool, std::int64_t, double, std::string,
-                                std::vector<std::int64_t>, std::vector<double>, std::vector<std::string>>;
+using ParamValue = std::variant<std::monostate, bool, std::int64_t, double, std::string, std::vector<std::int64_t>,
+                                std::vector<double>, std::vector<std::string>>;
 
 /// The value as a pipeline file would spell it, e.g. `[1, 2]`, `true`, `"a b"`.
 MSPIPE_API std::string format_value(const ParamValue& value);

@@ -30,8 +30,8 @@ constexpr std::string_view payload_name() {
 
 /// One emitted value on its way to the consumers of an output port.
 struct Packet {
-  std::shared_ptr<const void> data;  ///< the payload, immutable
-  std::string_view type;             ///< its payload type name
+  std::shared_ptr<const void> data;                             ///< the payload, immutable
+  std::string_view type;                                        ///< its payload type name
   double timestamp = std::numeric_limits<double>::quiet_NaN();  ///< seconds; NaN when unstamped
 
   bool has_timestamp() const { return !std::isnan(timestamp); }

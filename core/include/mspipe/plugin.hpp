@@ -81,18 +81,17 @@ std::unique_ptr<Stage> make_stage() {
 #define MSPIPE_CAT(a, b) MSPIPE_CAT_(a, b)
 
 /// Registers stage class CLASS (which has `static StageSpec spec()`) with this plugin.
-#define MSPIPE_STAGE(CLASS)                                                                      \
-  namespace {                                                                                    \
-  const ::mspipe::detail::StageListAppender MSPIPE_CAT(mspipe_stage_appender_, __LINE__){        \
-      &CLASS::spec, &::mspipe::detail::make_stage<CLASS>};                                       \
+#define MSPIPE_STAGE(CLASS)                                                               \
+  namespace {                                                                             \
+  const ::mspipe::detail::StageListAppender MSPIPE_CAT(mspipe_stage_appender_, __LINE__){ \
+      &CLASS::spec, &::mspipe::detail::make_stage<CLASS>};                                \
   }
 
 /// Defines the plugin's single exported entry. Once per plugin.
-#define MSPIPE_PLUGIN(NAME, VERSION)                                                             \
-  namespace mspipe_plugin_entry_ns {                                                             \
-  static const ::mspipe::PluginEntry entry_data = {MSPIPE_ABI_VERSION, NAME, VERSION,           \
-                                                   MSPIPE_BUILD_FINGERPRINT,                     \
-                                                   &::mspipe::detail::register_plugin_stages};   \
-  const ::mspipe::PluginEntry* entry() { return &entry_data; }                                   \
-  }                                                                                              \
+#define MSPIPE_PLUGIN(NAME, VERSION)                                                                            \
+  namespace mspipe_plugin_entry_ns {                                                                            \
+  static const ::mspipe::PluginEntry entry_data = {MSPIPE_ABI_VERSION, NAME, VERSION, MSPIPE_BUILD_FINGERPRINT, \
+                                                   &::mspipe::detail::register_plugin_stages};                  \
+  const ::mspipe::PluginEntry* entry() { return &entry_data; }                                                  \
+  }                                                                                                             \
   BOOST_DLL_ALIAS(mspipe_plugin_entry_ns::entry, mspipe_plugin_entry)

@@ -175,7 +175,9 @@ class MSPIPE_API Outputs {
     emit<V>(port, std::make_shared<const V>(std::forward<T>(value)), timestamp);
   }
   /// Emits an existing packet (forwarding stages). Checked against the port type.
-  void emit_packet(std::string_view port, Packet packet) { emit_packet(static_cast<std::size_t>(index(port)), std::move(packet)); }
+  void emit_packet(std::string_view port, Packet packet) {
+    emit_packet(static_cast<std::size_t>(index(port)), std::move(packet));
+  }
   void emit_packet(std::size_t port, Packet packet);
 
   // --- for the runtime ----------------------------------------------------

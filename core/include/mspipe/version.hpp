@@ -38,10 +38,9 @@
 // Compiler, language level and the versions of the libraries whose types cross
 // the plugin boundary. Evaluated where the macro is expanded, so a plugin's
 // fingerprint describes the plugin's build, not the core's.
-#define MSPIPE_BUILD_FINGERPRINT                                                   \
-  MSPIPE_COMPILER_STRING "; C++" MSPIPE_STR(__cplusplus) "; Eigen " MSPIPE_STR(    \
-      EIGEN_WORLD_VERSION) "." MSPIPE_STR(EIGEN_MAJOR_VERSION) "." MSPIPE_STR(EIGEN_MINOR_VERSION) \
-      "; OpenCV " CV_VERSION "; " MSPIPE_PCL_STRING
+#define MSPIPE_BUILD_FINGERPRINT                                                                                    \
+  MSPIPE_COMPILER_STRING "; C++" MSPIPE_STR(__cplusplus) "; Eigen " MSPIPE_STR(EIGEN_WORLD_VERSION) "." MSPIPE_STR( \
+      EIGEN_MAJOR_VERSION) "." MSPIPE_STR(EIGEN_MINOR_VERSION) "; OpenCV " CV_VERSION "; " MSPIPE_PCL_STRING
 
 namespace mspipe {
 

@@ -8,10 +8,10 @@
 
 #include <opencv2/imgcodecs.hpp>
 
-#include "mspipe/io/calibration_yaml.hpp"
 #include "euroc_dataset.hpp"
 #include "image_sequence.hpp"
 #include "mspipe/error.hpp"
+#include "mspipe/io/calibration_yaml.hpp"
 #include "mspipe/io/tum.hpp"
 #include "rectifier.hpp"
 #include "tum_rgbd_dataset.hpp"
@@ -22,9 +22,9 @@ namespace fs = std::filesystem;
 
 namespace {
 const fs::path kData = MSPIPE_SHARED_DATA;
-#define REQUIRE_DATA(sub)                                                              \
-  if (!fs::exists(kData / sub)) GTEST_SKIP() << "shared data missing: " << (kData / sub) \
-                                             << " (tests on real data skip without ../shared/data)"
+#define REQUIRE_DATA(sub)       \
+  if (!fs::exists(kData / sub)) \
+  GTEST_SKIP() << "shared data missing: " << (kData / sub) << " (tests on real data skip without ../shared/data)"
 
 fs::path temp_dir(const std::string& name) {
   auto d = fs::temp_directory_path() / ("mspipe-sensors-" + name + "-" + std::to_string(::getpid()));
@@ -68,7 +68,8 @@ TEST(Euroc, GroundTruthIsInTheCameraFrameThroughTBS) {
   EurocSequence seq(kData / "euroc_v101_micro", {"cam0"});
   const auto gt = seq.groundtruth();
   ASSERT_TRUE(gt);
-  const Trajectory body = read_tum_trajectory(kData / "euroc_v101_micro/mav0/state_groundtruth_estimate0/groundtruth_tum.txt");
+  const Trajectory body =
+      read_tum_trajectory(kData / "euroc_v101_micro/mav0/state_groundtruth_estimate0/groundtruth_tum.txt");
   ASSERT_EQ(gt->poses.size(), body.poses.size());
   const Eigen::Isometry3d T_BS = seq.cameras()[0].T_body_camera;
   for (std::size_t i = 0; i < body.poses.size(); i += 97) {
@@ -79,7 +80,9 @@ TEST(Euroc, GroundTruthIsInTheCameraFrameThroughTBS) {
     EXPECT_NEAR((C.linear() - B.linear() * T_BS.linear()).norm(), 0, 1e-9);
     // The camera's optical axis (z) is the body's x axis rotated by R_BS, i.e. nearly the body's y... check the
     // published T_BS: camera z maps to body (0.0041, 0.0257, 0.9997).
-    EXPECT_NEAR((C.linear().col(2) - B.linear() * Eigen::Vector3d(0.00414029679422, 0.025715529948, 0.999660727178)).norm(), 0, 1e-9);
+    EXPECT_NEAR(
+        (C.linear().col(2) - B.linear() * Eigen::Vector3d(0.00414029679422, 0.025715529948, 0.999660727178)).norm(), 0,
+        1e-9);
   }
 }
 

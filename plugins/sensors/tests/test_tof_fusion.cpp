@@ -29,10 +29,11 @@ TEST(TofFusion, PointHiddenFromLeftTakesRightColour) {
   const Eigen::Vector2d occ_px = tof.project(Eigen::Vector3d(-0.015, 0, 0.05));
   for (int v = -2; v <= 2; ++v)
     for (int u = -2; u <= 2; ++u)
-      depth.at<float>(static_cast<int>(std::lround(occ_px.y())) + v, static_cast<int>(std::lround(occ_px.x())) + u) = 0.05f;
+      depth.at<float>(static_cast<int>(std::lround(occ_px.y())) + v, static_cast<int>(std::lround(occ_px.x())) + u) =
+          0.05f;
 
   ColourCamera left, right;
-  left.image = cv::Mat(121, 121, CV_8UC3, cv::Scalar(0, 0, 255));  // red
+  left.image = cv::Mat(121, 121, CV_8UC3, cv::Scalar(0, 0, 255));   // red
   right.image = cv::Mat(121, 121, CV_8UC3, cv::Scalar(0, 255, 0));  // green
   left.model = right.model = pinhole(121, 121, 120);
   left.T_camera_tof.translation() = Eigen::Vector3d(0.02, 0, 0);    // ToF points seen from x = -0.02

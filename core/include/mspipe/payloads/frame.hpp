@@ -19,7 +19,7 @@ namespace mspipe {
 struct Frame {
   enum class Kind { kMono, kStereo, kRgbd };
 
-  double timestamp = 0.0;  ///< seconds
+  double timestamp = 0.0;   ///< seconds
   std::uint64_t index = 0;  ///< position in the stream, from 0
   std::string source;       ///< where it came from (file name, device)
 

@@ -15,11 +15,11 @@ namespace mspipe {
 
 struct TriangleMesh {
   std::vector<Eigen::Vector3f> vertices;
-  std::vector<Eigen::Vector3i> triangles;  ///< vertex indices, counter-clockwise seen from outside
-  std::vector<Eigen::Vector3f> normals;    ///< per vertex, empty or vertices.size()
+  std::vector<Eigen::Vector3i> triangles;                ///< vertex indices, counter-clockwise seen from outside
+  std::vector<Eigen::Vector3f> normals;                  ///< per vertex, empty or vertices.size()
   std::vector<std::array<std::uint8_t, 3>> colours_rgb;  ///< per vertex, empty or vertices.size()
-  std::vector<std::uint16_t> labels;       ///< per vertex class id, empty or vertices.size()
-  std::vector<std::string> label_names;    ///< label_names[id], when known
+  std::vector<std::uint16_t> labels;                     ///< per vertex class id, empty or vertices.size()
+  std::vector<std::string> label_names;                  ///< label_names[id], when known
   std::string frame = "model";
   std::string unit = "m";
 

@@ -18,9 +18,9 @@ struct PointCloud {
   using Cloud = pcl::PointCloud<Point>;
 
   double timestamp = 0.0;
-  Cloud::ConstPtr points;               ///< never null on an emitted cloud
-  std::vector<std::uint16_t> labels;    ///< per point class id, empty or points->size()
-  bool has_normals = false;             ///< whether the normal fields are meaningful
+  Cloud::ConstPtr points;             ///< never null on an emitted cloud
+  std::vector<std::uint16_t> labels;  ///< per point class id, empty or points->size()
+  bool has_normals = false;           ///< whether the normal fields are meaningful
   std::string frame = "world";
   std::string unit = "m";
 };

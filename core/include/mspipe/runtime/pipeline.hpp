@@ -37,7 +37,7 @@ struct PipelineNode {
 
 struct PipelineEdge {
   std::string from_node, from_port, to_node, to_port;
-  int from = -1, to = -1;            ///< node indexes
+  int from = -1, to = -1;              ///< node indexes
   int from_index = -1, to_index = -1;  ///< port indexes
   SourceLocation location;
 };
@@ -67,8 +67,7 @@ MSPIPE_API Pipeline load_pipeline(const std::filesystem::path& file, const Pipel
                                   const Registry& registry, Diagnostics& diags);
 /// Same, from text (tests); `file` names it in diagnostics and gives the folder.
 MSPIPE_API Pipeline parse_pipeline(const std::string& text, const std::filesystem::path& file,
-                                   const PipelineOverrides& overrides, const Registry& registry,
-                                   Diagnostics& diags);
+                                   const PipelineOverrides& overrides, const Registry& registry, Diagnostics& diags);
 
 /// The pipeline with every argument and default filled in.
 MSPIPE_API std::string resolved_yaml(const Pipeline& pipeline);

@@ -1,0 +1,13 @@
+mspipe: 1
+description: Writes a short synthetic endoscopic sequence (stereo, depth, labels, masks, ground truth) to disk
+args:
+  frames: {default: 60, help: number of frames}
+  seed: {default: 1, help: scene seed}
+nodes:
+  scene:
+    type: sensors.synthetic_endoscope
+    params: {frames: "${frames}", seed: "${seed}", stereo: true, instruments: 2, breathing: true}
+  record: {type: sensors.record, params: {folder: synthetic}}
+edges:
+  - scene.frames -> record.frames
+  - scene.groundtruth -> record.poses

@@ -1,0 +1,39 @@
+#include "endoscope_motion.hpp"
+
+#include <cmath>
+
+namespace mspipe::synthetic {
+namespace {
+constexpr double kDeg = M_PI / 180.0;
+}
+
+Eigen::Vector3d RcmMotion::shaft_direction(double t) const {
+  const double w = 2.0 * M_PI / options_.period_s;
+  const double pitch = (options_.tilt_deg + options_.pivot_amplitude_deg * std::sin(w * t)) * kDeg;
+  const double yaw = options_.pivot_amplitude_deg * std::sin(w * 0.73 * t + 1.1) * kDeg;
+  // Straight down, tilted towards +y by the pitch, then turned about the vertical by the yaw.
+  return Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitX()) *
+         Eigen::Vector3d(0, 0, -1);
+}
+
+double RcmMotion::insertion(double t) const {
+  const double w = 2.0 * M_PI / options_.period_s;
+  return options_.insertion_m + options_.insertion_amplitude_m * std::sin(w * 1.31 * t + 0.4);
+}
+
+Eigen::Isometry3d RcmMotion::pose(double t) const {
+  const Eigen::Vector3d z = shaft_direction(t);
+  Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitY()).normalized();  // image x ~ world x
+  const double w = 2.0 * M_PI / options_.period_s;
+  const double roll = options_.roll_amplitude_deg * std::sin(w * 0.53 * t + 2.0) * kDeg;
+  x = Eigen::AngleAxisd(roll, z) * x;
+  const Eigen::Vector3d y = z.cross(x);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear().col(0) = x;
+  T.linear().col(1) = y;
+  T.linear().col(2) = z;
+  T.translation() = options_.rcm + insertion(t) * z;
+  return T;
+}
+
+}  // namespace mspipe::synthetic

@@ -1,0 +1,36 @@
+// The endoscope's camera path: a rigid shaft held by a robot arm pivots about a
+// remote centre of motion (RCM, the trocar) and slides along its own axis. The
+// camera sits at the shaft's tip and looks along the shaft, so its optical axis
+// always passes through the RCM (which lies behind the camera).
+#pragma once
+
+#include <Eigen/Geometry>
+
+namespace mspipe::synthetic {
+
+struct RcmMotionOptions {
+  Eigen::Vector3d rcm{0.0, -0.05, 0.16};  ///< world, metres
+  double tilt_deg = 12.0;                 ///< mean tilt of the shaft from vertical, towards +y
+  double pivot_amplitude_deg = 8.0;       ///< yaw and pitch oscillation amplitudes about the RCM
+  double roll_amplitude_deg = 5.0;        ///< rotation about the shaft
+  double insertion_m = 0.075;             ///< mean distance RCM -> camera along the shaft
+  double insertion_amplitude_m = 0.010;
+  double period_s = 12.0;  ///< period of the pitch oscillation (the others are incommensurate)
+};
+
+class RcmMotion {
+ public:
+  explicit RcmMotion(const RcmMotionOptions& options) : options_(options) {}
+  /// T_world_camera at time t (camera: x right, y down, z along the optical axis).
+  Eigen::Isometry3d pose(double t) const;
+  /// The unit shaft direction (RCM towards the tip) at time t.
+  Eigen::Vector3d shaft_direction(double t) const;
+  double insertion(double t) const;
+  const Eigen::Vector3d& rcm() const { return options_.rcm; }
+  const RcmMotionOptions& options() const { return options_; }
+
+ private:
+  RcmMotionOptions options_;
+};
+
+}  // namespace mspipe::synthetic

@@ -1,0 +1,53 @@
+// Surgical instruments: shafts (cylinders) entering through their own trocars,
+// with a two-jaw tip, moving on deterministic trajectories above the tissue.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "scene.hpp"
+
+namespace mspipe::synthetic {
+
+/// Render geometry: a triangle soup with per-vertex normals and materials.
+struct Geometry {
+  enum Material : std::uint8_t { kTissue = 0, kShaft = 1, kJaw = 2 };
+  std::vector<Eigen::Vector3f> vertices;
+  std::vector<Eigen::Vector3f> normals;
+  std::vector<Eigen::Vector3i> triangles;
+  std::vector<std::uint8_t> material;
+  void clear() {
+    vertices.clear();
+    normals.clear();
+    triangles.clear();
+    material.clear();
+  }
+};
+
+struct InstrumentPath {
+  Eigen::Vector3d trocar;        ///< where the shaft enters (world)
+  Eigen::Vector2d centre;        ///< mean tip position over the tissue (x, y)
+  Eigen::Vector2d amplitude;     ///< tip oscillation (x, y)
+  Eigen::Vector3d omega, phase;  ///< tip oscillation frequencies (rad/s) and phases: x, y, jaw
+  double clearance_m;            ///< mean height of the tip above the tissue
+};
+
+class Instruments {
+ public:
+  Instruments(int count, std::uint64_t seed, const Scene& scene);
+  int count() const { return static_cast<int>(paths_.size()); }
+  /// The tip position of instrument i at time t (world).
+  Eigen::Vector3d tip(int i, double t) const;
+  const InstrumentPath& path(int i) const { return paths_[static_cast<std::size_t>(i)]; }
+  /// Appends every instrument's surface at time t (world frame).
+  void build(double t, Geometry& out) const;
+
+  static constexpr double kShaftRadius = 0.004;  ///< 8 mm instruments
+
+ private:
+  const Scene* scene_;
+  std::vector<InstrumentPath> paths_;
+};
+
+}  // namespace mspipe::synthetic

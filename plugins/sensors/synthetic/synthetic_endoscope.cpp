@@ -1,0 +1,328 @@
+#include "synthetic_endoscope.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <random>
+
+#include "mspipe/payloads/surgical_labels.hpp"
+
+namespace mspipe::synthetic {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+std::uint64_t splitmix64(std::uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+/// An independent random stream per (seed, frame, purpose): frames can be rendered in any order.
+std::mt19937_64 stream_rng(std::uint64_t seed, std::uint64_t frame, std::uint64_t purpose) {
+  return std::mt19937_64(splitmix64(splitmix64(splitmix64(seed) ^ frame) ^ (purpose * 0x632BE59BD9B4E019ull)));
+}
+
+enum Purpose : std::uint64_t { kKinematics = 1, kPhase = 2, kTof = 3, kPoints = 4 };
+
+SceneOptions scene_options(const SyntheticEndoscopeOptions& o) {
+  SceneOptions s;
+  s.breathing = o.breathing;
+  return s;
+}
+
+TextureOptions texture_options(const SyntheticEndoscopeOptions& o) {
+  TextureOptions t;
+  t.detailed = o.texture;
+  t.seed = o.seed;
+  return t;
+}
+
+/// Albedo (BGR) and specular strength of the instrument materials.
+const Eigen::Vector3f kShaftColour(38, 38, 42), kJawColour(165, 168, 172);
+
+}  // namespace
+
+struct SyntheticEndoscope::World {
+  std::vector<Eigen::Vector3f> vertices;  ///< deformed tissue, then instruments (world)
+  std::vector<Eigen::Vector3f> normals;
+  std::vector<Eigen::Vector3i> triangles;
+  std::vector<std::uint8_t> material;
+  std::size_t tissue_vertices = 0;
+};
+
+SyntheticEndoscope::SyntheticEndoscope(const SyntheticEndoscopeOptions& options)
+    : options_(options),
+      scene_(scene_options(options)),
+      texture_(scene_, texture_options(options)),
+      motion_(options.motion),
+      instruments_(options.instruments, options.seed, scene_) {
+  camera_.width = options_.width;
+  camera_.height = options_.height;
+  camera_.fx = options_.fx > 0 ? options_.fx : 0.5 * options_.width / std::tan(0.5 * options_.hfov_deg * kDeg);
+  camera_.fy = options_.fy > 0 ? options_.fy : camera_.fx;
+  camera_.cx = 0.5 * (options_.width - 1);
+  camera_.cy = 0.5 * (options_.height - 1);
+
+  // SARAScope depth sensor: 224x171 pixels, 62x45 degrees.
+  tof_camera_.width = 224;
+  tof_camera_.height = 171;
+  tof_camera_.fx = 112.0 / std::tan(31.0 * kDeg);
+  tof_camera_.fy = 85.5 / std::tan(22.5 * kDeg);
+  tof_camera_.cx = 111.5;
+  tof_camera_.cy = 85.0;
+  // The depth sensor sits between the stereo cameras, 9 mm below, slightly rotated.
+  T_colour_tof_ = Eigen::Isometry3d::Identity();
+  T_colour_tof_.linear() = (Eigen::AngleAxisd(1.5 * kDeg, Eigen::Vector3d::UnitX()) *
+                            Eigen::AngleAxisd(-1.0 * kDeg, Eigen::Vector3d::UnitY()))
+                               .toRotationMatrix();
+  T_colour_tof_.translation() = Eigen::Vector3d(0.5 * options_.baseline_m, 0.009, 0.0);
+
+  instrument_label_ = surgical_label_id("instrument");
+
+  mesh_ = scene_.mesh();
+  const std::size_t n = mesh_.vertices.size();
+  tissue_uv_.resize(n);
+  tissue_albedo_.resize(n);
+  mesh_.colours_rgb.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    tissue_uv_[i] = texture_.uv(mesh_.vertices[i].x(), mesh_.vertices[i].y());
+    tissue_albedo_[i] = texture_.sample(tissue_uv_[i].x(), tissue_uv_[i].y());
+    const Eigen::Vector3f& c = tissue_albedo_[i];
+    mesh_.colours_rgb[i] = {static_cast<std::uint8_t>(c[2]), static_cast<std::uint8_t>(c[1]),
+                            static_cast<std::uint8_t>(c[0])};
+  }
+
+  std::vector<int> ids(n);
+  std::iota(ids.begin(), ids.end(), 0);
+  std::mt19937_64 rng = stream_rng(options_.seed, 0, kPoints);
+  const std::size_t m = std::min(n, static_cast<std::size_t>(std::max(0, options_.gt_points)));
+  for (std::size_t i = 0; i < m; ++i) {
+    std::uniform_int_distribution<std::size_t> pick(i, n - 1);
+    std::swap(ids[i], ids[pick(rng)]);
+  }
+  gt_ids_.assign(ids.begin(), ids.begin() + static_cast<std::ptrdiff_t>(m));
+  std::sort(gt_ids_.begin(), gt_ids_.end());
+}
+
+Eigen::Isometry3d SyntheticEndoscope::T_left_right() const {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation().x() = options_.baseline_m;
+  return T;
+}
+
+double SyntheticEndoscope::phase_noise(std::uint64_t k) const {
+  if (options_.breathing.phase_noise_std_rad <= 0) return 0.0;
+  std::mt19937_64 rng = stream_rng(options_.seed, k, kPhase);
+  return std::normal_distribution<double>(0.0, options_.breathing.phase_noise_std_rad)(rng);
+}
+
+CameraPose SyntheticEndoscope::kinematic_pose(std::uint64_t k) const {
+  CameraPose pose;
+  pose.timestamp = timestamp(k);
+  const Eigen::Isometry3d gt = groundtruth_pose(k);
+  std::mt19937_64 rng = stream_rng(options_.seed, k, kKinematics);
+  const double sr = options_.kinematic_rotation_std_deg * kDeg, st = options_.kinematic_translation_std_m;
+  std::normal_distribution<double> nr(0.0, sr > 0 ? sr : 1.0), nt(0.0, st > 0 ? st : 1.0);
+  Eigen::Vector3d rot = Eigen::Vector3d::Zero(), trans = Eigen::Vector3d::Zero();
+  for (int i = 0; i < 3; ++i) rot[i] = sr > 0 ? nr(rng) : 0.0;
+  for (int i = 0; i < 3; ++i) trans[i] = st > 0 ? nt(rng) : 0.0;
+  pose.T_world_camera = gt;
+  if (rot.norm() > 0) pose.T_world_camera.linear() = gt.linear() * Eigen::AngleAxisd(rot.norm(), rot.normalized());
+  pose.T_world_camera.translation() += trans;
+  pose.covariance.diagonal() << sr * sr, sr * sr, sr * sr, st * st, st * st, st * st;
+  return pose;
+}
+
+void SyntheticEndoscope::build_world(std::uint64_t k, World& world) const {
+  const double t = timestamp(k);
+  scene_.deform(t, phase_noise(k), world.vertices);
+  world.tissue_vertices = world.vertices.size();
+  world.normals = scene_.mesh().normals;
+  world.triangles = scene_.mesh().triangles;
+  world.material.assign(world.tissue_vertices, Geometry::kTissue);
+  if (instruments_.count() == 0) return;
+  Geometry tools;
+  instruments_.build(t, tools);
+  const int offset = static_cast<int>(world.vertices.size());
+  world.vertices.insert(world.vertices.end(), tools.vertices.begin(), tools.vertices.end());
+  world.normals.insert(world.normals.end(), tools.normals.begin(), tools.normals.end());
+  world.material.insert(world.material.end(), tools.material.begin(), tools.material.end());
+  for (const Eigen::Vector3i& tri : tools.triangles) world.triangles.push_back(tri + Eigen::Vector3i::Constant(offset));
+}
+
+namespace {
+
+void to_camera(const std::vector<Eigen::Vector3f>& world, const Eigen::Isometry3d& T_world_camera,
+               std::vector<Eigen::Vector3f>& out) {
+  const Eigen::Isometry3d T = T_world_camera.inverse();
+  const Eigen::Matrix3f R = T.linear().cast<float>();
+  const Eigen::Vector3f t = T.translation().cast<float>();
+  out.resize(world.size());
+  for (std::size_t i = 0; i < world.size(); ++i) out[i] = R * world[i] + t;
+}
+
+}  // namespace
+
+void SyntheticEndoscope::render_colour(const World& world, const Eigen::Isometry3d& T_world_camera, cv::Mat& image,
+                                       cv::Mat* depth, cv::Mat* labels, cv::Mat* mask) const {
+  std::vector<Eigen::Vector3f> vc;
+  to_camera(world.vertices, T_world_camera, vc);
+  RasterBuffers rb;
+  rasterize(camera_, vc, world.triangles, rb);
+
+  // Per-vertex lighting: a headlight at the camera (diffuse with distance falloff, Blinn-Phong highlight).
+  const std::size_t n = world.vertices.size();
+  std::vector<float> shade(n), spec(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const float dist = vc[i].norm();
+    if (dist <= 0) {
+      shade[i] = spec[i] = 0;
+      continue;
+    }
+    // The normal in the camera frame against the direction to the camera (-vc).
+    const Eigen::Vector3f nc = T_world_camera.linear().transpose().cast<float>() * world.normals[i];
+    const float ndl = std::max(0.0f, -nc.dot(vc[i]) / dist);
+    const float atten = std::clamp((0.08f / dist) * (0.08f / dist), 0.35f, 1.3f);
+    shade[i] = 0.22f + 0.9f * ndl * atten;
+    const float ks =
+        world.material[i] == Geometry::kTissue ? 0.55f : (world.material[i] == Geometry::kJaw ? 0.9f : 0.6f);
+    spec[i] = options_.specular ? ks * std::pow(ndl, 60.0f) * std::min(atten, 1.0f) : 0.0f;
+  }
+
+  image.create(camera_.height, camera_.width, CV_8UC3);
+  if (labels) labels->create(camera_.height, camera_.width, CV_8UC1);
+  if (mask) mask->create(camera_.height, camera_.width, CV_8UC1);
+  const auto& tissue_labels = scene_.mesh().labels;
+  const std::uint8_t background = static_cast<std::uint8_t>(surgical_label_id("background"));
+  cv::parallel_for_(cv::Range(0, camera_.height), [&](const cv::Range& rows) {
+    for (int y = rows.start; y < rows.end; ++y) {
+      const int* ids = rb.tri.ptr<int>(y);
+      const cv::Vec2f* bary = rb.bary.ptr<cv::Vec2f>(y);
+      cv::Vec3b* px = image.ptr<cv::Vec3b>(y);
+      std::uint8_t* lab = labels ? labels->ptr<std::uint8_t>(y) : nullptr;
+      std::uint8_t* msk = mask ? mask->ptr<std::uint8_t>(y) : nullptr;
+      for (int x = 0; x < camera_.width; ++x) {
+        if (ids[x] < 0) {
+          px[x] = cv::Vec3b(0, 0, 0);
+          if (lab) lab[x] = background;
+          if (msk) msk[x] = 0;
+          continue;
+        }
+        const Eigen::Vector3i& tri = world.triangles[static_cast<std::size_t>(ids[x])];
+        const float w1 = bary[x][0], w2 = bary[x][1], w0 = 1.0f - w1 - w2;
+        const std::size_t a = tri[0], b = tri[1], c = tri[2];
+        const std::uint8_t material = world.material[a];
+        Eigen::Vector3f albedo;
+        if (material == Geometry::kTissue) {
+          const Eigen::Vector2f uv = w0 * tissue_uv_[a] + w1 * tissue_uv_[b] + w2 * tissue_uv_[c];
+          albedo = texture_.sample(uv.x(), uv.y());
+        } else {
+          albedo = material == Geometry::kJaw ? kJawColour : kShaftColour;
+        }
+        const float s = w0 * shade[a] + w1 * shade[b] + w2 * shade[c];
+        const float h = 255.0f * (w0 * spec[a] + w1 * spec[b] + w2 * spec[c]);
+        px[x] = cv::Vec3b(cv::saturate_cast<std::uint8_t>(albedo[0] * s + h),
+                          cv::saturate_cast<std::uint8_t>(albedo[1] * s + h),
+                          cv::saturate_cast<std::uint8_t>(albedo[2] * s + h));
+        if (lab) {
+          if (material == Geometry::kTissue) {
+            const std::size_t nearest = (w0 >= w1 && w0 >= w2) ? a : (w1 >= w2 ? b : c);
+            lab[x] = static_cast<std::uint8_t>(tissue_labels[nearest]);
+          } else {
+            lab[x] = static_cast<std::uint8_t>(instrument_label_);
+          }
+        }
+        if (msk) msk[x] = material == Geometry::kTissue ? 0 : 255;
+      }
+    }
+  });
+  if (depth) *depth = rb.depth;
+}
+
+cv::Mat SyntheticEndoscope::render_tof(const World& world, const Eigen::Isometry3d& T_world_camera,
+                                       std::uint64_t k) const {
+  std::vector<Eigen::Vector3f> vc;
+  to_camera(world.vertices, T_world_camera, vc);
+  RasterBuffers rb;
+  rasterize(tof_camera_, vc, world.triangles, rb);
+  cv::Mat depth = rb.depth;
+  std::mt19937_64 rng = stream_rng(options_.seed, k, kTof);
+  std::normal_distribution<float> noise(0.0f, static_cast<float>(std::max(options_.tof_noise_std_m, 1e-12)));
+  const bool noisy = options_.tof_noise_std_m > 0;
+  const float lo = static_cast<float>(options_.tof_min_range_m), hi = static_cast<float>(options_.tof_max_range_m);
+  for (int y = 0; y < depth.rows; ++y) {
+    float* d = depth.ptr<float>(y);
+    for (int x = 0; x < depth.cols; ++x) {
+      if (d[x] <= 0) continue;
+      // Range limits apply to the true distance along the axis; noise is added to valid pixels.
+      if (d[x] < lo || d[x] > hi) {
+        d[x] = 0;
+        continue;
+      }
+      if (noisy) d[x] = std::max(0.0f, d[x] + noise(rng));
+    }
+  }
+  return depth;
+}
+
+SyntheticSample SyntheticEndoscope::render(std::uint64_t k) const {
+  SyntheticSample s;
+  const double t = timestamp(k);
+  World world;
+  build_world(k, world);
+  const Eigen::Isometry3d T_wc = groundtruth_pose(k);
+
+  Frame& f = s.frame;
+  f.timestamp = t;
+  f.index = k;
+  f.source = "synthetic_endoscope";
+  f.camera = camera_;
+  render_colour(world, T_wc, f.image, &f.depth, &f.labels, &f.mask);
+  if (options_.stereo) {
+    f.camera_right = camera_;
+    f.T_left_right = T_left_right();
+    render_colour(world, T_wc * f.T_left_right, f.right, nullptr, nullptr, nullptr);
+  }
+
+  if (options_.tof) {
+    s.tof.timestamp = t;
+    s.tof.index = k;
+    s.tof.source = "synthetic_endoscope/tof";
+    s.tof.camera = tof_camera_;
+    // Not a stereo pair: T_left_right is the ToF camera's pose in the colour (left) camera's frame.
+    s.tof.T_left_right = T_colour_tof_;
+    s.tof.depth = render_tof(world, T_wc * T_colour_tof_, k);
+  }
+
+  s.groundtruth.timestamp = t;
+  s.groundtruth.T_world_camera = T_wc;
+  s.kinematics = kinematic_pose(k);
+
+  auto cloud = std::make_shared<PointCloud::Cloud>();
+  cloud->reserve(gt_ids_.size());
+  s.points.labels.reserve(gt_ids_.size());
+  for (int id : gt_ids_) {
+    const auto i = static_cast<std::size_t>(id);
+    PointCloud::Point p;
+    p.x = world.vertices[i].x();
+    p.y = world.vertices[i].y();
+    p.z = world.vertices[i].z();
+    p.normal_x = world.normals[i].x();
+    p.normal_y = world.normals[i].y();
+    p.normal_z = world.normals[i].z();
+    p.b = static_cast<std::uint8_t>(tissue_albedo_[i][0]);
+    p.g = static_cast<std::uint8_t>(tissue_albedo_[i][1]);
+    p.r = static_cast<std::uint8_t>(tissue_albedo_[i][2]);
+    cloud->push_back(p);
+    s.points.labels.push_back(scene_.mesh().labels[i]);
+  }
+  s.points.timestamp = t;
+  s.points.points = cloud;
+  s.points.has_normals = true;  // the undeformed normals: breathing translates locally
+  s.points.frame = "world";
+  return s;
+}
+
+}  // namespace mspipe::synthetic

@@ -1,0 +1,112 @@
+// The synthetic endoscope: a deterministic, seeded CPU renderer of the
+// laparoscopic scene with ground truth. Plain C++ (no stage API): configure an
+// options struct, then render frame k (frames are independent of each other
+// and of the order they are rendered in).
+#pragma once
+
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "endoscope_motion.hpp"
+#include "instruments.hpp"
+#include "mspipe/payloads/camera_model.hpp"
+#include "mspipe/payloads/frame.hpp"
+#include "mspipe/payloads/mesh.hpp"
+#include "mspipe/payloads/point_cloud.hpp"
+#include "mspipe/payloads/pose.hpp"
+#include "rasterizer.hpp"
+#include "scene.hpp"
+#include "texture.hpp"
+
+namespace mspipe::synthetic {
+
+struct SyntheticEndoscopeOptions {
+  int width = 640;  ///< colour image size, pixels
+  int height = 480;
+  double hfov_deg = 55.0;  ///< horizontal field of view (SARAScope RGB cameras), used when fx is 0
+  double fx = 0.0;         ///< pixels; 0: from hfov_deg
+  double fy = 0.0;         ///< pixels; 0: equal to fx
+  double rate_hz = 30.0;   ///< frame k is stamped k / rate_hz
+  std::uint64_t seed = 1;
+  bool stereo = false;
+  double baseline_m = 0.0215;  ///< right camera at +x of the left one (SARAScope: 21.5 mm)
+  bool texture = true;         ///< false: flat organ colours
+  bool specular = true;
+  BreathingOptions breathing;  ///< off by default
+  int instruments = 2;
+  double kinematic_translation_std_m = 0.001;  ///< per-axis noise of the arm's camera pose
+  double kinematic_rotation_std_deg = 0.2;     ///< per-axis (rotation vector) noise
+  bool tof = true;
+  double tof_noise_std_m = 0.001;
+  double tof_min_range_m = 0.05;  ///< SARAScope depth sensor working distance 50-4000 mm
+  double tof_max_range_m = 4.0;
+  int gt_points = 2000;  ///< size of the ground-truth vertex subset
+  RcmMotionOptions motion;
+};
+
+/// Everything one frame produces.
+struct SyntheticSample {
+  Frame frame;  ///< image, depth, labels, mask, (right), camera models
+  /// ToF depth only (224x171); `T_left_right` holds the ToF camera's pose in
+  /// the colour (left) camera's frame. Empty when ToF is off.
+  Frame tof;
+  CameraPose groundtruth;  ///< T_world_camera of the left camera
+  CameraPose kinematics;   ///< the same, as the arm reports it (noisy)
+  PointCloud points;       ///< deformed world positions of the fixed vertex subset
+};
+
+class SyntheticEndoscope {
+ public:
+  explicit SyntheticEndoscope(const SyntheticEndoscopeOptions& options);
+
+  /// Renders frame k.
+  SyntheticSample render(std::uint64_t k) const;
+
+  double timestamp(std::uint64_t k) const { return static_cast<double>(k) / options_.rate_hz; }
+  /// The phase noise e of frame k (0 when the std is 0).
+  double phase_noise(std::uint64_t k) const;
+  Eigen::Isometry3d groundtruth_pose(std::uint64_t k) const { return motion_.pose(timestamp(k)); }
+  CameraPose kinematic_pose(std::uint64_t k) const;
+
+  /// The undeformed scene (the pre-operative model), world frame, unit m.
+  const TriangleMesh& preoperative_mesh() const { return mesh_; }
+  /// The vertex ids (into the mesh) of the `points` output, the same every frame.
+  const std::vector<int>& gt_point_ids() const { return gt_ids_; }
+
+  const CameraModel& camera() const { return camera_; }
+  const CameraModel& tof_camera() const { return tof_camera_; }
+  /// The ToF camera's pose in the colour camera's frame (fixed).
+  const Eigen::Isometry3d& T_colour_tof() const { return T_colour_tof_; }
+  Eigen::Isometry3d T_left_right() const;
+  const Scene& scene() const { return scene_; }
+  const RcmMotion& motion() const { return motion_; }
+  const Instruments& instruments() const { return instruments_; }
+  const SyntheticEndoscopeOptions& options() const { return options_; }
+
+  /// Table 7.1 id written for instrument pixels.
+  int instrument_label() const { return instrument_label_; }
+
+ private:
+  struct World;  // the geometry of one instant
+  void build_world(std::uint64_t k, World& world) const;
+  void render_colour(const World& world, const Eigen::Isometry3d& T_world_camera, cv::Mat& image, cv::Mat* depth,
+                     cv::Mat* labels, cv::Mat* mask) const;
+  cv::Mat render_tof(const World& world, const Eigen::Isometry3d& T_world_camera, std::uint64_t k) const;
+
+  SyntheticEndoscopeOptions options_;
+  Scene scene_;
+  TissueTexture texture_;
+  RcmMotion motion_;
+  Instruments instruments_;
+  CameraModel camera_, tof_camera_;
+  Eigen::Isometry3d T_colour_tof_ = Eigen::Isometry3d::Identity();
+  std::vector<Eigen::Vector2f> tissue_uv_;
+  std::vector<Eigen::Vector3f> tissue_albedo_;  ///< texture colour at each vertex (BGR)
+  std::vector<int> gt_ids_;
+  TriangleMesh mesh_;  ///< the scene's mesh with texture colours
+  int instrument_label_ = 1;
+};
+
+}  // namespace mspipe::synthetic
