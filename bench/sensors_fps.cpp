@@ -14,8 +14,8 @@
 #include "euroc_dataset.hpp"
 #include "frame_recorder.hpp"
 #include "image_sequence.hpp"
-#include "tum_rgbd_dataset.hpp"
 #include "synthetic_endoscope.hpp"
+#include "tum_rgbd_dataset.hpp"
 #include "video_sequence.hpp"
 
 using namespace mspipe;

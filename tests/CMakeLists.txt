@@ -50,3 +50,7 @@ add_test(NAME pipeline_synthetic_record
   COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh $<TARGET_FILE:mspipe>
           ${CMAKE_SOURCE_DIR}/pipelines/synthetic_record.yaml ${CMAKE_BINARY_DIR}/pipeline_runs/synthetic_record
           record.frames -- --set frames=10)
+add_test(NAME pipeline_signal_statistics
+  COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh $<TARGET_FILE:mspipe>
+          ${CMAKE_SOURCE_DIR}/pipelines/signal_statistics.yaml ${CMAKE_BINARY_DIR}/pipeline_runs/signal_statistics
+          stats.mean stats.std record.rows)

@@ -107,7 +107,8 @@ RelativePoseErrors relative_pose_errors(const std::vector<Eigen::Isometry3d>& gr
 }
 
 TrajectoryEvaluation evaluate_trajectory(const Trajectory& groundtruth, const Trajectory& estimate,
-                                         const TrajectoryEvalOptions& options, const std::optional<EstimateSpan>& span) {
+                                         const TrajectoryEvalOptions& options,
+                                         const std::optional<EstimateSpan>& span) {
   if (const auto problem = options.validate()) throw std::invalid_argument(*problem);
   std::vector<PosePair> pairs = associate(groundtruth, estimate, options.max_difference_s);
   if (pairs.size() < kMinMatches) throw TooFewMatches(pairs.size(), options.max_difference_s);
@@ -158,9 +159,9 @@ TrajectoryEvaluation evaluate_trajectory(const Trajectory& groundtruth, const Tr
   if (span) {
     s = *span;
   } else {
-    const auto [lo, hi] = std::minmax_element(
-        estimate.poses.begin(), estimate.poses.end(),
-        [](const StampedPose& x, const StampedPose& y) { return x.timestamp < y.timestamp; });
+    const auto [lo, hi] =
+        std::minmax_element(estimate.poses.begin(), estimate.poses.end(),
+                            [](const StampedPose& x, const StampedPose& y) { return x.timestamp < y.timestamp; });
     s = {lo->timestamp, hi->timestamp};
   }
   for (const StampedPose& g : groundtruth.poses)

@@ -104,10 +104,10 @@ cv::Mat render_trajectory_plot(const TrajectoryEvaluation& r, const TrajectoryPl
 
   // Left: the top view, equal scale on both axes.
   std::vector<cv::Point2d> gt, est;
-  for (const auto& p : r.matched_groundtruth.poses) gt.emplace_back(p.T_world_camera.translation().x(),
-                                                                    p.T_world_camera.translation().y());
-  for (const auto& p : r.aligned_estimate.poses) est.emplace_back(p.T_world_camera.translation().x(),
-                                                                  p.T_world_camera.translation().y());
+  for (const auto& p : r.matched_groundtruth.poses)
+    gt.emplace_back(p.T_world_camera.translation().x(), p.T_world_camera.translation().y());
+  for (const auto& p : r.aligned_estimate.poses)
+    est.emplace_back(p.T_world_camera.translation().x(), p.T_world_camera.translation().y());
   double xmin = gt[0].x, xmax = gt[0].x, ymin = gt[0].y, ymax = gt[0].y;
   for (const auto* set : {&gt, &est})
     for (const auto& p : *set) {

@@ -12,8 +12,8 @@
 
 #include "mspipe/artifact.hpp"
 #include "mspipe/io/tum.hpp"
-#include "mspipe/plugin.hpp"
 #include "mspipe/payloads/pose.hpp"
+#include "mspipe/plugin.hpp"
 #include "trajectory_metrics.hpp"
 #include "trajectory_plot.hpp"
 
@@ -44,14 +44,21 @@ class TrajectoryStage : public Stage {
                            kPortOptional)
         .param(ParamSpec::path("estimate_file").optional().help("TUM estimate, when no estimate input is connected"))
         .param(ParamSpec::path("groundtruth_file").optional().help("TUM ground truth, when its input is unconnected"))
-        .param(ParamSpec::text("alignment", "se3").one_of({"none", "se3", "sim3"}).help(
-            "none; se3: rigid (stereo, RGB-D); sim3: rigid with scale (monocular)"))
-        .param(ParamSpec::real("max_difference_s", 0.02).greater_than(0).max(10).unit("s").help(
-            "association tolerance: |t_est - t_gt| below it"))
+        .param(ParamSpec::text("alignment", "se3")
+                   .one_of({"none", "se3", "sim3"})
+                   .help("none; se3: rigid (stereo, RGB-D); sim3: rigid with scale (monocular)"))
+        .param(ParamSpec::real("max_difference_s", 0.02)
+                   .greater_than(0)
+                   .max(10)
+                   .unit("s")
+                   .help("association tolerance: |t_est - t_gt| below it"))
         .param(ParamSpec::real("rpe_delta", 1.0).greater_than(0).help("RPE delta, in rpe_unit"))
         .param(ParamSpec::text("rpe_unit", "seconds").one_of({"frames", "seconds"}).help("unit of rpe_delta"))
-        .param(ParamSpec::real("fail_above").optional().min(0).unit("m").help(
-            "quality gate: fail when the ATE RMSE exceeds this"))
+        .param(ParamSpec::real("fail_above")
+                   .optional()
+                   .min(0)
+                   .unit("m")
+                   .help("quality gate: fail when the ATE RMSE exceeds this"))
         .param(ParamSpec::text("aligned_file", "aligned.tum").help("artifact: the aligned estimate (TUM)"))
         .param(ParamSpec::text("plot_file", "trajectory.png").help("artifact: top view and ATE over time (PNG)"));
   }
@@ -72,7 +79,8 @@ class TrajectoryStage : public Stage {
   Flow process(const Inputs& in, Outputs&) override {
     if (auto estimate = in.get<Trajectory>("estimate")) estimate_ = std::move(estimate);
     if (auto groundtruth = in.get<Trajectory>("groundtruth")) groundtruth_ = std::move(groundtruth);
-    if (auto g = in.get<CameraPose>("groundtruth_poses")) streamed_groundtruth_.poses.push_back({g->timestamp, g->T_world_camera});
+    if (auto g = in.get<CameraPose>("groundtruth_poses"))
+      streamed_groundtruth_.poses.push_back({g->timestamp, g->T_world_camera});
     if (auto pose = in.get<CameraPose>("poses")) {
       span_begin_ = std::min(span_begin_, pose->timestamp);
       span_end_ = std::max(span_end_, pose->timestamp);
@@ -125,9 +133,9 @@ class TrajectoryStage : public Stage {
     } catch (const TooFewMatches& e) {
       throw DataError(estimate_name, "only " + std::to_string(e.matched()) + " of its " +
                                          std::to_string(estimate.poses.size()) + " poses match ground truth " +
-                                         groundtruth_name + " within max_difference_s = " +
-                                         format_number(options_.max_difference_s) + " s (at least " +
-                                         std::to_string(kMinMatches) + " needed)");
+                                         groundtruth_name +
+                                         " within max_difference_s = " + format_number(options_.max_difference_s) +
+                                         " s (at least " + std::to_string(kMinMatches) + " needed)");
     }
     if (stream_poses_ > 0 && !estimate_) {
       ctx.metric("stream_poses", static_cast<double>(stream_poses_));
@@ -149,7 +157,12 @@ class TrajectoryStage : public Stage {
     ctx.metric("rpe_pairs", static_cast<double>(r.rpe_translation.count));
     ctx.metric("scale", r.scale);
     ctx.metric("matched", static_cast<double>(r.matched));
-    ctx.metric("tracked_fraction", r.tracked_fraction);
+    // A pose stream knows how many frames there were: then the fraction is
+    // frames tracked (and matched to ground truth) over all frames, the usual
+    // SLAM figure; a trajectory file only allows the ground-truth-based one.
+    ctx.metric("tracked_fraction", stream_poses_ > 0 && !estimate_
+                                       ? static_cast<double>(r.matched) / static_cast<double>(stream_poses_)
+                                       : r.tracked_fraction);
     if (options_.alignment == Alignment::kNone && estimate.keyframes_only)
       ctx.warn("alignment none on a keyframe trajectory: monocular estimates need sim3");
 

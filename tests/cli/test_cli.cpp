@@ -282,15 +282,25 @@ TEST(Cli, InterruptStopsSourcesAndFlushesOutputs) {
 }
 
 TEST(Cli, DemoPipelineRunsIdenticallyInBothModes) {
+  // The demo on the synthetic scene, short: the recorded sequence and the
+  // evaluation must be the same whether nodes run on one thread or many.
   const fs::path dir = temp_dir("demo");
-  const std::string demo = std::string(MSPIPE_SOURCE_DIR) + "/pipelines/demo.yaml";
-  Result r = mspipe("run " + demo + " --out " + (dir / "par").string());
+  const std::string demo = std::string(MSPIPE_SOURCE_DIR) + "/pipelines/demo.yaml --set frames=12 --quiet";
+  Result r = mspipe("run " + demo + " --out " + (dir / "par").string(), "");
   ASSERT_EQ(r.code, 0) << r.output;
-  r = mspipe("run " + demo + " --sequential --out " + (dir / "seq").string());
+  r = mspipe("run " + demo + " --sequential --out " + (dir / "seq").string(), "");
   ASSERT_EQ(r.code, 0) << r.output;
-  const std::string a = read(dir / "par" / "breathing.csv"), b = read(dir / "seq" / "breathing.csv");
-  EXPECT_FALSE(a.empty());
-  EXPECT_EQ(a, b);
+  std::size_t compared = 0;
+  for (const auto& e : fs::recursive_directory_iterator(dir / "par" / "synthetic")) {
+    if (!e.is_regular_file()) continue;
+    const fs::path rel = fs::relative(e.path(), dir / "par");
+    ASSERT_TRUE(fs::exists(dir / "seq" / rel)) << rel;
+    EXPECT_EQ(read(e.path()), read(dir / "seq" / rel)) << rel;
+    ++compared;
+  }
+  EXPECT_GT(compared, 12u * 5);  // rgb, right, depth, labels, mask per frame
+  EXPECT_EQ(read(dir / "par" / "aligned.tum"), read(dir / "seq" / "aligned.tum"));
+  EXPECT_TRUE(contains(read(dir / "par" / "metrics.json"), "\"kinematics_error.matched\": 12"));
 }
 
 TEST(Cli, UsageErrorsExit2AndHelpWorksEverywhere) {

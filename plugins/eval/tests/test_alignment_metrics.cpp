@@ -80,8 +80,8 @@ TEST(Alignment, Sim3RecoversTheScale) {
   EXPECT_LT(r.rpe_translation.rmse, 1e-9);  // the aligned poses carry the scale
   // The aligned estimate is ground truth again, orientations included.
   for (std::size_t k = 0; k < r.aligned_estimate.poses.size(); ++k)
-    EXPECT_TRUE(r.aligned_estimate.poses[k].T_world_camera.isApprox(r.matched_groundtruth.poses[k].T_world_camera,
-                                                                    1e-9));
+    EXPECT_TRUE(
+        r.aligned_estimate.poses[k].T_world_camera.isApprox(r.matched_groundtruth.poses[k].T_world_camera, 1e-9));
   // SE(3) cannot absorb the scale.
   options.alignment = Alignment::kSE3;
   EXPECT_GT(evaluate_trajectory(gt, est, options).ate.rmse, 0.1);

@@ -69,11 +69,10 @@ INSTANTIATE_TEST_SUITE_P(
                                 0.013473467770, 0.012029476392, 0.011175751133, 0.034727201681, 1.0},
                       Reference{"fr2_desk_groundtruth.txt", "fr2_desk_ORB_kf_mono.txt", Alignment::kSim3, 122,
                                 0.007899783266, 0.007251459517, 0.007146047753, 0.015766449931, 2.228343750864},
-                      Reference{"fr2_desk_groundtruth.txt", "fr2_desk_ORB.txt", Alignment::kSE3, 2223,
-                                0.008143967170, 0.007514459233, 0.007431565111, 0.024328989379, 1.0},
-                      Reference{"freiburg1_xyz-groundtruth.txt", "freiburg1_xyz-ORB_kf_mono.txt", Alignment::kSim3,
-                                32, 0.009754581899, 0.008218698589, 0.007909070260, 0.027924001734,
-                                1.105622363737}),
+                      Reference{"fr2_desk_groundtruth.txt", "fr2_desk_ORB.txt", Alignment::kSE3, 2223, 0.008143967170,
+                                0.007514459233, 0.007431565111, 0.024328989379, 1.0},
+                      Reference{"freiburg1_xyz-groundtruth.txt", "freiburg1_xyz-ORB_kf_mono.txt", Alignment::kSim3, 32,
+                                0.009754581899, 0.008218698589, 0.007909070260, 0.027924001734, 1.105622363737}),
     [](const ::testing::TestParamInfo<Reference>& param_info) {
       std::string name = param_info.param.estimate;
       name = name.substr(0, name.find('.'));

@@ -167,3 +167,44 @@ TEST(Calibration, ReadsOpenCvSampleIntrinsicsAndUndistorts) {
   EXPECT_GT(cv::norm(u.image, f.image, cv::NORM_L1), 0.0);
   EXPECT_THROW(read_calibration_file(kData / "images/templ.png"), DataError);
 }
+
+TEST(TumRgbd, RealRgbdFramesThroughTumLists) {
+  // slambook's 5 real RGB-D frames (16-bit depth, scale 1000) listed in TUM files.
+  REQUIRE_DATA("slambook/rgbd_5frames");
+  const fs::path src = kData / "slambook/rgbd_5frames";
+  const fs::path dir = temp_dir("tum-real");
+  {
+    std::ofstream rgb(dir / "rgb.txt"), depth(dir / "depth.txt");
+    rgb << "# timestamp filename\n";
+    for (int i = 1; i <= 5; ++i) {
+      rgb << i << ".000 " << (src / "color" / (std::to_string(i) + ".png")).string() << "\n";
+      depth << i << ".004 " << (src / "depth" / (std::to_string(i) + ".pgm")).string() << "\n";
+    }
+  }
+  TumRgbdOptions o;
+  o.depth_scale = 1000.0;
+  CameraModel k;
+  k.fx = 518.0;
+  k.fy = 519.0;
+  k.cx = 325.5;
+  k.cy = 253.5;
+  o.camera = k;
+  TumRgbdSequence seq(dir, o);
+  ASSERT_EQ(seq.size(), 5u);
+  const auto f = seq.read(0);
+  ASSERT_TRUE(f);
+  EXPECT_EQ(f->kind(), Frame::Kind::kRgbd);
+  EXPECT_EQ(f->depth.type(), CV_32FC1);
+  EXPECT_EQ(f->camera.width, 640);
+  // An indoor scene: valid depths between 0.3 m and 10 m, median about a metre or two.
+  std::vector<float> valid;
+  for (auto it = f->depth.begin<float>(); it != f->depth.end<float>(); ++it)
+    if (*it > 0) valid.push_back(*it);
+  ASSERT_GT(valid.size(), f->depth.total() / 2);
+  std::nth_element(valid.begin(), valid.begin() + valid.size() / 2, valid.end());
+  EXPECT_GT(valid[valid.size() / 2], 0.5f);
+  EXPECT_LT(valid[valid.size() / 2], 5.0f);
+  // Associated within the tolerance (4 ms apart); a tighter tolerance keeps nothing.
+  o.max_difference = 0.001;
+  EXPECT_THROW(TumRgbdSequence(dir, o), DataError);
+}
