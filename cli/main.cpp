@@ -246,8 +246,10 @@ int cmd_run(const Cli& cli) {
       std::cerr << "mspipe: error: node '" << result.failed_node << "' failed: " << result.message << where << "\n";
       return kStageFailed;
     case RunResult::Status::kDataError:
-      std::cerr << "mspipe: error: node '" << result.failed_node
-                << "': unreadable or malformed input: " << result.message << where << "\n";
+      // Configuration-time messages already name their node.
+      std::cerr << "mspipe: error: unreadable or malformed input: "
+                << (result.message.rfind("node '", 0) == 0 ? "" : "node '" + result.failed_node + "': ")
+                << result.message << where << "\n";
       return kData;
     case RunResult::Status::kConfigError:
       std::cerr << "mspipe: error: " << result.message << "\n";

@@ -54,3 +54,4 @@ add_test(NAME pipeline_signal_statistics
   COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh $<TARGET_FILE:mspipe>
           ${CMAKE_SOURCE_DIR}/pipelines/signal_statistics.yaml ${CMAKE_BINARY_DIR}/pipeline_runs/signal_statistics
           stats.mean stats.std record.rows)
+mspipe_pipeline_test(calib_aruco_markers calib_aruco_markers.yaml markers.markers_found markers.reprojection_px)

@@ -63,7 +63,11 @@ std::vector<fs::path> list_images(const std::string& pattern) {
     folder = p.parent_path().empty() ? fs::path(".") : p.parent_path();
     name_pattern = p.filename().string();
   }
-  if (!fs::is_directory(folder)) throw DataError(folder.string(), "no such image folder");
+  if (!glob && fs::is_regular_file(p)) {  // one image
+    if (!is_image(p)) throw DataError(p.string(), "not an image file (by its extension)");
+    return {p};
+  }
+  if (!fs::is_directory(folder)) throw DataError(folder.string(), "no such image folder or file");
   std::vector<fs::path> files;
   for (const auto& e : fs::directory_iterator(folder))
     if (e.is_regular_file() && is_image(e.path()) && wildcard_match(name_pattern.c_str(), e.path().filename().c_str()))
