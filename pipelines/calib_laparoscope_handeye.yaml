@@ -23,8 +23,12 @@ nodes:
       hand_files: "${session}/calib.tracking.[0-9]*.txt"
       base_files: "${session}/calib.tracking.model.*.txt"
       primary: "${primary}"
+      # SciKit-Surgery's handeye maps laparoscope-marker coordinates to camera coordinates (T_camera_marker,
+      # "hand2eye"); X is T_marker_camera, so the reference is inverted before comparing (docs/calibration.md).
       reference: "${session}/calib.left.handeye.txt"
-      reference_convention: hand_camera
+      reference_convention: camera_hand
+      reference_right: "${session}/calib.right.handeye.txt"
+      reference_l2r: "${session}/calib.l2r.txt"
       transform_name: handeye_left
       calibration_file: calibration.yaml
 edges:

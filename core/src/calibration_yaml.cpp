@@ -70,26 +70,31 @@ Calibration read_calibration_file(const std::filesystem::path& file) {
   } catch (const cv::Exception& e) {
     throw DataError(file.string(), std::string("not a readable YAML/XML calibration: ") + e.what());
   }
-  const int width = static_cast<int>(fs["image_width"]), height = static_cast<int>(fs["image_height"]);
-  if (width <= 0 || height <= 0) throw DataError(file.string(), "missing or invalid image_width / image_height");
-  std::string model;
-  if (!fs["distortion_model"].empty()) fs["distortion_model"] >> model;
   Calibration cal;
-  const cv::Mat K1 = read_matrix(fs, file, {"K_left", "camera_matrix", "M1", "K1"}, true);
-  const cv::Mat D1 = read_matrix(fs, file, {"D_left", "distortion_coefficients", "D1"}, false);
-  cal.cameras.push_back(camera_from(K1, D1, width, height, model, file));
-  const cv::Mat K2 = read_matrix(fs, file, {"K_right", "camera_matrix_right", "M2", "K2"}, false);
-  if (!K2.empty()) {
-    const cv::Mat D2 = read_matrix(fs, file, {"D_right", "distortion_coefficients_right", "D2"}, false);
-    cal.cameras.push_back(camera_from(K2, D2, width, height, model, file));
-    const cv::Mat R = read_matrix(fs, file, {"R"}, true), T = read_matrix(fs, file, {"T"}, true);
-    if (R.total() != 9 || T.total() != 3) throw DataError(file.string(), "R must be 3x3 and T 3x1");
-    Eigen::Isometry3d right_from_left = Eigen::Isometry3d::Identity();
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) right_from_left.linear()(r, c) = R.at<double>(r, c);
-      right_from_left.translation()(r) = T.at<double>(r);
+  // A file without any camera key holds transforms only (a hand-eye, a board frame).
+  bool has_camera = false;
+  for (const char* key : {"image_width", "K_left", "camera_matrix", "M1", "K1"}) has_camera |= !fs[key].empty();
+  if (has_camera) {
+    const int width = static_cast<int>(fs["image_width"]), height = static_cast<int>(fs["image_height"]);
+    if (width <= 0 || height <= 0) throw DataError(file.string(), "missing or invalid image_width / image_height");
+    std::string model;
+    if (!fs["distortion_model"].empty()) fs["distortion_model"] >> model;
+    const cv::Mat K1 = read_matrix(fs, file, {"K_left", "camera_matrix", "M1", "K1"}, true);
+    const cv::Mat D1 = read_matrix(fs, file, {"D_left", "distortion_coefficients", "D1"}, false);
+    cal.cameras.push_back(camera_from(K1, D1, width, height, model, file));
+    const cv::Mat K2 = read_matrix(fs, file, {"K_right", "camera_matrix_right", "M2", "K2"}, false);
+    if (!K2.empty()) {
+      const cv::Mat D2 = read_matrix(fs, file, {"D_right", "distortion_coefficients_right", "D2"}, false);
+      cal.cameras.push_back(camera_from(K2, D2, width, height, model, file));
+      const cv::Mat R = read_matrix(fs, file, {"R"}, true), T = read_matrix(fs, file, {"T"}, true);
+      if (R.total() != 9 || T.total() != 3) throw DataError(file.string(), "R must be 3x3 and T 3x1");
+      Eigen::Isometry3d right_from_left = Eigen::Isometry3d::Identity();
+      for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) right_from_left.linear()(r, c) = R.at<double>(r, c);
+        right_from_left.translation()(r) = T.at<double>(r);
+      }
+      cal.transforms["cam0_cam1"] = right_from_left.inverse();
     }
-    cal.transforms["cam0_cam1"] = right_from_left.inverse();
   }
   // Every other 4x4 matrix is a named transform; every other number an error figure.
   static const std::set<std::string> known = {"K_left",
@@ -134,18 +139,23 @@ Calibration read_calibration_file(const std::filesystem::path& file) {
 }
 
 void write_calibration_file(const std::filesystem::path& file, const Calibration& cal) {
-  if (cal.cameras.empty()) throw Error("write_calibration_file: no camera");
+  // Distortion-free cameras have no D_* key; a file may hold transforms only (a hand-eye).
+  auto distortion = [](const CameraModel& c) { return cv::Mat(c.distortion, true).reshape(1, 1); };
   AtomicPath out(file);
   {
     cv::FileStorage fs(out.temp_path().string(), cv::FileStorage::WRITE);
-    const CameraModel& c = cal.cameras[0];
-    fs << "image_width" << c.width << "image_height" << c.height;
-    fs << "distortion_model"
-       << (c.distortion_model == CameraModel::Distortion::kEquidistant ? "equidistant" : "radial-tangential");
-    fs << "K_left" << K_of(c) << "D_left" << cv::Mat(c.distortion, true).reshape(1, 1);
+    if (!cal.cameras.empty()) {
+      const CameraModel& c = cal.cameras[0];
+      fs << "image_width" << c.width << "image_height" << c.height;
+      fs << "distortion_model"
+         << (c.distortion_model == CameraModel::Distortion::kEquidistant ? "equidistant" : "radial-tangential");
+      fs << "K_left" << K_of(c);
+      if (!c.distortion.empty()) fs << "D_left" << distortion(c);
+    }
     if (cal.cameras.size() > 1) {
       const CameraModel& r = cal.cameras[1];
-      fs << "K_right" << K_of(r) << "D_right" << cv::Mat(r.distortion, true).reshape(1, 1);
+      fs << "K_right" << K_of(r);
+      if (!r.distortion.empty()) fs << "D_right" << distortion(r);
       auto it = cal.transforms.find("cam0_cam1");
       const Eigen::Isometry3d right_from_left =
           it == cal.transforms.end() ? Eigen::Isometry3d::Identity() : it->second.inverse();

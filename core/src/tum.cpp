@@ -8,27 +8,20 @@
 
 #include "mspipe/artifact.hpp"
 #include "mspipe/error.hpp"
+#include "mspipe/io/text_lines.hpp"
 
 namespace mspipe {
 
 Trajectory read_tum_trajectory(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  if (!in) throw DataError(file.string(), "cannot open the trajectory file");
   Trajectory t;
-  std::string line;
-  int number = 0;
-  while (std::getline(in, line)) {
-    ++number;
-    const auto start = line.find_first_not_of(" \t\r");
-    if (start == std::string::npos || line[start] == '#') continue;
+  for_each_data_line(file, [&](const std::string& line, int number) {
     std::istringstream ss(line);
     double v[8];
     int n = 0;
     while (n < 8 && ss >> v[n]) ++n;
     std::string extra;
     if (n < 8 || (ss >> extra && extra[0] != '#'))
-      throw DataError(file.string(), number,
-                      "expected 8 numbers 'timestamp tx ty tz qx qy qz qw', got '" + line.substr(start) + "'");
+      throw DataError(file.string(), number, "expected 8 numbers 'timestamp tx ty tz qx qy qz qw', got '" + line + "'");
     for (double x : v)
       if (!std::isfinite(x)) throw DataError(file.string(), number, "non-finite value");
     Eigen::Quaterniond q(v[7], v[4], v[5], v[6]);
@@ -41,7 +34,7 @@ Trajectory read_tum_trajectory(const std::filesystem::path& file) {
     p.T_world_camera.linear() = q.toRotationMatrix();
     p.T_world_camera.translation() = Eigen::Vector3d(v[1], v[2], v[3]);
     t.poses.push_back(p);
-  }
+  });
   std::stable_sort(t.poses.begin(), t.poses.end(),
                    [](const StampedPose& a, const StampedPose& b) { return a.timestamp < b.timestamp; });
   return t;
@@ -51,8 +44,8 @@ std::string format_tum_line(const StampedPose& p) {
   const Eigen::Quaterniond q(p.T_world_camera.linear());
   const Eigen::Vector3d t = p.T_world_camera.translation();
   char buf[256];
-  std::snprintf(buf, sizeof buf, "%.6f %.9g %.9g %.9g %.9g %.9g %.9g %.9g", p.timestamp, t.x(), t.y(), t.z(), q.x(),
-                q.y(), q.z(), q.w());
+  std::snprintf(buf, sizeof buf, "%.9f %.17g %.17g %.17g %.17g %.17g %.17g %.17g", p.timestamp, t.x(), t.y(), t.z(),
+                q.x(), q.y(), q.z(), q.w());
   return buf;
 }
 

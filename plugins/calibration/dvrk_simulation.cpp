@@ -57,13 +57,12 @@ class Simulator {
     T_ecmbase_ecmtip_ = T_world_ecmbase_.inverse() * T_world_cam_ * T_ecmtip_cam_.inverse();
     T_world_psm_[0] = pose(0.05, -0.1, 0.8, {-250, 100, 150});
     T_world_psm_[1] = pose(-0.08, 0.12, -2.3, {250, 120, 160});
-    T_tip_marker_ = pose(0.1, -0.15, 0.3, {2, -3, 12});
   }
 
   DvrkSimulationResult run() {
     // The camera's view of the board (shared by every method: the marker pose, aligned on the depth).
     const Eigen::Isometry3d T_cam_world_est =
-        observe(T_world_cam_.inverse(), o_.board_marker_mm, o_.board_depth_samples);
+        observe(T_world_cam_.inverse(), o_.board_marker_mm, o_.board_depth_samples, o_.marker_views);
     ThesisBoard board;
     board.radius = o_.board_radius_mm;
     board.dots = o_.board_dots;
@@ -101,12 +100,14 @@ class Simulator {
       }
       calib[variant == 0 ? "point" : "point_umeyama"] = c;
     }
-    {  // Tsai
+    {  // Tsai: only the hand-eye X = T_ecmtip_cam; the arms' frames from the same touching.
       Calib c;
       c.T_ecmtip_cam = tsai_eye_in_hand();
+      const Eigen::Isometry3d T_ecmbase_world = board_frame(ecm_touch).T_points_board;
+      const Eigen::Isometry3d T_world_cam_tree = T_ecmbase_world.inverse() * ecm_reported * c.T_ecmtip_cam;
       for (int k = 0; k < 2; ++k) {
-        c.T_psm_cam[k] = tsai_eye_to_hand(k);
-        c.T_psm_world[k] = c.T_psm_cam[k] * T_cam_world_est;
+        c.T_psm_world[k] = board_frame(psm_touch[k]).T_points_board;
+        c.T_psm_cam[k] = c.T_psm_world[k] * T_world_cam_tree;
       }
       calib["tsai"] = c;
     }
@@ -148,10 +149,6 @@ class Simulator {
     r.translation() += noise3(o_.robot_noise_mm);
     return r;
   }
-  Eigen::Isometry3d random_motion(double rot_deg, double trans_mm) {
-    return pose(uniform(-rot_deg, rot_deg) * kDeg, uniform(-rot_deg, rot_deg) * kDeg, uniform(-rot_deg, rot_deg) * kDeg,
-                {uniform(-trans_mm, trans_mm), uniform(-trans_mm, trans_mm), uniform(-trans_mm, trans_mm)});
-  }
 
   // A measured point: its pixel (with noise) and its depth (2% per sample, averaged).
   Eigen::Vector3d measure_point(const Eigen::Vector3d& p_cam, int depth_samples) {
@@ -162,26 +159,39 @@ class Simulator {
     return {(u - cx) / fx * z, (v - cy) / fx * z, z};
   }
 
-  // The pose of a square marker of side `side` (PnP on its corners with pixel
-  // noise), its depth aligned on the depth map at its centre.
-  Eigen::Isometry3d observe(const Eigen::Isometry3d& T_cam_marker, double side, int depth_samples) {
+  // The pose of a square marker of side `side`: PnP on its corners with pixel
+  // noise, over `views` frames (rotations by their chordal mean, positions
+  // averaged: the thesis's "stable pose of the ArUco marker"), then its depth
+  // aligned on the depth map at its centre (`depth_samples` samples). Only the
+  // distance is aligned: the orientation is the PnP one.
+  Eigen::Isometry3d observe(const Eigen::Isometry3d& T_cam_marker, double side, int depth_samples, int views) {
     const double h = side / 2;
-    std::vector<cv::Point3d> object = {{-h, h, 0}, {h, h, 0}, {h, -h, 0}, {-h, -h, 0}};
-    std::vector<cv::Point2d> image;
+    const std::vector<cv::Point3d> object = {{-h, h, 0}, {h, h, 0}, {h, -h, 0}, {-h, -h, 0}};
     const double fx = K_.at<double>(0, 0), cx = K_.at<double>(0, 2), cy = K_.at<double>(1, 2);
-    for (const auto& q : object) {
-      const Eigen::Vector3d p = T_cam_marker * Eigen::Vector3d(q.x, q.y, q.z);
-      image.emplace_back(fx * p.x() / p.z() + cx + gauss(o_.pixel_noise_px),
-                         fx * p.y() / p.z() + cy + gauss(o_.pixel_noise_px));
+    Eigen::Matrix3d r_sum = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d t_sum = Eigen::Vector3d::Zero();
+    for (int view = 0; view < views; ++view) {
+      std::vector<cv::Point2d> image;
+      for (const auto& q : object) {
+        const Eigen::Vector3d p = T_cam_marker * Eigen::Vector3d(q.x, q.y, q.z);
+        image.emplace_back(fx * p.x() / p.z() + cx + gauss(o_.pixel_noise_px),
+                           fx * p.y() / p.z() + cy + gauss(o_.pixel_noise_px));
+      }
+      cv::Mat rvec, tvec;
+      cv::solvePnP(object, image, K_, cv::noArray(), rvec, tvec, false, cv::SOLVEPNP_IPPE_SQUARE);
+      cv::Mat R;
+      cv::Rodrigues(rvec, R);
+      Eigen::Matrix3d r;
+      Eigen::Vector3d t;
+      cv::cv2eigen(R, r);
+      cv::cv2eigen(tvec, t);
+      r_sum += r;
+      t_sum += t;
     }
-    cv::Mat rvec, tvec;
-    cv::solvePnP(object, image, K_, cv::noArray(), rvec, tvec, false, cv::SOLVEPNP_IPPE_SQUARE);
-    cv::Mat R;
-    cv::Rodrigues(rvec, R);
-    Eigen::Matrix3d r;
-    Eigen::Vector3d t;
-    cv::cv2eigen(R, r);
-    cv::cv2eigen(tvec, t);
+    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(r_sum, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Eigen::Matrix3d r = svd.matrixU() * svd.matrixV().transpose();
+    if (r.determinant() < 0) r = svd.matrixU() * Eigen::Vector3d(1, 1, -1).asDiagonal() * svd.matrixV().transpose();
+    const Eigen::Vector3d t = t_sum / views;
     const double z_true = T_cam_marker.translation().z();
     const double z_depth = z_true * (1.0 + gauss(o_.depth_noise / std::sqrt(std::max(1, depth_samples))));
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
@@ -208,40 +218,45 @@ class Simulator {
     return T;
   }
 
-  // ECM (camera in hand): X = T_ecmtip_cam.
+  // True when the whole marker of side `side` projects inside the 1280x720 image, in front of the camera.
+  bool in_view(const Eigen::Isometry3d& T_cam_marker, double side) const {
+    const double h = side / 2, fx = K_.at<double>(0, 0), cx = K_.at<double>(0, 2), cy = K_.at<double>(1, 2);
+    for (const auto& q :
+         {Eigen::Vector3d(-h, h, 0), Eigen::Vector3d(h, h, 0), Eigen::Vector3d(h, -h, 0), Eigen::Vector3d(-h, -h, 0)}) {
+      const Eigen::Vector3d p = T_cam_marker * q;
+      if (p.z() <= 0) return false;
+      const double u = fx * p.x() / p.z() + cx, v = fx * p.y() / p.z() + cy;
+      if (u < 0 || u > 2 * cx || v < 0 || v > 2 * cy) return false;
+    }
+    return T_cam_marker.linear().col(2).z() < 0;  // the marker faces the camera
+  }
+
+  // ECM (camera in hand), the hand-eye step only: X = T_ecmtip_cam. The ECM
+  // pivots about its remote centre of motion, `ecm_rcm_mm` behind the tip
+  // along the shaft (the tip's z): pitch and yaw about the RCM, roll about the
+  // shaft, insertion along it; poses that lose the board marker are redrawn.
   Eigen::Isometry3d tsai_eye_in_hand() {
     std::vector<cv::Mat> Rg, tg, Rc, tc;
+    const Eigen::Isometry3d T_base_tip0 = T_ecmbase_ecmtip_;
+    Eigen::Isometry3d to_rcm = Eigen::Isometry3d::Identity();
+    to_rcm.translation() = Eigen::Vector3d(0, 0, -o_.ecm_rcm_mm);
     for (int i = 0; i < o_.tsai_poses; ++i) {
-      const Eigen::Isometry3d T_base_tip =
-          T_ecmbase_ecmtip_ * random_motion(o_.tsai_rotation_deg, o_.tsai_translation_mm);
-      const Eigen::Isometry3d T_cam_world = (T_world_ecmbase_ * T_base_tip * T_ecmtip_cam_).inverse();
+      Eigen::Isometry3d T_base_tip, T_cam_world;
+      for (int attempt = 0;; ++attempt) {
+        const double a = o_.tsai_rotation_deg * kDeg;
+        Eigen::Isometry3d pivot = pose(uniform(-a, a), uniform(-a, a), uniform(-a, a), Eigen::Vector3d::Zero());
+        pivot.translation() = Eigen::Vector3d(0, 0, uniform(-o_.tsai_translation_mm, o_.tsai_translation_mm));
+        T_base_tip = T_base_tip0 * to_rcm * pivot * to_rcm.inverse();
+        T_cam_world = (T_world_ecmbase_ * T_base_tip * T_ecmtip_cam_).inverse();
+        if (in_view(T_cam_world, o_.board_marker_mm)) break;
+        if (attempt > 1000) throw std::invalid_argument("dVRK simulation: the Tsai motions lose the board marker");
+      }
       split(noisy_pose(T_base_tip), Rg, tg);
-      split(observe(T_cam_world, o_.board_marker_mm, o_.board_depth_samples), Rc, tc);
+      split(observe(T_cam_world, o_.board_marker_mm, o_.board_depth_samples, o_.marker_views), Rc, tc);
     }
     cv::Mat R, t;
     cv::calibrateHandEye(Rg, tg, Rc, tc, R, t, cv::CALIB_HAND_EYE_TSAI);
     return join(R, t);
-  }
-
-  // PSM k (camera static, marker on the tip): returns T_psmbase_cam.
-  Eigen::Isometry3d tsai_eye_to_hand(int k) {
-    std::vector<cv::Mat> Rg, tg, Rc, tc;
-    // The tip's orientation: its marker roughly facing the camera.
-    const Eigen::Isometry3d facing = look_at({0, 0, 0}, -T_world_cam_.linear().col(2), {0, 1, 0});
-    for (int i = 0; i < o_.tsai_poses; ++i) {
-      Eigen::Isometry3d T_world_tip = Eigen::Isometry3d::Identity();
-      T_world_tip.linear() =
-          facing.linear() * random_motion(o_.tsai_rotation_deg, 0).linear() * T_tip_marker_.linear().transpose();
-      T_world_tip.translation() = Eigen::Vector3d(uniform(-1, 1), uniform(-1, 1), 0) * (2 * o_.tsai_translation_mm) +
-                                  Eigen::Vector3d(0, 0, 40 + uniform(-o_.tsai_translation_mm, o_.tsai_translation_mm));
-      const Eigen::Isometry3d T_base_tip = T_world_psm_[k].inverse() * T_world_tip;
-      const Eigen::Isometry3d T_cam_marker = T_world_cam_.inverse() * T_world_tip * T_tip_marker_;
-      split(noisy_pose(T_base_tip).inverse(), Rg, tg);  // base-to-gripper: the eye-to-hand form
-      split(observe(T_cam_marker, o_.tip_marker_mm, o_.tip_marker_depth_samples), Rc, tc);
-    }
-    cv::Mat R, t;
-    cv::calibrateHandEye(Rg, tg, Rc, tc, R, t, cv::CALIB_HAND_EYE_TSAI);
-    return join(R, t);  // "camera to gripper" is camera to base here
   }
 
   // Executes a commanded base-frame position: where the tip really goes, in the world.
@@ -301,7 +316,7 @@ class Simulator {
   DvrkSimulationOptions o_;
   std::mt19937_64 rng_;
   cv::Mat K_;
-  Eigen::Isometry3d T_world_cam_, T_ecmtip_cam_, T_world_ecmbase_, T_ecmbase_ecmtip_, T_tip_marker_;
+  Eigen::Isometry3d T_world_cam_, T_ecmtip_cam_, T_world_ecmbase_, T_ecmbase_ecmtip_;
   Eigen::Isometry3d T_world_psm_[2];
 };
 
@@ -345,8 +360,9 @@ DvrkSimulationResult simulate_dvrk(const DvrkSimulationOptions& o) {
   if (o.robot_noise_mm < 0 || o.robot_rotation_noise_deg < 0 || o.repeatability_mm < 0 || o.depth_noise < 0 ||
       o.pixel_noise_px < 0)
     throw std::invalid_argument("dVRK simulation: noise levels must not be negative");
+  if (o.marker_views < 1) throw std::invalid_argument("dVRK simulation: marker_views must be at least 1");
   if (!(o.camera_distance_mm > 0) || !(o.board_radius_mm > 0) || !(o.above_mm > 0) || !(o.board_marker_mm > 0) ||
-      !(o.tip_marker_mm > 0))
+      !(o.ecm_rcm_mm >= 0) || !(o.tsai_rotation_deg > 0) || !(o.tsai_translation_mm >= 0))
     throw std::invalid_argument("dVRK simulation: distances and sizes must be positive");
   return Simulator(o).run();
 }
@@ -377,6 +393,94 @@ std::string DvrkSimulationResult::tables() const {
     std::snprintf(buf, sizeof buf, "  %-16s %8.3f %8.2f          %8.3f %8.2f\n", labels.at(name).c_str(),
                   m.ecm_handeye_rotation_deg, m.ecm_handeye_translation_mm, m.psm1_base_rotation_deg,
                   m.psm1_base_translation_mm);
+    ss << buf;
+  }
+  return ss.str();
+}
+
+std::map<std::string, double> dvrk_figures(const DvrkMethodResult& m) {
+  std::map<std::string, double> f;
+  const auto stats = [&](const std::string& prefix, const ErrorStats& s) {
+    f[prefix + "_max_mm"] = s.max;
+    f[prefix + "_mean_mm"] = s.mean;
+    f[prefix + "_std_mm"] = s.std;
+  };
+  stats("grasping", m.grasping);
+  for (const auto& [radius, s] : m.dual_arm) stats("dual_r" + std::to_string(radius), s);
+  stats("spiral", m.spiral);
+  f["ecm_handeye_rotation_deg"] = m.ecm_handeye_rotation_deg;
+  f["ecm_handeye_translation_mm"] = m.ecm_handeye_translation_mm;
+  f["psm1_base_rotation_deg"] = m.psm1_base_rotation_deg;
+  f["psm1_base_translation_mm"] = m.psm1_base_translation_mm;
+  return f;
+}
+
+DvrkSeedSummary simulate_dvrk_seeds(const DvrkSimulationOptions& options, int seeds) {
+  if (seeds < 1) throw std::invalid_argument("dVRK simulation: at least one seed");
+  std::map<std::string, std::map<std::string, std::vector<double>>> values;
+  for (int i = 0; i < seeds; ++i) {
+    DvrkSimulationOptions o = options;
+    o.seed = options.seed + static_cast<std::uint64_t>(i);
+    for (const auto& [name, m] : simulate_dvrk(o).methods)
+      for (const auto& [key, v] : dvrk_figures(m)) values[name][key].push_back(v);
+  }
+  DvrkSeedSummary summary;
+  summary.first_seed = options.seed;
+  summary.seeds = seeds;
+  for (const auto& [name, figures] : values)
+    for (const auto& [key, v] : figures) summary.methods[name][key] = error_stats(v);
+  return summary;
+}
+
+std::string DvrkSeedSummary::tables() const {
+  static const std::map<std::string, std::string> labels = {
+      {"point", "point (thesis)"}, {"point_umeyama", "point+Umeyama"}, {"tsai", "Tsai"}};
+  const std::map<std::string, std::map<std::string, ThesisRow>> thesis = {
+      {"point",
+       {{"grasping", {1.07, 0.53, 0.15}},
+        {"dual_r10", {0.61, 0.11, 0.06}},
+        {"dual_r20", {0.37, 0.13, 0.08}},
+        {"dual_r30", {0.51, 0.14, 0.10}},
+        {"dual_r40", {0.62, 0.16, 0.11}},
+        {"spiral", {11.76, 4.71, 0.89}}}},
+      {"tsai", {{"grasping", {3.17, 1.83, 0.33}}, {"spiral", {20.85, 16.41, 1.21}}}}};
+  std::ostringstream ss;
+  ss << "Over " << seeds << " seeds (" << first_seed << ".." << first_seed + static_cast<std::uint64_t>(seeds) - 1
+     << "): each run's max / mean / std, as mean +- std over the seeds (mm)\n"
+     << "  test       method                 max            mean             std   | thesis max mean std\n";
+  for (const char* test_name : {"grasping", "dual_r10", "dual_r20", "dual_r30", "dual_r40", "spiral"})
+    for (const auto& name : dvrk_methods()) {
+      const std::string test = test_name;
+      const auto& f = methods.at(name);
+      char buf[240];
+      const auto ms = [&](const std::string& k, char* out, std::size_t n) {
+        const ErrorStats& s = f.at(test + "_" + k + "_mm");
+        std::snprintf(out, n, "%6.2f +- %5.2f", s.mean, s.std);
+      };
+      char mx[32], mn[32], sd[32];
+      ms("max", mx, sizeof mx);
+      ms("mean", mn, sizeof mn);
+      ms("std", sd, sizeof sd);
+      std::string t = "-";
+      if (thesis.count(name) && thesis.at(name).count(test)) {
+        const ThesisRow& r = thesis.at(name).at(test);
+        char tb[64];
+        std::snprintf(tb, sizeof tb, "%.2f %.2f %.2f", r.max, r.mean, r.std);
+        t = tb;
+      }
+      std::snprintf(buf, sizeof buf, "  %-10s %-16s %s  %s  %s  | %s\n", test.c_str(), labels.at(name).c_str(), mx, mn,
+                    sd, t.c_str());
+      ss << buf;
+    }
+  ss << "  calibration vs truth     ECM hand-eye deg        mm      PSM1 base-camera deg        mm\n";
+  for (const auto& name : dvrk_methods()) {
+    const auto& f = methods.at(name);
+    char buf[240];
+    std::snprintf(buf, sizeof buf, "  %-16s %6.3f +- %5.3f %6.2f +- %5.2f    %6.3f +- %5.3f %6.2f +- %5.2f\n",
+                  labels.at(name).c_str(), f.at("ecm_handeye_rotation_deg").mean, f.at("ecm_handeye_rotation_deg").std,
+                  f.at("ecm_handeye_translation_mm").mean, f.at("ecm_handeye_translation_mm").std,
+                  f.at("psm1_base_rotation_deg").mean, f.at("psm1_base_rotation_deg").std,
+                  f.at("psm1_base_translation_mm").mean, f.at("psm1_base_translation_mm").std);
     ss << buf;
   }
   return ss.str();

@@ -7,16 +7,23 @@
 //
 // Model (mm, world = the board frame):
 //   * the camera sees the board's central marker (PnP on its corners with
-//     pixel noise), its depth aligned on the depth map (2% of the distance per
-//     sample, averaged over `board_depth_samples`); the reference dots and the
+//     pixel noise, averaged over `marker_views` frames: the thesis waits for
+//     "a stable pose of the ArUco marker"), its distance aligned on the depth
+//     map (2% per sample, averaged over `board_depth_samples`); the reference dots and the
 //     point above come from that pose and the board's radius (section 3.2.2);
 //   * each arm touches the dots with `robot_noise_mm` (3-D RMS) error, and is
 //     lifted to an arbitrary point above the board (it only fixes the sign);
-//   * Tsai, ECM (eye-in-hand): `tsai_poses` ECM poses around the viewing pose,
-//     kinematics with `robot_noise_mm` and `robot_rotation_noise_deg` error,
-//     the board marker's pose each time; PSMs (eye-to-hand): a marker of side
-//     `tip_marker_mm` on each PSM tip (unknown offset), `tsai_poses` poses,
-//     the marker's pose each time; world = the board marker's pose;
+//   * Tsai (the thesis's comparison, section 3.4): Tsai replaces only the
+//     hand-eye step (3.2.3, T_ecm^cam); the arms' base-to-world frames come
+//     from the same touching (3.2.1) as for the point method. Its inputs: the
+//     ECM moved to `tsai_poses` poses about its remote centre of motion (yaw,
+//     pitch about the RCM, roll about the shaft, all within
+//     +-`tsai_rotation_deg`, insertion +-`tsai_translation_mm`), the board
+//     kept in view; each pose's kinematic reading (`robot_noise_mm`,
+//     `robot_rotation_noise_deg`) and the board marker's pose as seen then
+//     (the same observation as the camera calibration's). The tests then map the camera
+//     into the world through the tree world <- ECM base (ECM touching) <- ECM
+//     tip (the reading at the viewing pose) <- camera (Tsai's X);
 //   * commanded motions are executed with `repeatability_mm` (3-D RMS) error;
 //     the ring (grasping) is located from `ring_depth_samples` depth samples,
 //     the spiral's tip marker from `marker_depth_samples`.
@@ -48,10 +55,10 @@ struct DvrkSimulationOptions {
   int board_dots = 8;
   double above_mm = 50.0;
   int tsai_poses = 10;
-  double tsai_rotation_deg = 20.0;    ///< range of the calibration motions' rotations
-  double tsai_translation_mm = 20.0;  ///< and translations
-  double tip_marker_mm = 20.0;        ///< the marker on the PSM tips for Tsai's eye-to-hand
-  int tip_marker_depth_samples = 50;  ///< depth samples aligning that marker's pose
+  double tsai_rotation_deg = 20.0;    ///< range of the ECM's calibration rotations (yaw, pitch, roll)
+  double tsai_translation_mm = 20.0;  ///< and insertions
+  double ecm_rcm_mm = 150.0;          ///< the ECM tip's distance from its remote centre of motion
+  int marker_views = 10;              ///< frames averaged per board-marker pose (calibration, each Tsai pose)
   int grasp_repetitions = 10;         ///< per location (the thesis: ten)
   int spiral_points = 300;
 };
@@ -81,8 +88,26 @@ struct DvrkSimulationResult {
   std::string tables() const;
 };
 
+/// Every figure of one method by name: grasping_{max,mean,std}_mm,
+/// dual_r<radius>_{max,mean,std}_mm, spiral_{max,mean,std}_mm,
+/// ecm_handeye_{rotation_deg,translation_mm}, psm1_base_{rotation_deg,translation_mm}.
+std::map<std::string, double> dvrk_figures(const DvrkMethodResult& m);
+
+/// The figures over several seeds (seed, seed + 1, ...): for each method and
+/// figure name (dvrk_figures), max / mean / std over the seeds.
+struct DvrkSeedSummary {
+  std::uint64_t first_seed = 1;
+  int seeds = 0;
+  std::map<std::string, std::map<std::string, ErrorStats>> methods;
+  /// Tables 3.2-3.4 as mean +- std over the seeds, beside the thesis's numbers.
+  std::string tables() const;
+};
+
+/// Runs simulate_dvrk for `seeds` consecutive seeds from options.seed (>= 1).
+DvrkSeedSummary simulate_dvrk_seeds(const DvrkSimulationOptions& options, int seeds);
+
 /// Runs the three tests. Deterministic for a seed. Throws std::invalid_argument
-/// for invalid options (fewer than 3 dots or Tsai poses, negative noise, ...).
+/// for invalid options (fewer than 3 dots or Tsai poses, negative noise, no marker views, ...).
 DvrkSimulationResult simulate_dvrk(const DvrkSimulationOptions& options);
 
 /// The method names in table order.

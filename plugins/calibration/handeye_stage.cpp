@@ -32,6 +32,19 @@ Eigen::Isometry3d read_pose(const fs::path& file) {
   return T;
 }
 
+// SciKit-Surgery's calib.l2r.txt: the 3x3 rotation, then the translation as a fourth row.
+Eigen::Isometry3d read_l2r(const fs::path& file) {
+  const Eigen::MatrixXd m = read_text_matrix(file, 4, 3);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = m.topRows(3);
+  T.translation() = m.row(3).transpose();
+  const Eigen::Matrix3d R = T.linear();
+  if ((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-3) {
+    throw DataError(file.string(), "the 3x3 block is not a rotation");
+  }
+  return T;
+}
+
 std::map<long, fs::path> by_number(const std::vector<fs::path>& files) {
   std::map<long, fs::path> m;
   for (const auto& f : files) {
@@ -67,7 +80,14 @@ class HandEyeStage : public Stage {
             "seen by the camera ('seen'), with the hand's pose ('hand_pose', T_world_camera read as T_base_hand). "
             "Metrics per method <node>.<method>.residual_mm / .residual_deg (mean per pose; for the point methods "
             "the RMS per point), and for the primary method .residual_mm, .residual_deg, .ref_rotation_deg, "
-            ".ref_translation_mm (against 'reference'). Writes calibration_file: the input calibration plus "
+            ".ref_translation_mm (against 'reference', first brought into X's convention T_hand_camera by "
+            "reference_convention: camera_hand for SciKit-Surgery's handeye files, which map marker to camera). "
+            "With reference_right and the input calibration's stereo extrinsics (cam0_cam1): ref_right_* (the "
+            "right camera's X = X T_cam0_cam1 against it) and ref_rig_* (the rig the two references imply, "
+            "T_cam0_cam1 = ref_left^-1 ref_right, against ours); with reference_l2r (SciKit-Surgery's calib.l2r.txt: "
+            "3x3 then a translation row, T_right_left) ref_l2r_*. ref_as_given / ref_as_inverse .residual_mm/_deg: the "
+            "spread the reference file leaves as T_hand_camera / as its inverse (ref_fit: the declared reading). "
+            "Writes calibration_file: the input calibration plus "
             "transform_name (the primary method's X = T_hand_camera), and handeye_residuals.csv.")
         .input<Trajectory>("target_poses", "camera in the target frame per view (timestamp: view number)",
                            kPortLatched | kPortOptional)
@@ -86,7 +106,15 @@ class HandEyeStage : public Stage {
         .param(ParamSpec::path("reference").optional().help("reference hand-eye (4x4 text)"))
         .param(ParamSpec::text("reference_convention", "hand_camera")
                    .one_of({"hand_camera", "camera_hand"})
-                   .help("hand_camera: the reference maps camera to hand coordinates; camera_hand: its inverse"))
+                   .help("hand_camera: the reference maps camera to hand coordinates (T_hand_camera, like X); "
+                         "camera_hand: it maps hand to camera (T_camera_hand, SciKit-Surgery's 'handeye')"))
+        .param(ParamSpec::path("reference_right")
+                   .optional()
+                   .help("reference hand-eye of the right camera (4x4 text, same convention as 'reference')"))
+        .param(ParamSpec::path("reference_l2r")
+                   .optional()
+                   .help("reference stereo extrinsics, SciKit-Surgery layout: 3x3 rotation then a translation row, "
+                         "mapping left-camera to right-camera coordinates"))
         .param(ParamSpec::integer("min_poses", 3).min(3))
         .param(ParamSpec::real("min_rotation_deg", 1.0).range(0, 89).unit("deg"))
         .param(ParamSpec::real("min_axis_spread_deg", 5.0).range(0, 89).unit("deg"))
@@ -109,10 +137,18 @@ class HandEyeStage : public Stage {
       if (!p.has("hand_files")) throw ConfigError(node + ": base_files is set but hand_files is not");
       base_files_ = by_number(list_files(p.path("base_files")));
     }
+    const bool camera_hand = p.text("reference_convention") == "camera_hand";
     if (p.has("reference")) {
       reference_ = read_pose(p.path("reference"));
-      if (p.text("reference_convention") == "camera_hand") reference_ = reference_->inverse();
+      if (camera_hand) reference_ = reference_->inverse();
+      reference_is_inverted_ = camera_hand;
     }
+    if (p.has("reference_right")) {
+      if (!reference_) throw ConfigError(node + ": reference_right is set but reference is not");
+      reference_right_ = read_pose(p.path("reference_right"));
+      if (camera_hand) reference_right_ = reference_right_->inverse();
+    }
+    if (p.has("reference_l2r")) reference_l2r_ = read_l2r(p.path("reference_l2r"));
     if (p.has("max_residual_mm")) max_residual_mm_ = p.real("max_residual_mm");
     transform_name_ = p.text("transform_name");
     calibration_file_ = p.text("calibration_file");
@@ -180,18 +216,25 @@ class HandEyeStage : public Stage {
     }
     if (reference_ && axxb) {
       // Which convention the reference fits the data in: the spread of T_base_hand X T_camera_target over the
-      // poses (a right X makes the target stand still).
+      // poses (a right X makes the target stand still). ref_as_given takes the file's matrix as T_hand_camera,
+      // ref_as_inverse its inverse, whatever reference_convention says; ref_fit is the declared reading.
+      const Eigen::Isometry3d file = reference_is_inverted_ ? reference_->inverse() : *reference_;
       for (const bool inverse : {false, true}) {
         HandEyeResult r;
-        r.T_hand_camera = inverse ? reference_->inverse() : *reference_;
+        r.T_hand_camera = inverse ? file.inverse() : file;
         handeye_residuals(hands, cameras, r, true);
         ctx.metric(std::string("ref_as_") + (inverse ? "inverse" : "given") + ".residual_mm", r.mean_translation);
         ctx.metric(std::string("ref_as_") + (inverse ? "inverse" : "given") + ".residual_deg", r.mean_rotation_deg);
+        if (inverse == reference_is_inverted_) {
+          ctx.metric("ref_fit.residual_mm", r.mean_translation);
+          ctx.metric("ref_fit.residual_deg", r.mean_rotation_deg);
+        }
       }
     }
     if (reference_ && primary_X) {
       ctx.metric("ref_rotation_deg", rotation_difference_deg(*reference_, *primary_X));
       ctx.metric("ref_translation_mm", (reference_->translation() - primary_X->translation()).norm());
+      compare_stereo(*primary_X);
     }
     Calibration calibration = calibration_ ? *calibration_ : Calibration{};
     calibration.transforms[transform_name_] = *primary_X;
@@ -205,6 +248,41 @@ class HandEyeStage : public Stage {
     ReferencePoints touched, seen;
     std::optional<Eigen::Isometry3d> T_base_hand;
   };
+
+  // The right camera and the rig against reference_right / reference_l2r, with our stereo extrinsics.
+  void compare_stereo(const Eigen::Isometry3d& X) {
+    auto& ctx = context();
+    if (!reference_right_ && !reference_l2r_) return;
+    const auto rig = calibration_ ? calibration_->transforms.find("cam0_cam1")
+                                  : std::map<std::string, Eigen::Isometry3d>::const_iterator();
+    if (!calibration_ || rig == calibration_->transforms.end()) {
+      ctx.warn("reference_right / reference_l2r need the input calibration's stereo extrinsics: not compared");
+      return;
+    }
+    const Eigen::Isometry3d& T_left_right = rig->second;  // right-camera coordinates -> left camera
+    if (reference_right_) {
+      const Eigen::Isometry3d X_right = X * T_left_right;
+      ctx.metric("ref_right_rotation_deg", rotation_difference_deg(*reference_right_, X_right));
+      ctx.metric("ref_right_translation_mm", (reference_right_->translation() - X_right.translation()).norm());
+      const Eigen::Isometry3d ref_rig = reference_->inverse() * *reference_right_;
+      ctx.metric("ref_rig_baseline_mm", ref_rig.translation().norm());
+      ctx.metric("ref_rig_rotation_deg", rotation_difference_deg(ref_rig, T_left_right));
+      ctx.metric("ref_rig_translation_mm", (ref_rig.translation() - T_left_right.translation()).norm());
+    }
+    if (reference_l2r_) {
+      const Eigen::Isometry3d ref_left_right = reference_l2r_->inverse();
+      ctx.metric("ref_l2r_baseline_mm", ref_left_right.translation().norm());
+      ctx.metric("ref_l2r_rotation_deg", rotation_difference_deg(ref_left_right, T_left_right));
+      ctx.metric("ref_l2r_translation_mm", (ref_left_right.translation() - T_left_right.translation()).norm());
+      if (reference_right_) {
+        // SciKit-Surgery writes right handeye = l2r * left handeye (both T_camera_hand).
+        const Eigen::Isometry3d implied = *reference_ * ref_left_right;
+        ctx.metric("ref_l2r_vs_ref_right_rotation_deg", rotation_difference_deg(*reference_right_, implied));
+        ctx.metric("ref_l2r_vs_ref_right_translation_mm",
+                   (reference_right_->translation() - implied.translation()).norm());
+      }
+    }
+  }
 
   void load_pose_pairs(std::vector<Eigen::Isometry3d>& hands, std::vector<Eigen::Isometry3d>& cameras,
                        std::vector<long>& views) {
@@ -267,7 +345,8 @@ class HandEyeStage : public Stage {
   std::string primary_;
   HandEyeOptions options_;
   std::map<long, fs::path> hand_files_, base_files_;
-  std::optional<Eigen::Isometry3d> reference_;
+  std::optional<Eigen::Isometry3d> reference_, reference_right_, reference_l2r_;  ///< reference(s) as T_hand_camera
+  bool reference_is_inverted_ = false;                                            ///< camera_hand: file inverted
   double max_residual_mm_ = -1;
   std::string transform_name_, calibration_file_;
   std::shared_ptr<const Trajectory> target_poses_;

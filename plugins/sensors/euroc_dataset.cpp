@@ -7,6 +7,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "mspipe/error.hpp"
+#include "mspipe/io/text_lines.hpp"
 #include "mspipe/io/tum.hpp"
 
 namespace mspipe::sensors {
@@ -35,15 +36,8 @@ std::string trim(std::string s) {
 // Body-frame ground truth (EuRoC's data.csv: t[ns], p xyz, q wxyz, ...), as
 // camera-to-world of the body.
 Trajectory read_euroc_groundtruth_csv(const fs::path& file) {
-  std::ifstream in(file);
-  if (!in) throw DataError(file.string(), "cannot open");
   Trajectory t;
-  std::string line;
-  int number = 0;
-  while (std::getline(in, line)) {
-    ++number;
-    line = trim(line);
-    if (line.empty() || line[0] == '#') continue;
+  for_each_data_line(file, [&](const std::string& line, int number) {
     std::stringstream ss(line);
     std::vector<double> v;
     for (std::string cell; std::getline(ss, cell, ',');) {
@@ -59,7 +53,7 @@ Trajectory read_euroc_groundtruth_csv(const fs::path& file) {
     p.T_world_camera.translation() = Eigen::Vector3d(v[1], v[2], v[3]);
     p.T_world_camera.linear() = Eigen::Quaterniond(v[4], v[5], v[6], v[7]).normalized().toRotationMatrix();
     t.poses.push_back(p);
-  }
+  });
   return t;
 }
 
@@ -98,14 +92,7 @@ EurocCamera read_euroc_camera(const fs::path& folder) {
   cam.T_body_camera.matrix() = T;
 
   const fs::path csv = folder / "data.csv";
-  std::ifstream in(csv);
-  if (!in) throw DataError(csv.string(), "cannot open");
-  std::string line;
-  int number = 0;
-  while (std::getline(in, line)) {
-    ++number;
-    line = trim(line);
-    if (line.empty() || line[0] == '#') continue;
+  for_each_data_line(csv, [&](const std::string& line, int number) {
     const auto comma = line.find(',');
     if (comma == std::string::npos) throw DataError(csv.string(), number, "expected 'timestamp,filename'");
     std::int64_t ns = 0;
@@ -120,7 +107,7 @@ EurocCamera read_euroc_camera(const fs::path& folder) {
       throw DataError(csv.string(), number, "timestamps must increase");
     cam.timestamps_ns.push_back(ns);
     cam.images.push_back(folder / "data" / trim(line.substr(comma + 1)));
-  }
+  });
   if (cam.timestamps_ns.empty()) throw DataError(csv.string(), "no frames listed");
   return cam;
 }

@@ -15,6 +15,8 @@ namespace fs = std::filesystem;
 
 FrameRecorder::FrameRecorder(fs::path folder, RecorderOptions options)
     : final_(std::move(folder)), options_(std::move(options)) {
+  if (final_.filename().empty()) final_ = final_.parent_path();  // "rec/" names the folder "rec"
+  if (final_.filename().empty()) throw Error("sensors.record needs a folder name, got '" + final_.string() + "'");
   temp_ = final_.parent_path() / ("." + final_.filename().string() + ".partial-" + std::to_string(::getpid()));
   fs::remove_all(temp_);
   fs::create_directories(temp_);
@@ -52,7 +54,9 @@ void FrameRecorder::add(const Frame& frame) {
     entries << stamp << ' ' << rel << '\n';
   };
   if (frame.image.empty()) throw DataError(frame.source.empty() ? "(frame)" : frame.source, "frame has no image");
-  write("rgb", frame.image, ".png");
+  // PNG holds 8- and 16-bit images losslessly; anything else (float) goes to TIFF.
+  auto ext_for = [](const cv::Mat& m) { return m.depth() == CV_8U || m.depth() == CV_16U ? ".png" : ".tiff"; };
+  write("rgb", frame.image, ext_for(frame.image));
   if (!frame.depth.empty()) {
     if (options_.float_depth) {
       write("depth", frame.depth, ".tiff");
@@ -62,9 +66,9 @@ void FrameRecorder::add(const Frame& frame) {
       write("depth", d16, ".png");
     }
   }
-  write("right", frame.right, ".png");
-  write("labels", frame.labels, ".png");
-  write("mask", frame.mask, ".png");
+  write("right", frame.right, ext_for(frame.right));
+  write("labels", frame.labels, ext_for(frame.labels));
+  write("mask", frame.mask, ext_for(frame.mask));
   if (count_ == 0) {
     meta_.camera = frame.camera;
     if (!frame.right.empty()) {

@@ -70,6 +70,8 @@ Rectifier::Rectifier(const CameraModel& left, const CameraModel& right, const Ei
   else
     cv::stereoRectify(K_of(left), D_of(left), K_of(right), D_of(right), size, R, T, R1, R2, P1, P2, Q,
                       cv::CALIB_ZERO_DISPARITY, 0);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) R1_(i, j) = R1.at<double>(i, j);
   undistort_maps(left, R1, P1, map1x_, map1y_);
   undistort_maps(right, R2, P2, map2x_, map2y_);
   left_out_ = pinhole_from(P1, left);

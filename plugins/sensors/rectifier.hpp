@@ -24,12 +24,17 @@ class Rectifier {
   Frame apply(const Frame& frame) const;
 
   const CameraModel& left_output() const { return left_out_; }
+  /// Rotation of the rectified left camera relative to the original one
+  /// (x_rect = R x_raw; identity for mono undistortion). Poses given for the
+  /// original camera become T_world_rect = T_world_raw * R^T.
+  const Eigen::Matrix3d& R_left_rect_raw() const { return R1_; }
   const CameraModel& right_output() const { return right_out_; }
 
  private:
   cv::Mat map1x_, map1y_, map2x_, map2y_;
   CameraModel left_out_, right_out_;
   Eigen::Isometry3d T_left_right_out_ = Eigen::Isometry3d::Identity();
+  Eigen::Matrix3d R1_ = Eigen::Matrix3d::Identity();
   bool stereo_ = false;
 };
 

@@ -72,6 +72,7 @@ void SequenceSource::configure(const Params& params) {
   sequence_ = open(params);
   if (!options_.calibration.empty()) {
     const Calibration cal = read_calibration_file(options_.calibration);
+    if (cal.cameras.empty()) throw DataError(options_.calibration, "holds no camera to undistort with");
     if (cal.cameras.size() > 1)
       rectifier_.emplace(cal.cameras[0], cal.cameras[1], cal.transforms.at("cam0_cam1"));
     else
@@ -83,22 +84,29 @@ void SequenceSource::configure(const Params& params) {
 }
 
 Flow SequenceSource::process(const Inputs&, Outputs& out) {
-  if (!groundtruth_sent_) {
-    groundtruth_sent_ = true;
-    if (auto gt = sequence_->groundtruth()) out.emit("groundtruth", std::move(*gt));
+  std::optional<Frame> frame;
+  if (!context().stop_requested()) {
+    while (!options_.past_end(next_, sequence_->size()) && !options_.selected(next_)) ++next_;
+    if (!options_.past_end(next_, sequence_->size())) frame = sequence_->read(next_++);
   }
-  if (context().stop_requested()) return Flow::kEndOfStream;
-  while (!options_.past_end(next_, sequence_->size()) && !options_.selected(next_)) ++next_;
-  if (options_.past_end(next_, sequence_->size())) return Flow::kEndOfStream;
-  std::optional<Frame> frame = sequence_->read(next_++);
-  if (!frame) return Flow::kEndOfStream;
-  frame->index = emitted_++;
-  if (rectifier_from_data_ && !rectifier_) {
+  if (frame && rectifier_from_data_ && !rectifier_) {
     if (frame->kind() == Frame::Kind::kStereo)
       rectifier_.emplace(frame->camera, frame->camera_right, frame->T_left_right);
     else
       rectifier_.emplace(frame->camera);
   }
+  if (!groundtruth_sent_) {
+    // After the first frame, so that a rectified camera's ground truth is rotated with it.
+    groundtruth_sent_ = true;
+    if (auto gt = sequence_->groundtruth()) {
+      if (rectifier_)
+        for (auto& p : gt->poses)
+          p.T_world_camera.linear() = p.T_world_camera.linear() * rectifier_->R_left_rect_raw().transpose();
+      out.emit("groundtruth", std::move(*gt));
+    }
+  }
+  if (!frame) return Flow::kEndOfStream;
+  frame->index = emitted_++;
   if (rectifier_) frame = rectifier_->apply(*frame);
   if (options_.realtime) {
     if (frame->index == 0) {

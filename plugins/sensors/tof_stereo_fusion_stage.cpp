@@ -13,7 +13,8 @@ class TofStereoFusion : public Stage {
         .description(
             "Inputs are zipped frame by frame. The ToF frame carries its depth (CV_32F metres) and camera model; "
             "its T_left_right is taken as the ToF's pose in the left colour camera unless tof_to_left is given. "
-            "The stereo frame must be rectified or distortion-free.")
+            "The stereo frame must be rectified or distortion-free; the extrinsics are those of the cameras as "
+            "they arrive here (after rectification, the rectified left camera's).")
         .input<Frame>("tof", "ToF depth frames")
         .input<Frame>("stereo", "colour stereo frames (image, right, camera models, T_left_right)")
         .output<PointCloud>("cloud", "coloured points in the left camera's frame")

@@ -9,6 +9,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "mspipe/error.hpp"
+#include "mspipe/io/text_lines.hpp"
 #include "mspipe/io/tum.hpp"
 #include "recording_metadata.hpp"
 
@@ -17,23 +18,16 @@ namespace mspipe::sensors {
 namespace fs = std::filesystem;
 
 std::vector<TimedFile> read_timed_list(const fs::path& list) {
-  std::ifstream in(list);
-  if (!in) throw DataError(list.string(), "cannot open");
   std::vector<TimedFile> out;
-  std::string line;
-  int number = 0;
-  while (std::getline(in, line)) {
-    ++number;
-    const auto start = line.find_first_not_of(" \t\r");
-    if (start == std::string::npos || line[start] == '#') continue;
+  for_each_data_line(list, [&](const std::string& line, int number) {
     std::istringstream ss(line);
     TimedFile f;
     std::string name;
     if (!(ss >> f.timestamp >> name) || !std::isfinite(f.timestamp))
-      throw DataError(list.string(), number, "expected 'timestamp filename', got '" + line.substr(start) + "'");
+      throw DataError(list.string(), number, "expected 'timestamp filename', got '" + line + "'");
     f.file = list.parent_path() / name;
     out.push_back(std::move(f));
-  }
+  });
   return out;
 }
 
@@ -115,24 +109,28 @@ TumRgbdSequence::TumRgbdSequence(const fs::path& folder, const TumRgbdOptions& o
   for (int k = 0; k < 4; ++k)
     for (const auto& [i, j] : pairs[k]) partner[k][i] = static_cast<long>(j);
   for (std::size_t i = 0; i < rgb_.size(); ++i) {
+    // Depth and right images make the frame; labels and masks may be missing on some frames.
     bool complete = true;
-    for (int k = 0; k < 4; ++k)
+    for (int k = 0; k < 2; ++k)
       if (present[k] && partner[k][i] < 0) complete = false;
     if (!complete) continue;
     kept.push_back(rgb_[i]);
     for (int k = 0; k < 4; ++k)
-      lists[k]->push_back(present[k] ? others[k][static_cast<std::size_t>(partner[k][i])].file : fs::path());
+      lists[k]->push_back(present[k] && partner[k][i] >= 0 ? others[k][static_cast<std::size_t>(partner[k][i])].file
+                                                           : fs::path());
   }
   rgb_ = std::move(kept);
 
-  if (options.camera) {
-    camera_ = *options.camera;
-  } else if (auto meta = read_recording_metadata(folder)) {
+  const auto meta = read_recording_metadata(folder);
+  if (meta) {  // a recording: its depth scale and stereo set-up always apply
     camera_ = meta->camera;
     camera_right_ = meta->camera_right;
     T_left_right_ = meta->T_left_right;
     options_.depth_scale = meta->depth_scale;
-  } else {
+  }
+  if (options.camera) {
+    camera_ = *options.camera;  // given intrinsics override the left camera's
+  } else if (!meta) {
     // TUM's published default intrinsics (ROS defaults) for its RGB-D sequences.
     camera_.fx = camera_.fy = 525.0;
     camera_.cx = 319.5;

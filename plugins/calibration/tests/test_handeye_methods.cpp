@@ -117,5 +117,27 @@ TEST(HandEye, NearlyIdenticalPosesAreDegenerate) {
   EXPECT_NE(bad.validate()->find("min_poses = 2"), std::string::npos);
 }
 
+// A reference written hand-to-camera (SciKit-Surgery's "handeye", T_camera_hand) must be inverted before it is
+// compared with X = T_hand_camera: the residual of each reading tells which one fits, and the comparison of the
+// inverted reference is exact while the one as given is not (rotation and translation both differ).
+TEST(HandEye, ReferenceConventionIsTellableFromTheResiduals) {
+  const Poses p = make_poses(10, 0, 0);
+  const Eigen::Isometry3d shipped = kX.inverse();  // T_camera_hand
+  HandEyeResult right, wrong;
+  right.T_hand_camera = shipped.inverse();
+  wrong.T_hand_camera = shipped;
+  handeye_residuals(p.hands, p.cameras, right, true);
+  handeye_residuals(p.hands, p.cameras, wrong, true);
+  EXPECT_LT(right.mean_translation, 1e-6);
+  EXPECT_LT(right.mean_rotation_deg, 1e-4);
+  EXPECT_GT(wrong.mean_translation, 10.0);
+  EXPECT_GT(wrong.mean_rotation_deg, 1.0);
+  const HandEyeResult r = solve_handeye(p.hands, p.cameras, HandEyeMethod::kTsai);
+  EXPECT_LT(rotation_difference_deg(shipped.inverse(), r.T_hand_camera), 1e-3);
+  EXPECT_LT((shipped.inverse().translation() - r.T_hand_camera.translation()).norm(), 0.02);
+  EXPECT_GT(rotation_difference_deg(shipped, r.T_hand_camera), 10.0);
+  EXPECT_GT((shipped.translation() - r.T_hand_camera.translation()).norm(), 100.0);
+}
+
 }  // namespace
 }  // namespace mspipe::calibration
