@@ -54,8 +54,15 @@ void FrameRecorder::add(const Frame& frame) {
     entries << stamp << ' ' << rel << '\n';
   };
   if (frame.image.empty()) throw DataError(frame.source.empty() ? "(frame)" : frame.source, "frame has no image");
-  // PNG holds 8- and 16-bit images losslessly; anything else (float) goes to TIFF.
-  auto ext_for = [](const cv::Mat& m) { return m.depth() == CV_8U || m.depth() == CV_16U ? ".png" : ".tiff"; };
+  // Lossless containers only: PNG for 8- and 16-bit images, TIFF for one float
+  // channel, PFM for three (OpenCV 4.6's multi-channel float TIFF is lossy).
+  auto ext_for = [&](const cv::Mat& m) -> std::string {
+    if (m.depth() == CV_8U || m.depth() == CV_16U) return ".png";
+    if (m.type() == CV_32FC1) return ".tiff";
+    if (m.type() == CV_32FC3) return ".pfm";
+    throw DataError(frame.source.empty() ? "(frame)" : frame.source,
+                    "cannot record an image of OpenCV type " + std::to_string(m.type()) + " without loss");
+  };
   write("rgb", frame.image, ext_for(frame.image));
   if (!frame.depth.empty()) {
     if (options_.float_depth) {

@@ -117,3 +117,28 @@ TEST(Recorder, AbandonedRecordingLeavesNothingAndForeignFoldersAreKept) {
   EXPECT_THROW(rec.finish(), Error);
   EXPECT_TRUE(fs::exists(root / "precious" / "thesis.tex"));
 }
+
+TEST(Recorder, TrailingSlashAndFloatImagesAndSparseMasks) {
+  const fs::path root = temp_dir("slash");
+  {
+    FrameRecorder rec(root.string() + "/rec/", {});  // a trailing separator still names the folder "rec"
+    for (std::size_t i = 0; i < 3; ++i) {
+      Frame f = make_frame(i, false);
+      f.image.convertTo(f.image, CV_32FC3, 1.0 / 255.0);  // a float image must survive (TIFF), not become 8-bit
+      if (i == 1) f.mask.release();                       // masks on some frames only
+      rec.add(f);
+    }
+    rec.finish();
+  }
+  ASSERT_TRUE(fs::exists(root / "rec" / "metadata.yaml"));
+  TumRgbdSequence seq(root / "rec", {});
+  ASSERT_EQ(seq.size(), 3u);  // the frame without a mask is kept
+  for (std::size_t i = 0; i < 3; ++i) {
+    const auto got = seq.read(i);
+    ASSERT_TRUE(got);
+    cv::Mat want;
+    make_frame(i, false).image.convertTo(want, CV_32FC3, 1.0 / 255.0);
+    EXPECT_TRUE(same(got->image, want)) << i;
+    EXPECT_EQ(got->mask.empty(), i == 1) << i;
+  }
+}
