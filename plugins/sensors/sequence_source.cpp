@@ -108,14 +108,7 @@ Flow SequenceSource::process(const Inputs&, Outputs& out) {
   if (!frame) return Flow::kEndOfStream;
   frame->index = emitted_++;
   if (rectifier_) frame = rectifier_->apply(*frame);
-  if (options_.realtime) {
-    if (frame->index == 0) {
-      start_ = std::chrono::steady_clock::now();
-      first_timestamp_ = frame->timestamp;
-    }
-    std::this_thread::sleep_until(start_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                               std::chrono::duration<double>(frame->timestamp - first_timestamp_)));
-  }
+  if (options_.realtime) pacer_.wait_until_due(frame->timestamp);
   const double t = frame->timestamp;
   out.emit("frames", std::move(*frame), t);
   return Flow::kContinue;

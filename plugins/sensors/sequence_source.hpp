@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "frame_sequence.hpp"
+#include "mspipe/realtime_pacer.hpp"
 #include "rectifier.hpp"
 
 namespace mspipe::sensors {
@@ -34,8 +35,7 @@ class SequenceSource : public Stage {
   bool rectifier_from_data_ = false;
   std::size_t next_ = 0, emitted_ = 0;
   bool groundtruth_sent_ = false;
-  double first_timestamp_ = 0;
-  std::chrono::steady_clock::time_point start_;
+  RealtimePacer pacer_;
 };
 
 }  // namespace mspipe::sensors

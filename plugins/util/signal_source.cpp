@@ -4,6 +4,7 @@
 
 #include "mspipe/payloads/scalar.hpp"
 #include "mspipe/plugin.hpp"
+#include "mspipe/realtime_pacer.hpp"
 #include "signal.hpp"
 
 namespace mspipe::util {
@@ -58,17 +59,12 @@ class SignalSource : public Stage {
     generator_ = std::make_unique<SignalGenerator>(o);
     count_ = static_cast<std::uint64_t>(p.integer("count"));
     realtime_ = p.flag("realtime");
-    period_ = std::chrono::duration<double>(1.0 / o.rate_hz);
     context().expect_items(count_);
   }
 
   Flow process(const Inputs&, Outputs& out) override {
     if (index_ >= count_ || context().stop_requested()) return Flow::kEndOfStream;
-    if (realtime_) {
-      if (index_ == 0) start_ = std::chrono::steady_clock::now();
-      std::this_thread::sleep_until(start_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                                 period_ * static_cast<double>(index_)));
-    }
+    if (realtime_) pacer_.wait_until_due(generator_->timestamp(index_));
     const double t = generator_->timestamp(index_);
     out.emit("samples", Scalar{generator_->next(index_)}, t);
     ++index_;
@@ -79,8 +75,7 @@ class SignalSource : public Stage {
   std::unique_ptr<SignalGenerator> generator_;
   std::uint64_t count_ = 0, index_ = 0;
   bool realtime_ = false;
-  std::chrono::duration<double> period_{0};
-  std::chrono::steady_clock::time_point start_;
+  RealtimePacer pacer_;
 };
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include "mspipe/payloads/point_cloud.hpp"
 #include "mspipe/payloads/pose.hpp"
 #include "mspipe/plugin.hpp"
+#include "mspipe/realtime_pacer.hpp"
 #include "synthetic_endoscope.hpp"
 
 namespace mspipe::synthetic {
@@ -123,17 +124,12 @@ class SyntheticEndoscopeStage : public Stage {
     generator_ = std::make_unique<SyntheticEndoscope>(o);
     count_ = static_cast<std::uint64_t>(p.integer("frames"));
     realtime_ = p.flag("realtime");
-    period_ = std::chrono::duration<double>(1.0 / o.rate_hz);
     context().expect_items(count_);
   }
 
   Flow process(const Inputs&, Outputs& out) override {
     if (index_ >= count_ || context().stop_requested()) return Flow::kEndOfStream;
-    if (realtime_) {
-      if (index_ == 0) start_ = std::chrono::steady_clock::now();
-      std::this_thread::sleep_until(start_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                                 period_ * static_cast<double>(index_)));
-    }
+    if (realtime_) pacer_.wait_until_due(generator_->timestamp(index_));
     SyntheticSample s = generator_->render(index_);
     const double t = s.frame.timestamp;
     if (index_ == 0) out.emit("mesh", std::make_shared<const TriangleMesh>(generator_->preoperative_mesh()), t);
@@ -150,8 +146,7 @@ class SyntheticEndoscopeStage : public Stage {
   std::unique_ptr<SyntheticEndoscope> generator_;
   std::uint64_t count_ = 0, index_ = 0;
   bool realtime_ = false;
-  std::chrono::duration<double> period_{0};
-  std::chrono::steady_clock::time_point start_;
+  RealtimePacer pacer_;
 };
 
 }  // namespace
