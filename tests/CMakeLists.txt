@@ -55,3 +55,4 @@ add_test(NAME pipeline_signal_statistics
           ${CMAKE_SOURCE_DIR}/pipelines/signal_statistics.yaml ${CMAKE_BINARY_DIR}/pipeline_runs/signal_statistics
           stats.mean stats.std record.rows)
 mspipe_pipeline_test(calib_aruco_markers calib_aruco_markers.yaml markers.markers_found markers.reprojection_px)
+mspipe_pipeline_test(register_preop register_preop.yaml coarse.fitness fine.fitness)
