@@ -1,5 +1,7 @@
 #include "aruco_board.hpp"
 
+#include "grey_image.hpp"
+
 #include <cmath>
 #include <map>
 #include <stdexcept>
@@ -82,8 +84,7 @@ int aruco_dictionary_id(const std::string& name) {
 std::vector<MarkerDetection> detect_markers(const cv::Mat& image, const ArucoOptions& options) {
   if (image.empty()) throw std::invalid_argument("ArUco detection: empty image");
   const auto dictionary = cv::aruco::getPredefinedDictionary(aruco_dictionary_id(options.dictionary));
-  cv::Mat grey = image;
-  if (image.channels() == 3) cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  const cv::Mat grey = to_grey8(image);
   std::vector<std::vector<cv::Point2f>> corners, rejected;
   std::vector<int> ids;
   cv::aruco::detectMarkers(grey, dictionary, corners, ids, detector_parameters(options), rejected);

@@ -1,27 +1,23 @@
 #include "chessboard_detection.hpp"
 
+#include "grey_image.hpp"
+
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
 namespace mspipe::calibration {
 
-bool detect_chessboard(const cv::Mat& image, cv::Size pattern, std::vector<cv::Point2f>& corners) {
+bool detect_chessboard(const cv::Mat& image, cv::Size pattern, std::vector<cv::Point2f>& corners,
+                       int subpix_half_window) {
   corners.clear();
   if (image.empty()) return false;
-  cv::Mat grey;
-  if (image.channels() == 3) {
-    cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
-  } else if (image.channels() == 4) {
-    cv::cvtColor(image, grey, cv::COLOR_BGRA2GRAY);
-  } else {
-    grey = image;
-  }
+  const cv::Mat grey = to_grey8(image);
   const int flags = cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE;
   if (!cv::findChessboardCorners(grey, pattern, corners, flags)) {
     corners.clear();
     return false;
   }
-  cv::cornerSubPix(grey, corners, cv::Size(11, 11), cv::Size(-1, -1),
+  cv::cornerSubPix(grey, corners, cv::Size(subpix_half_window, subpix_half_window), cv::Size(-1, -1),
                    cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 0.01));
   return true;
 }

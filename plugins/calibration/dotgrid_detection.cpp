@@ -1,5 +1,7 @@
 #include "dotgrid_detection.hpp"
 
+#include "grey_image.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -87,14 +89,7 @@ DotGridDetection detect_dotgrid(const cv::Mat& image, const DotGridOptions& o) {
     d.reason = "empty image";
     return d;
   }
-  cv::Mat grey;
-  if (image.channels() == 3) {
-    cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
-  } else if (image.channels() == 4) {
-    cv::cvtColor(image, grey, cv::COLOR_BGRA2GRAY);
-  } else {
-    grey = image;
-  }
+  const cv::Mat grey = to_grey8(image);
   cv::Mat small = grey;
   if (o.detect_scale < 1) cv::resize(grey, small, cv::Size(), o.detect_scale, o.detect_scale, cv::INTER_AREA);
 

@@ -1,5 +1,7 @@
 #include "tof_rgb_extrinsics.hpp"
 
+#include "chessboard_detection.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -11,15 +13,9 @@
 namespace mspipe::calibration {
 namespace {
 
+// The ToF amplitude image is small: a smaller sub-pixel window than for colour cameras.
 bool find_corners(const cv::Mat& image, const cv::Size& pattern, std::vector<cv::Point2f>& corners) {
-  cv::Mat grey = image;
-  if (image.channels() == 3) cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
-  if (grey.depth() != CV_8U) cv::normalize(grey, grey, 0, 255, cv::NORM_MINMAX, CV_8U);
-  if (!cv::findChessboardCorners(grey, pattern, corners, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE))
-    return false;
-  cv::cornerSubPix(grey, corners, {5, 5}, {-1, -1},
-                   cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 0.01));
-  return true;
+  return detect_chessboard(image, pattern, corners, 5);
 }
 
 void check_camera(const CameraIntrinsics& c, const std::string& what) {
