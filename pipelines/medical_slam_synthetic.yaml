@@ -10,6 +10,8 @@ args:
   seed: {default: 3, help: scene seed}
   instruments: {default: 2, help: moving instruments in the view}
   breathing: {default: false, help: "breathing deformation (eq. 7.1, 4 mm at 0.25 Hz)"}
+  breathing_model: {default: false, help: "fit the breathing-motion model while tracking and track/map with it (needs mode rgbd or stereo)"}
+  mode: {default: monocular, help: "slam.orb mode: monocular (kinematic scale) or rgbd (the scene's rendered depth)"}
   filters: {default: "[epipolar, semantic]", help: "dynamic-feature filters: a list, or [] / none for no filtering"}
   combination: {default: union, help: "union, intersection (DS-SLAM) or prior"}
   filter_params: {default: "[semantic.use_mask=false]", help: "FILTER.PARAM=VALUE list"}
@@ -25,7 +27,8 @@ nodes:
              label_table: ../plugins/segmentation/models/surgical_labels.txt}
   slam:
     type: slam.orb
-    params: {mode: monocular, parallel: false, use_frame_mask: false, filters: "${filters}",
+    params: {mode: "${mode}", parallel: false, use_frame_mask: false, filters: "${filters}",
+             breathing_model: "${breathing_model}",
              filter_combination: "${combination}", filter_params: "${filter_params}"}
   ate: {type: eval.trajectory, params: {alignment: se3, fail_above: "${max_ate_m}"}}
   ate_sim3: {type: eval.trajectory, params: {alignment: sim3, aligned_file: aligned_sim3.tum, plot_file: trajectory_sim3.png}}

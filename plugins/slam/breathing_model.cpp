@@ -1,5 +1,8 @@
 #include "breathing_model.hpp"
 
+#include <filesystem>
+#include <fstream>
+
 #include <algorithm>
 #include <cmath>
 #include <memory>
@@ -472,6 +475,38 @@ void write_breathing_plot(const std::string& path, const BreathingModel& model, 
     throw std::runtime_error("cannot write the breathing plot " + path + ": " + e.what());
   }
   if (!ok) throw std::runtime_error("cannot write the breathing plot " + path);
+}
+
+void write_breathing_model(const std::string& path, const BreathingModel& model) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp);
+    if (!f) throw std::runtime_error("cannot write the breathing model " + path);
+    f.precision(9);
+    f << "# Breathing-motion model (thesis eq. 7.1): P_i(t) = centre_i + direction_i * amplitude_i * sin(2 pi "
+         "frequency_hz t + phase_i)\n";
+    f << "valid: " << (model.valid ? "true" : "false") << "\n";
+    if (!model.valid) f << "reason: \"" << model.reason << "\"\n";
+    f << "frequency_hz: " << model.frequency_hz << "\n";
+    f << "rate_per_minute: " << model.rate_per_minute() << "\n";
+    f << "periodogram_peak_hz: " << model.periodogram_peak_hz << "\n";
+    f << "breathing_points: " << model.breathing_points << "\n";
+    f << "residual_rms: " << model.residual_rms << "\n";
+    f << "residual_rms_3d: " << model.residual_rms_3d << "\n";
+    f << "static_rms_3d: " << model.static_rms_3d << "\n";
+    f << "points:\n";
+    for (const BreathingPoint& p : model.points) {
+      f << "  - {id: " << p.id << ", breathing: " << (p.breathing ? "true" : "false") << ", centre: [" << p.centre.x()
+        << ", " << p.centre.y() << ", " << p.centre.z() << "], direction: [" << p.direction.x() << ", "
+        << p.direction.y() << ", " << p.direction.z() << "], amplitude: " << p.amplitude << ", phase: " << p.phase
+        << ", explained: " << p.explained << ", rms: " << p.rms << ", samples: " << p.samples << "}\n";
+    }
+    f.flush();
+    if (!f) throw std::runtime_error("cannot write the breathing model " + path);
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) throw std::runtime_error("cannot write the breathing model " + path + ": " + ec.message());
 }
 
 }  // namespace mspipe::slam

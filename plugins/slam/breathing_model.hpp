@@ -106,4 +106,10 @@ cv::Mat render_breathing_plot(const BreathingModel& model, const BreathingTracks
 void write_breathing_plot(const std::string& path, const BreathingModel& model, const BreathingTracks& tracks,
                           int max_points = 4);
 
+/// The model as YAML: rate, frequency, residuals and every point (id,
+/// breathing, centre, direction, amplitude, phase, explained, rms), written
+/// through a temporary file renamed when complete. Throws std::runtime_error
+/// naming the path when it cannot be written.
+void write_breathing_model(const std::string& path, const BreathingModel& model);
+
 }  // namespace mspipe::slam

@@ -28,7 +28,8 @@ using detail::is_stereo;
 /// is behind the camera.
 double chi2(const Observation& o, const PinholeIntrinsics& k, const double* pose, const Eigen::Vector3d& point) {
   double r[3] = {0, 0, 0};
-  if (!detail::reprojection_residual(o.pixel.x(), o.pixel.y(), o.right_u, std::sqrt(o.inv_sigma2), k, pose, point, r))
+  if (!detail::reprojection_residual(o.pixel.x(), o.pixel.y(), o.right_u, std::sqrt(o.inv_sigma2), k, pose,
+                                     point + o.point_offset, r))
     return std::numeric_limits<double>::infinity();
   return r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
 }

@@ -35,6 +35,10 @@ struct Observation {
   /// negative for close points); NaN: monocular observation.
   double right_u = std::numeric_limits<double>::quiet_NaN();
   double inv_sigma2 = 1.0;  ///< information: 1 / level sigma^2
+  /// Where the point is at this observation's time relative to the point
+  /// being estimated (a breathing point's displacement, point_motion.hpp):
+  /// the projected point is point + point_offset. Zero for static points.
+  Eigen::Vector3d point_offset = Eigen::Vector3d::Zero();
 };
 
 struct PoseOptimizationOptions {

@@ -21,7 +21,7 @@ int optimize_frame_pose(SlamFrame& frame) {
     o.right_u = frame.features.observation_right_u(i);
     o.inv_sigma2 = pyr.inv_sigma2[static_cast<std::size_t>(kp.octave)];
     o.point = static_cast<int>(points_w.size());
-    points_w.push_back(p->position);
+    points_w.push_back(p->position_at(frame.timestamp));
     observations.push_back(o);
     index.push_back(i);
   }
@@ -50,7 +50,7 @@ PnpPoseResult pose_from_matches_by_pnp(SlamFrame& frame, const std::vector<MapPo
     const MapPointPtr& p = matches[i];
     if (!p || p->bad()) continue;
     const cv::KeyPoint& kp = frame.features.keys_un[i];
-    points_w.push_back(p->position);
+    points_w.push_back(p->position_at(frame.timestamp));
     pixels.emplace_back(kp.pt.x, kp.pt.y);
     sigma2.push_back(frame.pyramid->sigma2[static_cast<std::size_t>(kp.octave)]);
     feature.push_back(i);

@@ -179,6 +179,13 @@ void LocalMapper::cull_recent_points(const KeyFrame& kf) {
 
 namespace {
 
+// The camera pose under which a point displaced by d projects as the undisplaced one does.
+Eigen::Isometry3d shifted_by(const Eigen::Isometry3d& T_cw, const Eigen::Vector3d& d) {
+  Eigen::Isometry3d T = T_cw;
+  T.translation() += T_cw.linear() * d;
+  return T;
+}
+
 // Reprojection test of a new point in one keyframe (chi-square, 2 or 3 dof).
 bool reprojection_ok(const KeyFrame& kf, int i, const Eigen::Vector3d& X_w) {
   const Eigen::Vector3d Xc = kf.T_cw() * X_w;
@@ -209,6 +216,7 @@ void LocalMapper::create_new_points(const KeyFramePtr& kf) {
   const Eigen::Vector3d O1 = kf->center();
   const Eigen::Matrix3d R_wc1 = kf->T_wc().linear();
   const double ratio_factor = 1.5 * pyr.factor;
+  const MotionFieldPtr field = map_.motion_field();
   std::uint64_t created = 0;
 
   for (std::size_t n = 0; n < neighbours.size(); ++n) {
@@ -256,7 +264,25 @@ void LocalMapper::create_new_points(const KeyFramePtr& kf) {
       } else {
         continue;  // too little parallax, no depth
       }
-      if (!X.allFinite() || !reprojection_ok(*kf, i1, X) || !reprojection_ok(*kf2, i2, X)) continue;
+      if (!X.allFinite()) continue;
+      // With a breathing model the point moved between the two views: it takes its neighbourhood's motion
+      // and its rest position is triangulated with each camera shifted by the point's displacement then.
+      PointMotionPtr motion;
+      if (field) motion = field->interpolate(X);
+      if (motion) {
+        const Eigen::Vector3d d1 = motion->offset(kf->timestamp), d2 = motion->offset(kf2->timestamp);
+        if (cos_rays < cos_stereo && cos_rays > 0 && (stereo1 || stereo2 || cos_rays < 0.9998)) {
+          if (!triangulate_dlt(K, shifted_by(kf->T_cw(), d1), shifted_by(kf2->T_cw(), d2),
+                               Eigen::Vector2d(kp1.pt.x, kp1.pt.y), Eigen::Vector2d(kp2.pt.x, kp2.pt.y), &X))
+            continue;
+        } else {
+          X -= stereo1 && cos_stereo1 < cos_stereo2 ? d1 : d2;  // unprojected where it was at that view's time
+        }
+        if (!X.allFinite()) continue;
+      }
+      const Eigen::Vector3d X1 = motion ? Eigen::Vector3d(X + motion->offset(kf->timestamp)) : X;
+      const Eigen::Vector3d X2 = motion ? Eigen::Vector3d(X + motion->offset(kf2->timestamp)) : X;
+      if (!reprojection_ok(*kf, i1, X1) || !reprojection_ok(*kf2, i2, X2)) continue;
       // Scale consistency: the distance ratio must agree with the octave ratio.
       const double d1 = (X - O1).norm(), d2 = (X - O2).norm();
       if (d1 <= 0 || d2 <= 0) continue;
@@ -266,6 +292,7 @@ void LocalMapper::create_new_points(const KeyFramePtr& kf) {
       if (ratio_distance * ratio_factor < ratio_octave || ratio_distance > ratio_octave * ratio_factor) continue;
 
       auto p = std::make_shared<MapPoint>(map_.new_point_id(), X, kf, kf->frame_id);
+      p->motion = motion;
       p->colour = kf->features.colour_at(i1);
       map_.add_observation(p, kf, i1);
       map_.add_observation(p, kf2, i2);
@@ -378,6 +405,7 @@ void LocalMapper::local_bundle_adjustment(const KeyFramePtr& kf) {
         o.pixel = Eigen::Vector2d(kp.pt.x, kp.pt.y);
         o.right_u = k.features.observation_right_u(f);
         o.inv_sigma2 = k.pyramid->inv_sigma2[static_cast<std::size_t>(kp.octave)];
+        if (p->motion) o.point_offset = p->motion->offset(k.timestamp);
         ba.add_observation(o);
         observations.push_back({pi, it->second, obs.index});
       }

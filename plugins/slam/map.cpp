@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <set>
+#include <stdexcept>
+#include <string>
 
 namespace mspipe::slam {
 
@@ -372,12 +374,29 @@ void Map::transform(const Sim3& S) {
     p->normal = S.R * p->normal;
     p->min_distance = static_cast<float>(p->min_distance * S.s);
     p->max_distance = static_cast<float>(p->max_distance * S.s);
+    if (p->motion) p->motion = std::make_shared<const PointMotion>(p->motion->transformed(S));
   }
+  if (motion_field_) motion_field_ = motion_field_->transformed(S);
   for (auto& [id, kf] : keyframes_) {
     Eigen::Isometry3d T_wc = Eigen::Isometry3d::Identity();
     T_wc.linear() = S.R * kf->T_wc().linear();
     T_wc.translation() = S * kf->center();
     kf->set_pose(T_wc.inverse());
+  }
+  ++change_index_;
+}
+
+void Map::set_motion(MotionFieldPtr field, const std::vector<std::pair<MapPointPtr, Eigen::Vector3d>>& rest_positions,
+                     const std::vector<PointMotionPtr>& motions) {
+  if (rest_positions.size() != motions.size())
+    throw std::invalid_argument("Map::set_motion: " + std::to_string(motions.size()) + " motions for " +
+                                std::to_string(rest_positions.size()) + " points");
+  motion_field_ = std::move(field);
+  for (std::size_t i = 0; i < motions.size(); ++i) {
+    const MapPointPtr& p = rest_positions[i].first;
+    if (!p || p->bad()) continue;
+    p->position = rest_positions[i].second;
+    p->motion = motions[i];
   }
   ++change_index_;
 }

@@ -36,6 +36,7 @@
 #include <opencv2/core.hpp>
 
 #include "keyframe_database.hpp"
+#include "point_motion.hpp"
 #include "sim3.hpp"
 #include "slam_frame.hpp"
 
@@ -59,7 +60,13 @@ class MapPoint {
   const std::uint64_t first_frame_id;
 
   // --- state (hold Map::mutex()) ----------------------------------------
-  Eigen::Vector3d position;
+  Eigen::Vector3d position;  ///< the rest position when it has a motion
+  /// Its periodic (breathing) motion once the breathing model is fitted; null: static.
+  PointMotionPtr motion;
+  /// Where it is at time t (s): position plus its motion's displacement.
+  Eigen::Vector3d position_at(double t) const {
+    return motion ? Eigen::Vector3d(position + motion->offset(t)) : position;
+  }
   Eigen::Vector3d normal = Eigen::Vector3d::Zero();  ///< mean unit viewing direction (point minus camera)
   cv::Mat descriptor;                                ///< 1 x 32: the observation closest to all others
   float min_distance = 0.0f, max_distance = 0.0f;    ///< scale-invariance range (m)
@@ -245,6 +252,14 @@ class Map {
   /// a change of world frame or scale. Increments change_index().
   void transform(const Sim3& S);
 
+  /// The fitted breathing model's points, from which points created later take
+  /// their motion (null until a model is fitted). Hold the lock.
+  const MotionFieldPtr& motion_field() const { return motion_field_; }
+  /// Installs a fitted model: the field and the listed points' motions and
+  /// rest positions (others keep theirs). Increments change_index().
+  void set_motion(MotionFieldPtr field, const std::vector<std::pair<MapPointPtr, Eigen::Vector3d>>& rest_positions,
+                  const std::vector<PointMotionPtr>& motions);
+
   /// Place recognition over the keyframes (fed by local mapping).
   KeyframeDatabase& database() { return database_; }
   const KeyframeDatabase& database() const { return database_; }
@@ -266,6 +281,7 @@ class Map {
   std::atomic<std::uint64_t> next_keyframe_id_{0}, next_point_id_{0};
   std::uint64_t max_keyframe_id_ = 0;
   std::uint64_t change_index_ = 0;
+  MotionFieldPtr motion_field_;
 };
 
 }  // namespace mspipe::slam

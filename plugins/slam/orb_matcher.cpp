@@ -123,14 +123,15 @@ Eigen::Matrix3d fundamental_between(const Eigen::Isometry3d& T_c1_w, const Eigen
 }
 
 bool project_into_frame(const SlamFrame& frame, const MapPoint& point, float view_cos_limit, ProjectedPoint* out) {
-  const Eigen::Vector3d Pc = frame.T_cw() * point.position;
+  const Eigen::Vector3d P = point.position_at(frame.timestamp);
+  const Eigen::Vector3d Pc = frame.T_cw() * P;
   if (Pc.z() <= 0) return false;
   const SlamCamera& cam = *frame.camera;
   const double inv_z = 1.0 / Pc.z();
   const double u = cam.fx * Pc.x() * inv_z + cam.cx;
   const double v = cam.fy * Pc.y() * inv_z + cam.cy;
   if (!cam.in_image(u, v)) return false;
-  const Eigen::Vector3d PO = point.position - frame.center();
+  const Eigen::Vector3d PO = P - frame.center();
   const double distance = PO.norm();
   if (distance < 0.8 * point.min_distance || distance > 1.2 * point.max_distance) return false;
   const double view_cos = PO.dot(point.normal) / distance;
@@ -196,7 +197,7 @@ int OrbMatcher::search_by_projection(SlamFrame& current, const SlamFrame& last, 
   for (std::size_t i = 0; i < last.points.size(); ++i) {
     const MapPointPtr& p = last.points[i];
     if (!p || last.outliers[i] || p->bad()) continue;
-    const Eigen::Vector3d Pc = current.T_cw() * p->position;
+    const Eigen::Vector3d Pc = current.T_cw() * p->position_at(current.timestamp);
     if (Pc.z() <= 0) continue;
     const double inv_z = 1.0 / Pc.z();
     const double u = cam.fx * Pc.x() * inv_z + cam.cx, v = cam.fy * Pc.y() * inv_z + cam.cy;
@@ -247,11 +248,12 @@ int OrbMatcher::search_by_projection(SlamFrame& frame, const KeyFrame& keyframe,
   for (std::size_t i = 0; i < keyframe.points.size(); ++i) {
     const MapPointPtr& p = keyframe.points[i];
     if (!p || p->bad() || already_found.count(p->id) > 0) continue;
-    const Eigen::Vector3d Pc = frame.T_cw() * p->position;
+    const Eigen::Vector3d P = p->position_at(frame.timestamp);
+    const Eigen::Vector3d Pc = frame.T_cw() * P;
     if (Pc.z() <= 0) continue;
     const double u = cam.fx * Pc.x() / Pc.z() + cam.cx, v = cam.fy * Pc.y() / Pc.z() + cam.cy;
     if (!cam.in_image(u, v)) continue;
-    const double distance = (p->position - frame.center()).norm();
+    const double distance = (P - frame.center()).norm();
     if (distance < 0.8 * p->min_distance || distance > 1.2 * p->max_distance) continue;
     const int level = p->predict_level(distance, pyr);
     const double radius = th * pyr.scale[static_cast<std::size_t>(level)];
@@ -536,13 +538,14 @@ int OrbMatcher::fuse(const KeyFramePtr& keyframe, const std::vector<MapPointPtr>
   int fused = 0;
   for (const MapPointPtr& p : points) {
     if (!p || p->bad() || p->observed_by(kf.id)) continue;
-    const Eigen::Vector3d Pc = kf.T_cw() * p->position;
+    const Eigen::Vector3d P = p->position_at(kf.timestamp);
+    const Eigen::Vector3d Pc = kf.T_cw() * P;
     if (Pc.z() <= 0) continue;
     const double inv_z = 1.0 / Pc.z();
     const double u = cam.fx * Pc.x() * inv_z + cam.cx, v = cam.fy * Pc.y() * inv_z + cam.cy;
     if (!cam.in_image(u, v)) continue;
     const double ur = u - cam.bf * inv_z;
-    const Eigen::Vector3d PO = p->position - kf.center();
+    const Eigen::Vector3d PO = P - kf.center();
     const double distance = PO.norm();
     if (distance < 0.8 * p->min_distance || distance > 1.2 * p->max_distance) continue;
     if (PO.dot(p->normal) < 0.5 * distance) continue;

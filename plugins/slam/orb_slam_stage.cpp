@@ -132,6 +132,21 @@ class OrbSlamStage : public Stage {
         .param(ParamSpec::flag("use_frame_mask", true)
                    .help("skip features on the frames' mask (e.g. segmentation.labels_to_mask); false: ignore "
                          "the mask, e.g. the synthetic scene's ground-truth instrument mask in a no-filter baseline"))
+        .param(ParamSpec::flag("breathing_model", false)
+                   .help("fit the breathing-motion model (thesis eq. 7.1) to the tracked points' measured motion "
+                         "(needs kinematics) and track and map with every point where it is at the frame's time"))
+        .param(ParamSpec::real("breathing_fit_after_s", 5.0)
+                   .greater_than(0)
+                   .unit("s")
+                   .help("breathing_model: first fit once the tracks span this long (>= 1 breathing cycle)"))
+        .param(ParamSpec::real("breathing_refit_every_s", 2.0)
+                   .greater_than(0)
+                   .unit("s")
+                   .help("breathing_model: refit with all samples this often"))
+        .param(ParamSpec::text("breathing_model_file", "breathing_model.yaml")
+                   .help("artifact (breathing_model): rate, and each point's centre, direction, amplitude, phase"))
+        .param(ParamSpec::text("breathing_plot_file", "breathing_fit.png")
+                   .help("artifact (breathing_model): measured against fitted motion of a few points (Fig. 7.1c)"))
         .param(ParamSpec::path("load_map_file", "")
                    .help("a .msmap file (save_map_file of an earlier run) to localise in instead of starting an "
                          "empty map; needs relocalization"))
@@ -164,6 +179,16 @@ class OrbSlamStage : public Stage {
     o.close_depth_baselines = p.real("close_depth_baselines");
     o.mapping_thread = p.flag("parallel");
     o.filters = FilterStackOptions::from_params(p);
+    o.tracking.breathing.enabled = p.flag("breathing_model");
+    o.tracking.breathing.fit_after_s = p.real("breathing_fit_after_s");
+    o.tracking.breathing.refit_every_s = p.real("breathing_refit_every_s");
+    o.tracking.breathing.history_s = std::max(o.tracking.breathing.history_s, o.tracking.breathing.fit_after_s);
+    if (o.tracking.breathing.enabled && o.mode == SensorMode::kMonocular)
+      throw ConfigError(context().node_name() +
+                        ": breathing_model needs measured depth (mode stereo or rgbd): a monocular map rides with "
+                        "the breathing tissue, so its points' own motion cannot be measured");
+    breathing_model_file_ = p.text("breathing_model_file");
+    breathing_plot_file_ = p.text("breathing_plot_file");
     if (const std::string e = o.validate(); !e.empty()) throw ConfigError(context().node_name() + ": " + e);
 
     const fs::path vocabulary_file =
@@ -336,6 +361,7 @@ class OrbSlamStage : public Stage {
         ctx.info(line);
       }
     }
+    report_breathing();
     if (!save_map_file_.empty() && system_->num_keyframes() > 0) {
       const MapFileHeader h = save_map(ctx.artifact_path(save_map_file_).string(), system_->map(), mode_, *vocabulary_);
       ctx.metric("saved_map_bytes", static_cast<double>(h.bytes));
@@ -389,6 +415,44 @@ class OrbSlamStage : public Stage {
   SensorMode mode_ = SensorMode::kMonocular;
   bool use_frame_mask_ = true;
   std::string save_map_file_;
+  std::string breathing_model_file_, breathing_plot_file_;
+
+  // The breathing model's figures and files (when enabled).
+  void report_breathing() {
+    auto& ctx = context();
+    std::lock_guard<std::mutex> lock(system_->map().mutex());
+    const BreathingCompensator* b = system_->tracker().breathing();
+    if (!b) return;
+    const BreathingModel& m = b->model();
+    const BreathingCompensationReport& r = b->report();
+    ctx.metric("breathing_fits", static_cast<double>(r.fits));
+    ctx.metric("breathing_fit_ms_total", r.fit_ms_total);
+    ctx.metric("breathing_first_fit_s", r.first_fit_time_s);
+    ctx.metric("breathing_compensated_points", static_cast<double>(r.compensated_points));
+    for (const std::string& line : r.log) ctx.info("breathing model fit at " + line);
+    if (!m.valid) {
+      ctx.warn("breathing_model: no breathing model was fitted (" +
+               (r.attempts == 0 ? std::string("the tracks never spanned breathing_fit_after_s") : m.reason) +
+               "): the tissue was tracked as static");
+      return;
+    }
+    std::vector<double> amplitudes;
+    for (const BreathingPoint& p : m.points)
+      if (p.breathing) amplitudes.push_back(p.amplitude);
+    ctx.metric("breathing_rate_per_minute", m.rate_per_minute());
+    ctx.metric("breathing_points", static_cast<double>(m.breathing_points));
+    ctx.metric("breathing_amplitude_median_m", percentile(amplitudes, 0.5));
+    ctx.metric("breathing_residual_rms_m", m.residual_rms_3d);
+    ctx.metric("breathing_static_rms_m", m.static_rms_3d);
+    try {
+      if (!breathing_model_file_.empty()) write_breathing_model(ctx.artifact_path(breathing_model_file_).string(), m);
+      if (!breathing_plot_file_.empty())
+        write_breathing_plot(ctx.artifact_path(breathing_plot_file_).string(), m,
+                             b->tracks(system_->tracker().scale()));
+    } catch (const std::runtime_error& e) {
+      throw DataError(ctx.artifact_path(breathing_model_file_).string(), e.what());
+    }
+  }
   std::vector<FrameResult> rows_;
   std::vector<long long> rejected_totals_;
   std::string trajectory_file_, keyframes_file_, map_file_, tracking_file_;

@@ -43,7 +43,8 @@ class ReprojectionCost final : public ceres::CostFunction {
         weight_(std::sqrt(o.inv_sigma2)),
         k_(k),
         point_fixed_(fixed_point != nullptr),
-        fixed_point_(fixed_point ? *fixed_point : Eigen::Vector3d::Zero()) {
+        fixed_point_(fixed_point ? *fixed_point : Eigen::Vector3d::Zero()),
+        offset_(o.point_offset) {
     set_num_residuals(is_stereo(o) ? 3 : 2);
     mutable_parameter_block_sizes()->push_back(7);
     if (!point_fixed_) mutable_parameter_block_sizes()->push_back(3);
@@ -56,7 +57,9 @@ class ReprojectionCost final : public ceres::CostFunction {
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
     const double* pose = parameters[0];
-    const Eigen::Map<const Eigen::Vector3d> p_w(point_fixed_ ? fixed_point_.data() : parameters[1]);
+    // The observed point: the estimated one displaced to the observation's time.
+    const Eigen::Vector3d p_w =
+        Eigen::Map<const Eigen::Vector3d>(point_fixed_ ? fixed_point_.data() : parameters[1]) + offset_;
     // Behind the camera the projection is meaningless; failing makes Ceres
     // reject the step (the starting point is checked before solving).
     if (!residual(pose, p_w, residuals)) return false;
@@ -103,6 +106,7 @@ class ReprojectionCost final : public ceres::CostFunction {
   PinholeIntrinsics k_;
   bool point_fixed_;
   Eigen::Vector3d fixed_point_;
+  Eigen::Vector3d offset_;
 };
 
 }  // namespace mspipe::slam::detail

@@ -4,6 +4,8 @@ list(APPEND SLAM_LIBRARY_SOURCES
   slam_frame.cpp
   stereo_matching.cpp
   map.cpp
+  point_motion.cpp
+  breathing_compensation.cpp
   orb_matcher.cpp
   frame_pose.cpp
   kinematic_scale.cpp
@@ -16,6 +18,7 @@ list(APPEND SLAM_STAGE_SOURCES
 list(APPEND SLAM_TEST_SOURCES
   tests/test_stereo_matching.cpp
   tests/test_map.cpp
+  tests/test_breathing_compensation.cpp
   tests/test_orb_matcher.cpp
   tests/test_kinematic_scale.cpp
   tests/test_slam_synthetic.cpp

@@ -54,6 +54,8 @@ std::string TrackingOptions::validate() const {
     why << "min_frames_between_keyframes = " << min_frames_between_keyframes << " must be >= 0";
   else if (!(kinematic_noise_m > 0))
     why << "kinematic_noise_m = " << kinematic_noise_m << " must be > 0";
+  else if (const std::string b = breathing.validate(); breathing.enabled && !b.empty())
+    why << "breathing." << b;
   return why.str();
 }
 
@@ -68,6 +70,7 @@ Tracker::Tracker(Map& map, const BowVocabulary& vocabulary, LocalMapper& mapper,
                  const TrackingOptions& options)
     : map_(map), vocabulary_(vocabulary), mapper_(mapper), filters_(filters), options_(options) {
   kinematic_sigma_ = options_.kinematic_noise_m;
+  if (options_.breathing.enabled) breathing_ = std::make_unique<BreathingCompensator>(options_.breathing);
 }
 
 Tracker::~Tracker() = default;
@@ -141,6 +144,12 @@ FrameTrackingInfo Tracker::track(SlamFrame frame, const std::optional<Eigen::Iso
         has_velocity_ = false;
         if (map_.num_keyframes() <= 5) need_reset = true;  // too young a map to relocalise in
       }
+    }
+
+    // The breathing model learns from the tracked points with a measured camera pose.
+    if (breathing_ && kinematics && state_ == TrackingState::kOk && current_.has_pose() && scale_ > 0) {
+      breathing_->record(current_, *kinematics, scale_);
+      if (breathing_->due(current_.timestamp)) breathing_->fit(map_, current_.timestamp, scale_);
     }
 
     TrajectoryRecord r;
@@ -777,7 +786,7 @@ void Tracker::run_filters(const SlamFrame* previous, const std::vector<int>* pre
     const MapPointPtr& p = current_.points[i];
     if (!p || p->bad()) continue;
     in.has_map_point[i] = true;
-    in.map_point_world[i] = p->position;
+    in.map_point_world[i] = p->position_at(current_.timestamp);
     in.map_point_id[i] = p->id;
   }
   if (current_.has_pose() && state_ == TrackingState::kOk) {

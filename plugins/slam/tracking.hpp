@@ -22,6 +22,7 @@
 #include <Eigen/Geometry>
 
 #include "bow_vocabulary.hpp"
+#include "breathing_compensation.hpp"
 #include "dynamic/filter_stack.hpp"
 #include "local_mapping.hpp"
 #include "map.hpp"
@@ -55,6 +56,9 @@ struct TrackingOptions {
   bool kinematic_refinement = true;  ///< refine eq. 6.3's scale with all keyframes (kinematic_scale.hpp)
   double kinematic_noise_m = 0.001;  ///< per-axis position noise assumed when a pose has no covariance, > 0
   std::uint64_t seed = 0;            ///< RANSAC seeds
+  /// The breathing model fitted while tracking and used by tracking and
+  /// mapping (breathing_compensation.hpp); needs kinematics.
+  BreathingCompensationOptions breathing;
   std::string validate() const;
 };
 
@@ -128,6 +132,8 @@ class Tracker {
   double initial_scale() const { return initial_scale_; }
   /// Number of map (re)initialisations.
   int initializations() const { return initializations_; }
+  /// The breathing compensation (null when not enabled). Hold the map lock while reading it.
+  const BreathingCompensator* breathing() const { return breathing_.get(); }
 
  private:
   struct InitialView;
@@ -184,6 +190,7 @@ class Tracker {
   double scale_relative_std_ = 0.0;  // of the current kinematic scale
   double kinematic_sigma_ = 0.001;
   int initializations_ = 0;
+  std::unique_ptr<BreathingCompensator> breathing_;
 };
 
 }  // namespace mspipe::slam

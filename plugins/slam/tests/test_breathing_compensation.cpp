@@ -1,0 +1,162 @@
+// Breathing inside the SLAM: point motions (known answers), bundle adjustment
+// of a displaced point, and the whole RGB-D SLAM on the breathing synthetic
+// scene against the generator's own breathing (rate, per-point amplitude) and
+// camera path.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include "breathing_compensation.hpp"
+#include "bundle_adjustment.hpp"
+#include "point_motion.hpp"
+#include "slam_test_support.hpp"
+
+namespace mspipe::slam {
+namespace {
+
+TEST(PointMotion, SinusoidFormIsEquation71) {
+  const double omega = 2 * M_PI * 0.25, phase = 0.7, a = 0.004;
+  const Eigen::Vector3d u = Eigen::Vector3d(0.0, 0.6, 0.8);
+  const PointMotion m = PointMotion::from_sinusoid(omega, u, a, phase);
+  for (double t : {0.0, 0.3, 1.7, 5.2})
+    EXPECT_LT((m.offset(t) - u * a * std::sin(omega * t + phase)).norm(), 1e-12) << "t = " << t;
+  EXPECT_NEAR(m.amplitude(), a, 1e-12);
+  Sim3 S;
+  S.s = 2.0;
+  S.R = Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  EXPECT_LT((m.transformed(S).offset(1.1) - 2.0 * (S.R * m.offset(1.1))).norm(), 1e-12);
+}
+
+TEST(MotionField, NewPointsTakeTheirNeighbourhoodsMotion) {
+  const double omega = 1.0;
+  const auto up =
+      std::make_shared<const PointMotion>(PointMotion::from_sinusoid(omega, Eigen::Vector3d::UnitZ(), 1, 0));
+  std::vector<MotionField::Sample> samples;
+  // Breathing tissue around x = 0, a static wall around x = 10.
+  for (int i = 0; i < 4; ++i) samples.push_back({Eigen::Vector3d(0.1 * i, 0, 0), up});
+  for (int i = 0; i < 4; ++i) samples.push_back({Eigen::Vector3d(10 + 0.1 * i, 0, 0), nullptr});
+  const MotionField field(omega, samples, 4);
+  const PointMotionPtr tissue = field.interpolate(Eigen::Vector3d(0.15, 0.05, 0));
+  ASSERT_TRUE(tissue);
+  EXPECT_NEAR(tissue->amplitude(), 1.0, 1e-9);
+  EXPECT_FALSE(field.interpolate(Eigen::Vector3d(10.2, 0, 0))) << "a point on the static wall stays static";
+  // Halfway with all eight neighbours: half the motion.
+  const MotionField wide(omega, samples, 8);
+  const PointMotionPtr middle = wide.interpolate(Eigen::Vector3d(5.15, 0, 0));
+  ASSERT_TRUE(middle);
+  EXPECT_NEAR(middle->amplitude(), 0.5, 0.02);
+  EXPECT_THROW(MotionField(omega, samples, 0), std::invalid_argument);
+}
+
+TEST(BundleAdjustmentWithMotion, RestPositionOfADisplacedPointIsRecovered) {
+  PinholeIntrinsics k;
+  k.fx = k.fy = 500;
+  k.cx = 320;
+  k.cy = 240;
+  const Eigen::Vector3d rest(0.01, -0.005, 0.08);
+  BundleAdjustment ba(k);
+  ba.add_point(rest + Eigen::Vector3d(0.002, -0.001, 0.004), false);
+  for (int c = 0; c < 6; ++c) {
+    Eigen::Isometry3d T_cw = Eigen::Isometry3d::Identity();
+    T_cw.translation() = Eigen::Vector3d(-0.004 * c, 0.002 * c, 0);
+    ba.add_camera(T_cw, true);
+    // The point was 3 mm off its rest position at some views, as breathing tissue is.
+    const Eigen::Vector3d d = Eigen::Vector3d(0, 0, 0.003 * std::sin(1.3 * c));
+    const Eigen::Vector3d pc = T_cw * (rest + d);
+    Observation o;
+    o.camera = c;
+    o.point = 0;
+    o.pixel = Eigen::Vector2d(k.fx * pc.x() / pc.z() + k.cx, k.fy * pc.y() / pc.z() + k.cy);
+    o.point_offset = d;
+    ba.add_observation(o);
+  }
+  BundleAdjustmentOptions opts;
+  opts.remove_outliers_and_refine = false;
+  ba.solve(opts);
+  EXPECT_LT((ba.point(0) - rest).norm(), 1e-6) << "the rest position, not a blur of the displaced ones";
+}
+
+TEST(BreathingCompensationOptions, ValidationNamesTheField) {
+  BreathingCompensationOptions o;
+  EXPECT_EQ(o.validate(), "");
+  o.fit_after_s = 0;
+  EXPECT_NE(o.validate().find("fit_after_s = 0"), std::string::npos) << o.validate();
+  o = {};
+  o.history_s = 1;
+  EXPECT_NE(o.validate().find("history_s = 1"), std::string::npos) << o.validate();
+  o = {};
+  o.kinematic_smoothing_s = -1;
+  EXPECT_NE(o.validate().find("kinematic_smoothing_s"), std::string::npos);
+  EXPECT_THROW(BreathingCompensator{o}, std::invalid_argument);
+}
+
+struct BreathingRun {
+  testing::TrajectoryError ate;
+  BreathingModel model;
+  std::vector<std::pair<Eigen::Vector3d, double>> amplitudes;  // rest position, fitted amplitude
+};
+
+BreathingRun run_breathing(const synthetic::SyntheticEndoscope& scene, bool with_model, int frames) {
+  SlamOptions o;
+  o.mode = SensorMode::kRgbd;
+  o.mapping_thread = false;
+  o.tracking.breathing.enabled = with_model;
+  SlamSystem slam(o, testing::committed_vocabulary());
+  std::vector<Eigen::Isometry3d> groundtruth;
+  for (int k = 0; k < frames; ++k) {
+    const synthetic::SyntheticSample s = scene.render(static_cast<std::uint64_t>(k));
+    slam.process(s.frame, &s.kinematics);
+    groundtruth.push_back(s.groundtruth.T_world_camera);
+  }
+  slam.finish();
+  std::vector<std::optional<Eigen::Isometry3d>> estimate;
+  for (const auto& [t, pose] : slam.frame_poses()) estimate.push_back(pose);
+  BreathingRun r;
+  r.ate = testing::trajectory_error(estimate, groundtruth, false);
+  std::lock_guard<std::mutex> lock(slam.map().mutex());
+  if (const BreathingCompensator* b = slam.tracker().breathing()) {
+    r.model = b->model();
+    for (const BreathingPoint& p : r.model.points)
+      if (p.breathing) r.amplitudes.emplace_back(p.centre, p.amplitude);
+  }
+  return r;
+}
+
+TEST(BreathingCompensation, RgbdSlamRecoversTheScenesBreathingAndTracksBetter) {
+  if (!testing::committed_vocabulary()) GTEST_FAIL() << "the committed vocabulary is missing";
+  synthetic::SyntheticEndoscopeOptions so = testing::static_scene_options(false);
+  so.breathing.enabled = true;  // 15 breaths/min, 4 mm along +z (the generator's defaults)
+  const synthetic::SyntheticEndoscope scene(so);
+  constexpr int kFrames = 240;  // 8 s: two cycles
+  const BreathingRun off = run_breathing(scene, false, kFrames);
+  const BreathingRun on = run_breathing(scene, true, kFrames);
+  ASSERT_TRUE(on.model.valid) << on.model.reason;
+
+  // Rate within 2 % of the generator's.
+  EXPECT_NEAR(on.model.rate_per_minute(), 60.0 * so.breathing.rate_hz, 0.02 * 60.0 * so.breathing.rate_hz);
+  // Amplitudes within 10 % of the generator's a * w(x, y) at each point's rest position (median).
+  std::vector<double> relative;
+  for (const auto& [X, a] : on.amplitudes) {
+    const double truth = so.breathing.amplitude_m * scene.scene().breathing_weight(X.x(), X.y());
+    if (truth > 0.001) relative.push_back(std::abs(a - truth) / truth);
+  }
+  ASSERT_GT(relative.size(), 50u);
+  std::nth_element(relative.begin(), relative.begin() + static_cast<std::ptrdiff_t>(relative.size() / 2),
+                   relative.end());
+  const double median_relative = relative[relative.size() / 2];
+  EXPECT_LT(median_relative, 0.10);
+  // The model explains the tissue's motion: residuals far below treating it as static.
+  EXPECT_LT(on.model.residual_rms_3d, 0.3 * on.model.static_rms_3d);
+  std::printf(
+      "breathing: rate %.2f/min, median amplitude error %.1f %% over %zu points, residual %.2f mm "
+      "(static %.2f mm); ATE %.2f mm with the model, %.2f mm without\n",
+      on.model.rate_per_minute(), 100 * median_relative, relative.size(), on.model.residual_rms_3d * 1000,
+      on.model.static_rms_3d * 1000, on.ate.ate_rmse * 1000, off.ate.ate_rmse * 1000);
+  EXPECT_LT(on.ate.ate_rmse, off.ate.ate_rmse) << "the model must lower the ATE against treating tissue as static";
+}
+
+}  // namespace
+}  // namespace mspipe::slam
