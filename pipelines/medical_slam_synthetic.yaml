@@ -12,7 +12,7 @@ args:
   breathing: {default: false, help: "breathing deformation (eq. 7.1, 4 mm at 0.25 Hz)"}
   breathing_model: {default: false, help: "fit the breathing-motion model while tracking and track/map with it (needs mode rgbd or stereo)"}
   mode: {default: monocular, help: "slam.orb mode: monocular (kinematic scale) or rgbd (the scene's rendered depth)"}
-  filters: {default: "[epipolar, semantic]", help: "dynamic-feature filters: a list, or [] / none for no filtering"}
+  filters: {default: "epipolar,semantic", help: "dynamic-feature filters: a comma-separated list (epipolar, reprojection, appearance, semantic), or none"}
   combination: {default: union, help: "union, intersection (DS-SLAM) or prior"}
   filter_params: {default: "[semantic.use_mask=false]", help: "FILTER.PARAM=VALUE list"}
   max_ate_m: {default: 0.00027, help: "quality gate on the metric ATE (m): 1.5 x the static scene's 0.18 mm (docs/medical-slam.md)"}
@@ -27,7 +27,7 @@ nodes:
              label_table: ../plugins/segmentation/models/surgical_labels.txt}
   slam:
     type: slam.orb
-    params: {mode: "${mode}", parallel: false, use_frame_mask: false, filters: "${filters}",
+    params: {mode: "${mode}", parallel: false, use_frame_mask: false, filters: ["${filters}"],
              breathing_model: "${breathing_model}",
              filter_combination: "${combination}", filter_params: "${filter_params}"}
   ate: {type: eval.trajectory, params: {alignment: se3, fail_above: "${max_ate_m}"}}
