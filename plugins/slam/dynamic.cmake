@@ -72,5 +72,12 @@ if(MSPIPE_BUILD_TESTS)
       ${CMAKE_SOURCE_DIR}/pipelines/medical_slam_synthetic.yaml ${CMAKE_BINARY_DIR}/pipeline_runs/medical_slam_synthetic
       ate.ate_rmse_m ate.ate_percent_of_length slam.tracked_fraction slam.rejected.epipolar slam.rejected.semantic
       segment.time_ms_median)
-  set_tests_properties(pipeline_medical_slam_synthetic PROPERTIES TIMEOUT 600)
+  # The geometric filters on the real EuRoC micro sequence (no labels).
+  add_test(NAME pipeline_medical_slam_euroc
+    COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh --needs-data $<TARGET_FILE:mspipe>
+      ${CMAKE_SOURCE_DIR}/pipelines/medical_slam_euroc.yaml ${CMAKE_BINARY_DIR}/pipeline_runs/medical_slam_euroc
+      ate.ate_rmse_m slam.tracked_fraction slam.rejected.epipolar slam.rejected.reprojection
+      -- --set filters=epipolar,reprojection)
+  set_tests_properties(pipeline_medical_slam_euroc PROPERTIES SKIP_RETURN_CODE 77)
+  set_tests_properties(pipeline_medical_slam_synthetic pipeline_medical_slam_euroc PROPERTIES TIMEOUT 600)
 endif()

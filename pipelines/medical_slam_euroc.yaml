@@ -1,0 +1,24 @@
+mspipe: 1
+description: >-
+  Medical-SLAM filters on a real recording in EuRoC/ASL layout (rectified with its own calibration), which has no
+  labels: the geometric filters (epipolar, reprojection) and the appearance filter run alone, chosen by name.
+  Stereo by default (a monocular map may not initialise on a sequence whose camera hardly moves, such as the
+  shipped micro sequence). Ends in the eval.trajectory node 'ate' (se3) against the recording's ground truth.
+args:
+  dataset: {default: ../../shared/data/euroc_v101_micro, help: EuRoC/ASL sequence folder}
+  filters: {default: "epipolar", help: "dynamic-feature filters: a comma-separated list of epipolar, reprojection, appearance (or a plugin's), or none"}
+  combination: {default: union, help: "union or intersection (DS-SLAM) or prior"}
+  filter_params: {default: "[]", help: "FILTER.PARAM=VALUE list, e.g. [epipolar.threshold_px=1.5]"}
+  mode: {default: stereo, help: "slam.orb mode: stereo or monocular"}
+  parallel: {default: false, help: "local mapping in its own thread (true) or inline, deterministic (false)"}
+nodes:
+  euroc: {type: sensors.euroc, params: {path: "${dataset}", cameras: [cam0, cam1], undistort: true}}
+  slam:
+    type: slam.orb
+    params: {mode: "${mode}", parallel: "${parallel}", filters: ["${filters}"], filter_combination: "${combination}",
+             filter_params: "${filter_params}"}
+  ate: {type: eval.trajectory, params: {alignment: se3}}
+edges:
+  - euroc.frames -> slam.frames
+  - slam.trajectory -> ate.estimate
+  - euroc.groundtruth -> ate.groundtruth
