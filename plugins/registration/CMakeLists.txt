@@ -21,6 +21,7 @@ add_library(mspipe_registration_lib OBJECT
   correspondence_ransac.cpp
   depth_cloud.cpp
   features.cpp
+  label_agreement.cpp
   global_registration.cpp
   icp.cpp
   poisson_smoothing.cpp
@@ -59,6 +60,7 @@ if(MSPIPE_BUILD_TESTS)
     tests/test_model_io.cpp
     tests/test_poisson_depth.cpp
     tests/test_preprocess.cpp
+    tests/test_label_agreement.cpp
     tests/test_ransac.cpp
     tests/test_registration.cpp
     tests/test_visible_surface.cpp

@@ -1,6 +1,6 @@
 // Stage adapters over preprocess.hpp, global_registration.hpp, icp.hpp and
 // registration_metrics.hpp: registration.preprocess, registration.global,
-// registration.icp and eval.registration. Lengths in parameters are in mm and
+// registration.icp, eval.registration and eval.label_agreement. Lengths in parameters are in mm and
 // converted to the clouds' unit.
 #include <cmath>
 #include <limits>
@@ -10,9 +10,11 @@
 
 #include "global_registration.hpp"
 #include "icp.hpp"
+#include "label_agreement.hpp"
 #include "model_io.hpp"
 #include "mspipe/payloads/mesh.hpp"
 #include "mspipe/payloads/point_cloud.hpp"
+#include "mspipe/payloads/surgical_labels.hpp"
 #include "mspipe/payloads/transform.hpp"
 #include "mspipe/plugin.hpp"
 #include "preprocess.hpp"
@@ -326,6 +328,61 @@ class EvalRegistrationStage : public Stage {
   double min_fitness_ = 0;
 };
 
+class EvalLabelAgreementStage : public Stage {
+ public:
+  static StageSpec spec() {
+    return StageSpec("eval.label_agreement", "Labels of a cloud against a labelled model at the same place")
+        .description(
+            "For each point of the labelled cloud (a semantic SLAM map), the nearest vertex of the labelled model "
+            "(its ground truth, in the same frame) within max_distance_mm: <node>.agreement (share of the matched "
+            "points whose label is the vertex's), .matched, .points, and per label the map claims "
+            ".precision.<name> and .matched.<name> (Table 7.1 names). min_agreement gates the run (exit 3).")
+        .input<PointCloud>("cloud", "labelled cloud")
+        .input<TriangleMesh>("model", "labelled model in the cloud's frame", kPortLatched)
+        .param(ParamSpec::real("max_distance_mm", 5.0).greater_than(0).unit("mm").help("match radius"))
+        .param(ParamSpec::real("min_agreement").optional().range(0, 1).help("quality gate on agreement"));
+  }
+  void configure(const Params& p) override {
+    max_distance_mm_ = p.real("max_distance_mm");
+    if (p.has("min_agreement")) min_agreement_ = p.real("min_agreement");
+  }
+  Flow process(const Inputs& in, Outputs&) override {
+    const auto cloud = in.get<PointCloud>("cloud");
+    const auto model = in.get<TriangleMesh>("model");
+    auto& ctx = context();
+    if (cloud->labels.empty() || cloud->labels.size() != cloud->points->size())
+      throw DataError("input 'cloud'", "has no labels (" + std::to_string(cloud->labels.size()) + " for " +
+                                           std::to_string(cloud->points->size()) + " points)");
+    if (model->labels.empty()) throw DataError("input 'model'", "has no vertex labels");
+    const double k = unit_factor(model->unit, cloud->unit);
+    std::vector<Eigen::Vector3d> points, vertices;
+    points.reserve(cloud->points->size());
+    for (const auto& q : *cloud->points) points.emplace_back(q.x, q.y, q.z);
+    for (const auto& v : model->vertices) vertices.push_back(v.cast<double>() * k);
+    LabelAgreementOptions o;
+    o.max_distance = max_distance_mm_ / mm_per_unit(cloud->unit);
+    const LabelAgreement a = label_agreement(points, cloud->labels, vertices, model->labels, o);
+    ctx.metric("agreement", a.agreement());
+    ctx.metric("matched", static_cast<double>(a.matched));
+    ctx.metric("points", static_cast<double>(a.points));
+    const std::vector<LabelInfo>& table = surgical_labels();
+    for (const auto& [label, c] : a.per_label) {
+      const std::string name = label < static_cast<int>(table.size()) ? table[static_cast<std::size_t>(label)].name
+                                                                      : "label_" + std::to_string(label);
+      ctx.metric("precision." + name, c.matched ? static_cast<double>(c.agreeing) / static_cast<double>(c.matched) : 0);
+      ctx.metric("matched." + name, static_cast<double>(c.matched));
+    }
+    if (min_agreement_ && !(a.agreement() >= *min_agreement_))
+      ctx.fail_quality_gate("label agreement " + std::to_string(a.agreement()) + " below " +
+                            std::to_string(*min_agreement_));
+    return Flow::kContinue;
+  }
+
+ private:
+  double max_distance_mm_ = 5;
+  std::optional<double> min_agreement_;
+};
+
 }  // namespace
 }  // namespace mspipe::registration
 
@@ -333,3 +390,4 @@ MSPIPE_STAGE(mspipe::registration::PreprocessStage)
 MSPIPE_STAGE(mspipe::registration::GlobalStage)
 MSPIPE_STAGE(mspipe::registration::IcpStage)
 MSPIPE_STAGE(mspipe::registration::EvalRegistrationStage)
+MSPIPE_STAGE(mspipe::registration::EvalLabelAgreementStage)

@@ -72,6 +72,12 @@ if(MSPIPE_BUILD_TESTS)
       ${CMAKE_SOURCE_DIR}/pipelines/medical_slam_synthetic.yaml ${CMAKE_BINARY_DIR}/pipeline_runs/medical_slam_synthetic
       ate.ate_rmse_m ate.ate_percent_of_length slam.tracked_fraction slam.rejected.epipolar slam.rejected.semantic
       segment.time_ms_median)
+  # The semantic map: labels against the scene's mesh, label-aware registration of the pre-operative model.
+  add_test(NAME pipeline_medical_slam_semantic
+    COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh $<TARGET_FILE:mspipe>
+      ${CMAKE_SOURCE_DIR}/pipelines/medical_slam_semantic.yaml ${CMAKE_BINARY_DIR}/pipeline_runs/medical_slam_semantic
+      labels.agreement slam.semantic_map.bladder accuracy.tre_rmse_mm ate.ate_rmse_m)
+  set_tests_properties(pipeline_medical_slam_semantic PROPERTIES TIMEOUT 600)
   # The geometric filters on the real EuRoC micro sequence (no labels).
   add_test(NAME pipeline_medical_slam_euroc
     COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh --needs-data $<TARGET_FILE:mspipe>

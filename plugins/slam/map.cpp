@@ -386,6 +386,19 @@ void Map::transform(const Sim3& S) {
   ++change_index_;
 }
 
+int MapPoint::label() const {
+  std::map<int, int> votes;
+  for (const auto& [kf_id, obs] : observations_) {
+    const std::vector<std::uint16_t>& labels = obs.keyframe->features.labels;
+    const auto i = static_cast<std::size_t>(obs.index);
+    if (i < labels.size()) ++votes[labels[i]];
+  }
+  int best = -1, best_votes = 0;
+  for (const auto& [label, n] : votes)
+    if (n > best_votes) best = label, best_votes = n;
+  return best;
+}
+
 void Map::set_motion(MotionFieldPtr field, const std::vector<std::pair<MapPointPtr, Eigen::Vector3d>>& rest_positions,
                      const std::vector<PointMotionPtr>& motions) {
   if (rest_positions.size() != motions.size())

@@ -81,6 +81,9 @@ class MapPoint {
   /// Feature index in that keyframe, -1 when it does not observe this point.
   int index_in(std::uint64_t keyframe_id) const;
   bool bad() const { return bad_; }
+  /// The class id its observations' features carry most often (ties: the
+  /// smaller id); -1 when no observing keyframe has labels.
+  int label() const;
 
   /// Tracking statistics: frames in whose frustum it was, and that matched it.
   int visible = 1, found = 1;

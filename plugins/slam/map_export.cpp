@@ -1,5 +1,6 @@
 #include "map_export.hpp"
 
+#include <algorithm>
 #include <cstdint>
 #include <cstring>
 #include <fstream>
@@ -7,6 +8,7 @@
 #include <stdexcept>
 
 #include "mspipe/artifact.hpp"
+#include "mspipe/payloads/surgical_labels.hpp"
 
 namespace mspipe::slam {
 
@@ -66,6 +68,38 @@ void write_map_ply(const std::string& path, const std::vector<ExportedPoint>& po
   }
 }
 
+std::size_t write_semantic_map_ply(const std::string& path, const std::vector<ExportedPoint>& points) {
+  const std::vector<LabelInfo>& table = surgical_labels();
+  std::string body;
+  std::size_t n = 0;
+  for (const ExportedPoint& p : points) {
+    if (p.label < 0) continue;
+    for (int k = 0; k < 3; ++k) put_float(body, static_cast<float>(p.position[k]));
+    for (int k = 0; k < 3; ++k) put_float(body, static_cast<float>(p.normal[k]));
+    const auto id = static_cast<std::size_t>(p.label);
+    const cv::Vec3b bgr = id < table.size() ? table[id].colour_bgr : cv::Vec3b(128, 128, 128);
+    body.push_back(static_cast<char>(bgr[2]));
+    body.push_back(static_cast<char>(bgr[1]));
+    body.push_back(static_cast<char>(bgr[0]));
+    const auto label = static_cast<std::uint16_t>(std::min(p.label, 65535));
+    body.push_back(static_cast<char>(label & 0xff));  // little endian
+    body.push_back(static_cast<char>(label >> 8));
+    ++n;
+  }
+  try {
+    AtomicFile f(path, std::ios::out | std::ios::binary);
+    f.stream() << "ply\nformat binary_little_endian 1.0\ncomment mspipe slam.orb semantic map: each point's most "
+                  "frequent label, coloured by the thesis's Table 7.1\nelement vertex "
+               << n << "\n"
+               << kHeaderProperties << "property ushort label\nend_header\n";
+    f.stream().write(body.data(), static_cast<std::streamsize>(body.size()));
+    f.commit();
+  } catch (const std::exception& e) {
+    throw std::runtime_error("cannot write the semantic map " + path + ": " + e.what());
+  }
+  return n;
+}
+
 std::vector<ExportedPoint> read_map_ply(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error(path + ": cannot open");
@@ -92,8 +126,8 @@ std::vector<ExportedPoint> read_map_ply(const std::string& path) {
     const char* r = body.data() + i * kRecordBytes;
     for (int k = 0; k < 3; ++k) out[i].position[k] = get_float(r + 4 * k);
     for (int k = 0; k < 3; ++k) out[i].normal[k] = get_float(r + 12 + 4 * k);
-    out[i].colour = cv::Vec3b(static_cast<std::uint8_t>(r[26]), static_cast<std::uint8_t>(r[25]),
-                              static_cast<std::uint8_t>(r[24]));
+    out[i].colour =
+        cv::Vec3b(static_cast<std::uint8_t>(r[26]), static_cast<std::uint8_t>(r[25]), static_cast<std::uint8_t>(r[24]));
   }
   return out;
 }

@@ -14,6 +14,13 @@ namespace mspipe::slam {
 /// complete). Throws std::runtime_error naming the file on failure.
 void write_map_ply(const std::string& path, const std::vector<ExportedPoint>& points);
 
+/// The semantic map (thesis Fig. 7.8): the labelled points (label >= 0) with
+/// their label as a `label` (ushort) property, coloured by the Table 7.1
+/// colours (mspipe/payloads/surgical_labels.hpp; ids beyond it grey). Through
+/// a temporary file; returns the number of points written. Throws
+/// std::runtime_error naming the file on failure.
+std::size_t write_semantic_map_ply(const std::string& path, const std::vector<ExportedPoint>& points);
+
 /// Reads back what write_map_ply wrote (positions, normals, colours; for
 /// tests and tools). Throws std::runtime_error naming the file and the problem.
 std::vector<ExportedPoint> read_map_ply(const std::string& path);

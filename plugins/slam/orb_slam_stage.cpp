@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iomanip>
+#include <map>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -20,6 +21,7 @@
 #include "mspipe/payloads/frame.hpp"
 #include "mspipe/payloads/point_cloud.hpp"
 #include "mspipe/payloads/pose.hpp"
+#include "mspipe/payloads/surgical_labels.hpp"
 #include "mspipe/plugin.hpp"
 #include "relocalizer.hpp"
 #include "slam_system.hpp"
@@ -155,7 +157,10 @@ class OrbSlamStage : public Stage {
         .param(ParamSpec::text("trajectory_file", "trajectory.tum").help("artifact: every frame (TUM)"))
         .param(ParamSpec::text("keyframes_file", "keyframes.tum").help("artifact: keyframes (TUM)"))
         .param(ParamSpec::text("map_file", "map.ply").help("artifact: the map (PLY)"))
-        .param(ParamSpec::text("tracking_file", "tracking.csv").help("artifact: per-frame state and counts"));
+        .param(ParamSpec::text("tracking_file", "tracking.csv").help("artifact: per-frame state and counts"))
+        .param(ParamSpec::text("semantic_map_file", "semantic_map.ply")
+                   .help("artifact when the frames carry labels: the map points with their most frequent label, "
+                         "coloured by Table 7.1 (thesis Fig. 7.8); the 'map' output then carries the labels too"));
     for (ParamSpec& p : FilterStackOptions::param_specs()) s.param(std::move(p));
     return s;
   }
@@ -214,6 +219,7 @@ class OrbSlamStage : public Stage {
     keyframes_file_ = p.text("keyframes_file");
     map_file_ = p.text("map_file");
     tracking_file_ = p.text("tracking_file");
+    semantic_map_file_ = p.text("semantic_map_file");
     rejected_totals_.assign(system_->filters().names().size(), 0);
     use_frame_mask_ = p.flag("use_frame_mask");
     save_map_file_ = p.text("save_map_file");
@@ -303,6 +309,24 @@ class OrbSlamStage : public Stage {
     map.timestamp = t_end;
     map.points = cloud;
     map.has_normals = true;
+    // The semantic map: every point labelled when the frames had labels.
+    const bool labelled = !points.empty() && std::all_of(points.begin(), points.end(),
+                                                         [](const ExportedPoint& e) { return e.label >= 0; });
+    if (labelled) {
+      map.labels.reserve(points.size());
+      std::map<int, int> per_label;
+      for (const ExportedPoint& e : points) {
+        map.labels.push_back(static_cast<std::uint16_t>(std::min(e.label, 65535)));
+        ++per_label[e.label];
+      }
+      if (!semantic_map_file_.empty()) write_semantic_map_ply(ctx.artifact_path(semantic_map_file_).string(), points);
+      const std::vector<LabelInfo>& table = surgical_labels();
+      for (const auto& [label, n] : per_label) {
+        const std::string name = label < static_cast<int>(table.size()) ? table[static_cast<std::size_t>(label)].name
+                                                                        : "label_" + std::to_string(label);
+        ctx.metric("semantic_map." + name, static_cast<double>(n));
+      }
+    }
     out.emit("trajectory", trajectory, t_end);
     out.emit("keyframes", keyframes, t_end);
     out.emit("map", std::move(map), t_end);
@@ -416,6 +440,7 @@ class OrbSlamStage : public Stage {
   bool use_frame_mask_ = true;
   std::string save_map_file_;
   std::string breathing_model_file_, breathing_plot_file_;
+  std::string semantic_map_file_;
 
   // The breathing model's figures and files (when enabled).
   void report_breathing() {

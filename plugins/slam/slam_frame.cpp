@@ -93,8 +93,7 @@ SlamCamera make_slam_camera(const CameraModel& model, double baseline_m, double 
     why << "camera model: equidistant distortion needs 4 coefficients, got " << model.distortion.size();
   else if (model.distortion_model == CameraModel::Distortion::kRadialTangential &&
            !(model.distortion.size() == 4 || model.distortion.size() == 5 || model.distortion.size() == 8))
-    why << "camera model: radial-tangential distortion needs 4, 5 or 8 coefficients, got "
-        << model.distortion.size();
+    why << "camera model: radial-tangential distortion needs 4, 5 or 8 coefficients, got " << model.distortion.size();
   if (!why.str().empty()) throw std::invalid_argument(why.str());
 
   SlamCamera c;
@@ -112,8 +111,7 @@ SlamCamera make_slam_camera(const CameraModel& model, double baseline_m, double 
                 std::any_of(model.distortion.begin(), model.distortion.end(), [](double d) { return d != 0.0; });
   const auto w = static_cast<float>(model.width), h = static_cast<float>(model.height);
   if (c.distorted) {
-    const std::vector<cv::Point2f> corners =
-        undistort_points(model, {{0.0f, 0.0f}, {w, 0.0f}, {0.0f, h}, {w, h}});
+    const std::vector<cv::Point2f> corners = undistort_points(model, {{0.0f, 0.0f}, {w, 0.0f}, {0.0f, h}, {w, h}});
     c.min_x = std::min(corners[0].x, corners[2].x);
     c.max_x = std::max(corners[1].x, corners[3].x);
     c.min_y = std::min(corners[0].y, corners[1].y);
@@ -172,9 +170,9 @@ std::vector<int> FeatureGrid::in_area(const std::vector<cv::KeyPoint>& keys, flo
 std::vector<int> FeatureSet::in_area(float x, float y, float radius, int min_level, int max_level) const {
   std::vector<int> out = grid.in_area(keys_un, x, y, radius, min_level, max_level);
   if (!rejected.empty())
-    out.erase(std::remove_if(out.begin(), out.end(),
-                             [this](int i) { return rejected[static_cast<std::size_t>(i)] != 0; }),
-              out.end());
+    out.erase(
+        std::remove_if(out.begin(), out.end(), [this](int i) { return rejected[static_cast<std::size_t>(i)] != 0; }),
+        out.end());
   return out;
 }
 
@@ -249,6 +247,15 @@ SlamFrame make_slam_frame(std::uint64_t id, double timestamp, const FrameImages&
   fs.right_u.assign(n, -1.0f);
   fs.depth.assign(n, -1.0f);
   fs.rejected.assign(n, 0);
+  if (!images.labels.empty()) {
+    fs.labels.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const int x = std::clamp(static_cast<int>(std::lround(fs.keys[i].pt.x)), 0, images.labels.cols - 1);
+      const int y = std::clamp(static_cast<int>(std::lround(fs.keys[i].pt.y)), 0, images.labels.rows - 1);
+      fs.labels[i] = images.labels.type() == CV_16UC1 ? images.labels.at<std::uint16_t>(y, x)
+                                                      : images.labels.at<std::uint8_t>(y, x);
+    }
+  }
 
   if (is_stereo) {
     const OrbFeatures right = right_future.get();

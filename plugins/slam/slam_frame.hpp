@@ -107,6 +107,10 @@ struct FeatureSet {
   cv::Mat grey;              ///< CV_8UC1 image the features come from (shared, never written)
   cv::Mat colour;            ///< CV_8UC3 BGR when the input was colour (for map point colours), else empty
   int rejected_by_mask = 0;  ///< found but dropped by the frame's mask
+  /// Per feature: the class id of the frame's labels (segmentation) at its
+  /// pixel; empty when the frame has no labels. Map points take the label
+  /// their observations see most often (the semantic map).
+  std::vector<std::uint16_t> labels;
 
   std::size_t size() const { return keys_un.size(); }
   /// Area search (see FeatureGrid::in_area) over keys_un, skipping rejected features.
@@ -159,6 +163,7 @@ class SlamFrame {
 /// CV_8UC1, nonzero where features must not be used.
 struct FrameImages {
   cv::Mat grey, colour, right, depth, mask;
+  cv::Mat labels;  ///< CV_8UC1 or CV_16UC1 class ids, the image's size; may be empty
 };
 
 struct StereoMatchingOptions;

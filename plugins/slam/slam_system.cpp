@@ -204,6 +204,17 @@ FrameResult SlamSystem::process(const Frame& frame, const CameraPose* kinematics
   if (options_.mode == SensorMode::kStereo) images.right = to_grey(frame.right);
   if (options_.mode == SensorMode::kRgbd) images.depth = frame.depth;
   images.mask = frame.mask;
+  if (!frame.labels.empty()) {
+    if (frame.labels.size() != frame.image.size() ||
+        (frame.labels.type() != CV_8UC1 && frame.labels.type() != CV_16UC1)) {
+      std::ostringstream why;
+      why << "frame " << frame.index << ": labels " << frame.labels.cols << "x" << frame.labels.rows << " (type "
+          << frame.labels.type() << ") must be CV_8UC1 or CV_16UC1 of the image's size " << frame.image.cols << "x"
+          << frame.image.rows;
+      throw InputError(why.str());
+    }
+    images.labels = frame.labels;
+  }
   const bool initializing = tracker_->state() == TrackingState::kNotInitialized;
   const OrbExtractor& extractor = initializing && init_extractor_ ? *init_extractor_ : *extractor_;
   SlamFrame sf =
@@ -280,7 +291,7 @@ std::vector<ExportedPoint> SlamSystem::map_points() const {
   std::vector<ExportedPoint> out;
   for (const MapPointPtr& p : map_->points()) {
     if (p->bad()) continue;
-    out.push_back({p->id, p->position, p->normal, p->colour, static_cast<int>(p->observations().size())});
+    out.push_back({p->id, p->position, p->normal, p->colour, static_cast<int>(p->observations().size()), p->label()});
   }
   return out;
 }

@@ -81,6 +81,7 @@ struct ExportedPoint {
   Eigen::Vector3d normal = Eigen::Vector3d::Zero();
   cv::Vec3b colour{0, 0, 0};  ///< BGR
   int observations = 0;
+  int label = -1;  ///< the class its observations saw most often; -1: the frames had no labels
 };
 
 class SlamSystem {

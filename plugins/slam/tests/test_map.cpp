@@ -1,10 +1,14 @@
 #include <gtest/gtest.h>
 
+#include <cstring>
+#include <fstream>
 #include <memory>
 #include <random>
+#include <sstream>
 #include <vector>
 
 #include "map.hpp"
+#include "map_export.hpp"
 
 namespace mspipe::slam {
 namespace {
@@ -24,14 +28,16 @@ std::shared_ptr<const ScalePyramid> test_pyramid() {
 }
 
 // A keyframe with n features at fixed pixels and random descriptors.
-KeyFramePtr make_keyframe(Map& map, int n, const Eigen::Vector3d& centre, std::uint32_t seed) {
+KeyFramePtr make_keyframe(Map& map, int n, const Eigen::Vector3d& centre, std::uint32_t seed, int label = -1) {
   FeatureSet f;
+  if (label >= 0) f.labels.assign(static_cast<std::size_t>(n), static_cast<std::uint16_t>(label));
   std::mt19937 rng(seed);
   std::uniform_int_distribution<int> byte(0, 255);
   f.descriptors = cv::Mat(n, 32, CV_8U);
   for (int i = 0; i < n; ++i) {
-    f.keys.emplace_back(cv::Point2f(10.0f + 5.0f * static_cast<float>(i % 100), 10.0f + 5.0f * static_cast<float>(i / 100)),
-                        7.0f, 0.0f, 0.0f, i % 3);
+    f.keys.emplace_back(
+        cv::Point2f(10.0f + 5.0f * static_cast<float>(i % 100), 10.0f + 5.0f * static_cast<float>(i / 100)), 7.0f, 0.0f,
+        0.0f, i % 3);
     for (int b = 0; b < 32; ++b) f.descriptors.at<std::uint8_t>(i, b) = static_cast<std::uint8_t>(byte(rng));
   }
   f.keys_un = f.keys;
@@ -214,6 +220,61 @@ TEST(Map, PointDescriptorIsTheMostCentralObservation) {
   EXPECT_NEAR(p->max_distance, 1.0f, 1e-6);
   EXPECT_NEAR(p->min_distance, 1.0f / std::pow(1.2f, 7.0f), 1e-6);
   EXPECT_EQ(p->predict_level(0.5, *a->pyramid), 4);  // ceil(log(2) / log(1.2)) = 4
+}
+
+TEST(SemanticMap, APointTakesTheLabelItsObservationsSeeMostOften) {
+  Map map;
+  const KeyFramePtr a = make_keyframe(map, 10, Eigen::Vector3d::Zero(), 1, 9);  // bladder
+  const KeyFramePtr b = make_keyframe(map, 10, Eigen::Vector3d(0.01, 0, 0), 2, 9);
+  const KeyFramePtr c = make_keyframe(map, 10, Eigen::Vector3d(0.02, 0, 0), 3, 5);  // fat
+  const KeyFramePtr unlabelled = make_keyframe(map, 10, Eigen::Vector3d(0.03, 0, 0), 4);
+  const MapPointPtr p = make_point(map, Eigen::Vector3d(0, 0, 0.1), a);
+  map.add_observation(p, a, 0);
+  map.add_observation(p, b, 0);
+  map.add_observation(p, c, 0);
+  map.add_observation(p, unlabelled, 0);
+  EXPECT_EQ(p->label(), 9);
+  const MapPointPtr q = make_point(map, Eigen::Vector3d(0, 0, 0.1), unlabelled);
+  map.add_observation(q, unlabelled, 1);
+  EXPECT_EQ(q->label(), -1) << "no labelled observation";
+  const MapPointPtr tie = make_point(map, Eigen::Vector3d(0, 0, 0.1), a);
+  map.add_observation(tie, a, 2);
+  map.add_observation(tie, c, 2);
+  EXPECT_EQ(tie->label(), 5) << "a tie goes to the smaller id";
+}
+
+TEST(SemanticMap, PlyHasTheLabelledPointsInTable71Colours) {
+  std::vector<ExportedPoint> points(3);
+  points[0].label = 9;   // bladder: magenta
+  points[1].label = 11;  // prostate: brown
+  points[2].label = -1;  // unlabelled: left out
+  points[1].position = Eigen::Vector3d(0.5, -0.25, 2.0);
+  const std::string path = ::testing::TempDir() + "/semantic_map_test.ply";
+  EXPECT_EQ(write_semantic_map_ply(path, points), 2u);
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream all;
+  all << in.rdbuf();
+  const std::string text = all.str();
+  const std::size_t end = text.find("end_header\n");
+  ASSERT_NE(end, std::string::npos);
+  const std::string header = text.substr(0, end);
+  EXPECT_NE(header.find("element vertex 2\n"), std::string::npos) << header;
+  EXPECT_NE(header.find("property ushort label\n"), std::string::npos) << header;
+  const std::string body = text.substr(end + 11);
+  constexpr std::size_t kRecord = 6 * 4 + 3 + 2;
+  ASSERT_EQ(body.size(), 2 * kRecord);
+  const auto byte = [&](std::size_t i) { return static_cast<unsigned>(static_cast<unsigned char>(body[i])); };
+  EXPECT_EQ(byte(24), 255u);  // magenta: red 255, green 0, blue 255
+  EXPECT_EQ(byte(25), 0u);
+  EXPECT_EQ(byte(26), 255u);
+  EXPECT_EQ(byte(27) | (byte(28) << 8), 9u);
+  EXPECT_EQ(byte(kRecord + 24), 139u);  // brown: 139 69 19
+  EXPECT_EQ(byte(kRecord + 25), 69u);
+  EXPECT_EQ(byte(kRecord + 26), 19u);
+  EXPECT_EQ(byte(kRecord + 27) | (byte(kRecord + 28) << 8), 11u);
+  float x = 0;
+  std::memcpy(&x, body.data() + kRecord, 4);
+  EXPECT_FLOAT_EQ(x, 0.5f);
 }
 
 }  // namespace
