@@ -14,7 +14,8 @@ add_library(mspipe_tasks_lib OBJECT
   targets.cpp
   script.cpp
   object_adapter.cpp
-  displacement.cpp)
+  displacement.cpp
+  object_error.cpp)
 target_link_libraries(mspipe_tasks_lib PUBLIC mspipe_core yaml-cpp)
 target_include_directories(mspipe_tasks_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(mspipe_tasks_lib PRIVATE ${MSPIPE_WARNINGS})
@@ -32,6 +33,7 @@ mspipe_add_plugin(tasks
           targets_stage.cpp
           script_stage.cpp
           displacement_stage.cpp
+          object_error_stage.cpp
           $<TARGET_OBJECTS:mspipe_tasks_lib>
   LIBRARIES yaml-cpp)
 target_include_directories(mspipe_tasks PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -72,6 +74,18 @@ if(MSPIPE_BUILD_TESTS)
       ${CMAKE_SOURCE_DIR}/pipelines/bladder_pushing_synthetic.yaml ${CMAKE_BINARY_DIR}/pipeline_runs/bladder_pushing_synthetic
       targets.bladder_apex_error_mm accuracy.tre_rmse_mm task.outcome task.duration_s task.time_to_target_s
       task.final_target_error_mm)
+  # The catheter grasp on the synthetic scene (11 s of frames, ~11 s wall); gated on success and the grasp error.
+  add_test(NAME pipeline_catheter_grasp_synthetic
+    COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh $<TARGET_FILE:mspipe>
+      ${CMAKE_SOURCE_DIR}/pipelines/catheter_grasp_synthetic.yaml ${CMAKE_BINARY_DIR}/pipeline_runs/catheter_grasp_synthetic
+      task.outcome task.duration_s task.grasp_error_mm task.grasp_tracking_error_mm tracking.pixel_error_median)
+  # Its reset path: the surgeon's tool hides the catheter while the arm follows it (r1), then the task resumes.
+  add_test(NAME pipeline_catheter_grasp_synthetic_occluded
+    COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh $<TARGET_FILE:mspipe>
+      ${CMAKE_SOURCE_DIR}/pipelines/catheter_grasp_synthetic.yaml
+      ${CMAKE_BINARY_DIR}/pipeline_runs/catheter_grasp_synthetic_occluded
+      task.outcome task.resets task.grasp_error_mm -- --set occlude_s=1.0)
   set_tests_properties(pipeline_bladder_pushing_scripted pipeline_tasks_catheter_open_loop
-                       pipeline_bladder_pushing_synthetic PROPERTIES TIMEOUT 300)
+                       pipeline_bladder_pushing_synthetic pipeline_catheter_grasp_synthetic
+                       pipeline_catheter_grasp_synthetic_occluded PROPERTIES TIMEOUT 300)
 endif()

@@ -33,10 +33,13 @@ class ClosedLoopStage : public Stage {
          "transitions, resets, final_state, entered.<state>_s, time_to_target_s, reached.<state>.error_mm (tip "
          "to commanded goal) and .target_error_mm (tip to the goal from the ground-truth targets), final_error_mm, "
          "final_target_error_mm, steps, path_length_mm, max_speed_mm_s, refusals, collision_warnings, "
-         "min_clearance_mm. Artifacts: transitions_file, tool_path.csv, commands.csv, reaches.csv.")
+         "min_clearance_mm; with a grasp grasps, grasp_time_s, grasp_offset_mm and, given object_truth, grasp_error_mm "
+         "and "
+         "grasp_tracking_error_mm. Artifacts: transitions_file, tool_path.csv, commands.csv, reaches.csv.")
         .input<TaskEvents>("events", "perception and surgeon events", kPortOptional)
         .input<TargetPoints>("targets", "named targets (world), e.g. from tasks.targets", kPortOptional)
         .input<TrackedObject>("object", "a tracked object (world)", kPortOptional)
+        .input<TrackedObject>("object_truth", "the object's true position (world), for the grasp errors", kPortOptional)
         .input<TriangleMesh>("model", "registered model (world) for the clearance check", kPortLatched | kPortOptional)
         .input<TargetPoints>("groundtruth", "true target positions, for the target errors",
                              kPortLatched | kPortOptional)
@@ -58,7 +61,12 @@ class ClosedLoopStage : public Stage {
                    .optional()
                    .min(0)
                    .unit("mm")
-                   .help("quality gate on final_target_error_mm (else final_error_mm)"));
+                   .help("quality gate on final_target_error_mm (else final_error_mm)"))
+        .param(ParamSpec::real("max_grasp_error_mm")
+                   .optional()
+                   .min(0)
+                   .unit("mm")
+                   .help("quality gate on grasp_error_mm (needs object_truth)"));
     return s;
   }
 
@@ -79,6 +87,7 @@ class ClosedLoopStage : public Stage {
     every_ = static_cast<std::size_t>(p.integer("state_every"));
     base_frame_ = p.text("pose_frame") == "base";
     if (p.has("max_final_error_mm")) max_final_error_ = p.real("max_final_error_mm");
+    if (p.has("max_grasp_error_mm")) max_grasp_error_ = p.real("max_grasp_error_mm");
     has_camera_ = o.robot.T_tool_camera.has_value();
     path_ << "time_s,x_mm,y_mm,z_mm,yaw_deg,pitch_deg,insertion_mm,roll_deg,gripper,speed_mm_s,sequence,holding\n";
     commands_ << "time_s,sequence,state,surgeme,target,waypoints,goal_x_mm,goal_y_mm,goal_z_mm,finished,outcome\n";
@@ -98,6 +107,12 @@ class ClosedLoopStage : public Stage {
     const auto events = in.get<TaskEvents>("events");
     const auto targets = in.get<TargetPoints>("targets");
     const auto object = in.get<TrackedObject>("object");
+    if (auto truth = in.get<TrackedObject>("object_truth"); truth && truth->valid) {
+      if (truth->frame != "world")
+        throw DataError("input 'object_truth'",
+                        "object '" + truth->name + "' is in frame '" + truth->frame + "', expected 'world'");
+      loop_->set_object_truth(truth->position);
+    }
     double t = std::nan("");
     for (const char* port : {"events", "targets", "object"})
       if (std::isnan(t) && in.connected(port)) t = in.timestamp(port);
@@ -138,6 +153,7 @@ class ClosedLoopStage : public Stage {
       reaches << r.time << ',' << r.state << ',' << r.target << ',' << r.tip.x() * 1e3 << ',' << r.tip.y() * 1e3 << ','
               << r.tip.z() * 1e3 << ',' << r.error * 1e3 << ',' << r.groundtruth_error * 1e3 << '\n';
     }
+    report_grasps(ctx);
     std::optional<double> final_error;
     if (!loop_->reaches().empty()) {
       const ReachRecord& last = loop_->reaches().back();
@@ -152,6 +168,14 @@ class ClosedLoopStage : public Stage {
     write_file_atomically(ctx.artifact_path("commands.csv"), commands_.str());
     write_file_atomically(ctx.artifact_path("reaches.csv"), reaches.str());
     gate_outcome(ctx, expect_, outcome);
+    if (max_grasp_error_) {
+      const auto& g = loop_->grasps();
+      if (g.empty() || !g.front().has_truth)
+        ctx.fail_quality_gate("no grasp with a ground truth (object_truth) to check max_grasp_error_mm against");
+      else if (const double e = (g.front().tip - g.front().truth).norm() * 1e3; e > *max_grasp_error_)
+        ctx.fail_quality_gate("grasp error " + std::to_string(e) +
+                              " mm above max_grasp_error_mm = " + std::to_string(*max_grasp_error_));
+    }
     if (max_final_error_) {
       if (!final_error)
         ctx.fail_quality_gate("no motion was completed, so there is no final error to check");
@@ -162,6 +186,20 @@ class ClosedLoopStage : public Stage {
   }
 
  private:
+  // The first grasp: grasp_time_s (from the start), grasp_offset_mm (tip to the tracked object), and with
+  // object_truth grasp_error_mm (tip to the true object) and grasp_tracking_error_mm (tracked to true).
+  void report_grasps(StageContext& ctx) const {
+    const auto& grasps = loop_->grasps();
+    ctx.metric("grasps", static_cast<double>(grasps.size()));
+    if (grasps.empty()) return;
+    const GraspRecord& g = grasps.front();
+    ctx.metric("grasp_time_s", g.time - loop_->supervisor().start_time());
+    ctx.metric("grasp_offset_mm", (g.tip - g.observed).norm() * 1e3);
+    if (!g.has_truth) return;
+    ctx.metric("grasp_error_mm", (g.tip - g.truth).norm() * 1e3);
+    ctx.metric("grasp_tracking_error_mm", (g.observed - g.truth).norm() * 1e3);
+  }
+
   void flush(Outputs& out, double t) {
     const double kDeg = 180.0 / M_PI;
     for (const RobotState& s : loop_->take_states()) {
@@ -200,7 +238,7 @@ class ClosedLoopStage : public Stage {
   bool configured_inputs_ = false;
   bool has_camera_ = false, base_frame_ = false;
   std::string expect_, target_state_, csv_;
-  std::optional<double> max_final_error_;
+  std::optional<double> max_final_error_, max_grasp_error_;
   std::size_t every_ = 1, count_ = 0;
   std::ostringstream path_, commands_;
 };

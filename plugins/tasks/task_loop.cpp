@@ -34,6 +34,8 @@ void TaskLoop::set_groundtruth(const TargetPoints& points) {
   has_groundtruth_ = true;
 }
 
+void TaskLoop::set_object_truth(const Eigen::Vector3d& position) { object_truth_ = position; }
+
 std::string TaskLoop::outcome() const {
   if (supervisor_.outcome() == Outcome::kRunning) return "incomplete";
   return to_string(supervisor_.outcome());
@@ -92,6 +94,14 @@ void TaskLoop::robot_step() {
         (object_->position - tip).norm() <= options_.object.grasp_reach) {
       holding_ = object_->name;
       grasp_offset_ = object_->position - tip;
+      GraspRecord g;
+      g.time = s.timestamp;
+      g.state = supervisor_.current_name();
+      g.tip = tip;
+      g.observed = object_->position;
+      g.has_truth = object_truth_.has_value();
+      if (object_truth_) g.truth = *object_truth_;
+      grasps_.push_back(g);
       object_simulated_ = true;
       robot_.set_holding(holding_);
     } else if (!holding_.empty() && s.gripper >= options_.tool.open_threshold) {

@@ -56,6 +56,17 @@ struct ReachRecord {
   double groundtruth_error = std::numeric_limits<double>::quiet_NaN();
 };
 
+/// The simulated grasp closing on the object: where the tip was, where the
+/// loop saw the object and, with ground truth, where the object really was.
+struct GraspRecord {
+  double time = 0.0;
+  std::string state;                                   ///< "phase/action/state" when the gripper closed on it
+  Eigen::Vector3d tip = Eigen::Vector3d::Zero();       ///< world
+  Eigen::Vector3d observed = Eigen::Vector3d::Zero();  ///< the tracked object (world)
+  bool has_truth = false;
+  Eigen::Vector3d truth = Eigen::Vector3d::Zero();  ///< the last ground truth given (set_object_truth)
+};
+
 struct TaskLoopStats {
   int steps = 0;
   double path_length = 0.0;                                        ///< m travelled by the tip
@@ -72,6 +83,8 @@ class TaskLoop {
   void set_obstacles(std::shared_ptr<const CollisionModel> model) { robot_.set_obstacles(std::move(model)); }
   /// Ground-truth target positions, for ReachRecord::groundtruth_error.
   void set_groundtruth(const TargetPoints& points);
+  /// The object's true position (world) at the next input's time, for GraspRecord::truth.
+  void set_object_truth(const Eigen::Vector3d& position);
 
   /// Perception at time t (the first call starts the procedure at t).
   /// A valid `object` must be in the world frame (DataError otherwise).
@@ -94,6 +107,7 @@ class TaskLoop {
   const Supervisor& supervisor() const { return supervisor_; }
   const RobotSim& robot() const { return robot_; }
   const std::vector<ReachRecord>& reaches() const { return reaches_; }
+  const std::vector<GraspRecord>& grasps() const { return grasps_; }
   const TaskLoopStats& stats() const { return stats_; }
   /// The object as the loop sees it (simulated once grasped), if any was seen.
   const std::optional<TrackedObject>& object() const { return object_; }
@@ -123,6 +137,8 @@ class TaskLoop {
   std::vector<SurgemeCommand> commands_;
   std::vector<TaskEvent> events_;
   std::vector<ReachRecord> reaches_;
+  std::vector<GraspRecord> grasps_;
+  std::optional<Eigen::Vector3d> object_truth_;
   TaskLoopStats stats_;
   std::uint64_t clearance_counted_ = 0;
 };

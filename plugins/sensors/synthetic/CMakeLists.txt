@@ -6,6 +6,7 @@ set(MSPIPE_SYNTHETIC_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/rasterizer.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/endoscope_motion.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/instruments.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/catheter.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/synthetic_endoscope.cpp)
 
 add_library(mspipe_sensors_synthetic OBJECT ${MSPIPE_SYNTHETIC_SOURCES} synthetic_endoscope_stage.cpp)
@@ -22,6 +23,7 @@ if(MSPIPE_BUILD_TESTS)
     tests/test_rasterizer.cpp
     tests/test_scene.cpp
     tests/test_synthetic_endoscope.cpp
+    tests/test_catheter.cpp
     ${MSPIPE_SYNTHETIC_SOURCES})
   target_include_directories(mspipe_synthetic_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_include_directories(mspipe_synthetic_tests SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})

@@ -98,27 +98,30 @@ Eigen::Vector3d Instruments::tip(int i, double t) const {
   return {x, y, z};
 }
 
+void add_instrument(Geometry& out, const Eigen::Vector3d& trocar, const Eigen::Vector3d& tip_pos, double opening) {
+  const Eigen::Vector3d d = (tip_pos - trocar).normalized();
+  const double jaw_length = 0.011;
+  const Eigen::Vector3d pivot = tip_pos - jaw_length * d;
+  add_cylinder(out, trocar, pivot, Instruments::kShaftRadius, 20, 24, Geometry::kShaft);
+  // Two jaws opening and closing about the pivot, in the plane of d and e1.
+  Eigen::Vector3d e1, e2;
+  orthonormal_basis(d, e1, e2);
+  for (double s : {-1.0, 1.0}) {
+    const Eigen::Vector3d dj = std::cos(opening) * d + s * std::sin(opening) * e1;
+    Eigen::Matrix3d axes;
+    axes.col(0) = dj;
+    axes.col(1) = e2;
+    axes.col(2) = dj.cross(e2);
+    const Eigen::Vector3d centre = pivot + 0.5 * jaw_length * dj + s * 0.0012 * axes.col(2);
+    add_box(out, centre, axes, Eigen::Vector3d(0.5 * jaw_length, 0.0022, 0.0011), Geometry::kJaw);
+  }
+}
+
 void Instruments::build(double t, Geometry& out) const {
   for (int i = 0; i < count(); ++i) {
     const InstrumentPath& p = paths_[static_cast<std::size_t>(i)];
-    const Eigen::Vector3d tip_pos = tip(i, t);
-    const Eigen::Vector3d d = (tip_pos - p.trocar).normalized();
-    const double jaw_length = 0.011;
-    const Eigen::Vector3d pivot = tip_pos - jaw_length * d;
-    add_cylinder(out, p.trocar, pivot, kShaftRadius, 20, 24, Geometry::kShaft);
-    // Two jaws opening and closing about the pivot, in the plane of d and e1.
-    Eigen::Vector3d e1, e2;
-    orthonormal_basis(d, e1, e2);
     const double opening = (0.05 + 0.30 * (0.5 + 0.5 * std::sin(p.omega.z() * t + p.phase.z())));  // rad
-    for (double s : {-1.0, 1.0}) {
-      const Eigen::Vector3d dj = std::cos(opening) * d + s * std::sin(opening) * e1;
-      Eigen::Matrix3d axes;
-      axes.col(0) = dj;
-      axes.col(1) = e2;
-      axes.col(2) = dj.cross(e2);
-      const Eigen::Vector3d centre = pivot + 0.5 * jaw_length * dj + s * 0.0012 * axes.col(2);
-      add_box(out, centre, axes, Eigen::Vector3d(0.5 * jaw_length, 0.0022, 0.0011), Geometry::kJaw);
-    }
+    add_instrument(out, p.trocar, tip(i, t), opening);
   }
 }
 

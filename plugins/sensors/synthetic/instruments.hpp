@@ -12,7 +12,7 @@ namespace mspipe::synthetic {
 
 /// Render geometry: a triangle soup with per-vertex normals and materials.
 struct Geometry {
-  enum Material : std::uint8_t { kTissue = 0, kShaft = 1, kJaw = 2 };
+  enum Material : std::uint8_t { kTissue = 0, kShaft = 1, kJaw = 2, kCatheter = 3 };
   std::vector<Eigen::Vector3f> vertices;
   std::vector<Eigen::Vector3f> normals;
   std::vector<Eigen::Vector3i> triangles;
@@ -32,6 +32,10 @@ struct InstrumentPath {
   Eigen::Vector3d omega, phase;  ///< tip oscillation frequencies (rad/s) and phases: x, y, jaw
   double clearance_m;            ///< mean height of the tip above the tissue
 };
+
+/// Appends one instrument: a shaft from `trocar` to the jaws' pivot and two
+/// jaws of 11 mm ending at `tip`, opened by `opening` rad each.
+void add_instrument(Geometry& out, const Eigen::Vector3d& trocar, const Eigen::Vector3d& tip, double opening);
 
 class Instruments {
  public:

@@ -50,6 +50,8 @@ struct SyntheticEndoscope::World {
   std::vector<Eigen::Vector3i> triangles;
   std::vector<std::uint8_t> material;
   std::size_t tissue_vertices = 0;
+  std::size_t catheter_first = 0;            ///< first vertex of the catheter's tube
+  std::vector<Eigen::Vector2f> catheter_uv;  ///< (s, angle) of each tube vertex
 };
 
 SyntheticEndoscope::SyntheticEndoscope(const SyntheticEndoscopeOptions& options)
@@ -80,6 +82,8 @@ SyntheticEndoscope::SyntheticEndoscope(const SyntheticEndoscopeOptions& options)
   T_colour_tof_.translation() = Eigen::Vector3d(0.5 * options_.baseline_m, 0.009, 0.0);
 
   instrument_label_ = surgical_label_id("instrument");
+  catheter_label_ = surgical_label_id("catheter");
+  if (options_.catheter.enabled) catheter_.emplace(options_.catheter, scene_);
 
   mesh_ = scene_.mesh();
   const std::size_t n = mesh_.vertices.size();
@@ -142,9 +146,13 @@ void SyntheticEndoscope::build_world(std::uint64_t k, World& world) const {
   world.normals = scene_.mesh().normals;
   world.triangles = scene_.mesh().triangles;
   world.material.assign(world.tissue_vertices, Geometry::kTissue);
-  if (instruments_.count() == 0) return;
+  if (instruments_.count() == 0 && !catheter_) return;
   Geometry tools;
   instruments_.build(t, tools);
+  if (catheter_) {
+    world.catheter_first = world.vertices.size() + tools.vertices.size();
+    catheter_->build(t, scene_.breathing_offset(t, phase_noise(k)), tools, world.catheter_uv);
+  }
   const int offset = static_cast<int>(world.vertices.size());
   world.vertices.insert(world.vertices.end(), tools.vertices.begin(), tools.vertices.end());
   world.normals.insert(world.normals.end(), tools.normals.begin(), tools.normals.end());
@@ -186,8 +194,9 @@ void SyntheticEndoscope::render_colour(const World& world, const Eigen::Isometry
     const float ndl = std::max(0.0f, -nc.dot(vc[i]) / dist);
     const float atten = std::clamp((0.08f / dist) * (0.08f / dist), 0.35f, 1.3f);
     shade[i] = 0.22f + 0.9f * ndl * atten;
+    const std::uint8_t m = world.material[i];
     const float ks =
-        world.material[i] == Geometry::kTissue ? 0.55f : (world.material[i] == Geometry::kJaw ? 0.9f : 0.6f);
+        m == Geometry::kTissue ? 0.55f : (m == Geometry::kJaw ? 0.9f : (m == Geometry::kCatheter ? 0.4f : 0.6f));
     spec[i] = options_.specular ? ks * std::pow(ndl, 60.0f) * std::min(atten, 1.0f) : 0.0f;
   }
 
@@ -218,6 +227,11 @@ void SyntheticEndoscope::render_colour(const World& world, const Eigen::Isometry
         if (material == Geometry::kTissue) {
           const Eigen::Vector2f uv = w0 * tissue_uv_[a] + w1 * tissue_uv_[b] + w2 * tissue_uv_[c];
           albedo = texture_.sample(uv.x(), uv.y());
+        } else if (material == Geometry::kCatheter) {
+          const std::size_t o = world.catheter_first;
+          const Eigen::Vector2f sa =
+              w0 * world.catheter_uv[a - o] + w1 * world.catheter_uv[b - o] + w2 * world.catheter_uv[c - o];
+          albedo = catheter_->albedo(sa.x(), sa.y());
         } else {
           albedo = material == Geometry::kJaw ? kJawColour : kShaftColour;
         }
@@ -231,10 +245,11 @@ void SyntheticEndoscope::render_colour(const World& world, const Eigen::Isometry
             const std::size_t nearest = (w0 >= w1 && w0 >= w2) ? a : (w1 >= w2 ? b : c);
             lab[x] = static_cast<std::uint8_t>(tissue_labels[nearest]);
           } else {
-            lab[x] = static_cast<std::uint8_t>(instrument_label_);
+            lab[x] = static_cast<std::uint8_t>(material == Geometry::kCatheter ? catheter_label_ : instrument_label_);
           }
         }
-        if (msk) msk[x] = material == Geometry::kTissue ? 0 : 255;
+        // The mask is the instruments' (the catheter is not one).
+        if (msk) msk[x] = material == Geometry::kShaft || material == Geometry::kJaw ? 255 : 0;
       }
     }
   });
@@ -322,7 +337,14 @@ SyntheticSample SyntheticEndoscope::render(std::uint64_t k) const {
   s.points.points = cloud;
   s.points.has_normals = true;  // the undeformed normals: breathing translates locally
   s.points.frame = "world";
+  s.catheter = catheter_truth(k);
   return s;
+}
+
+std::optional<CatheterTruth> SyntheticEndoscope::catheter_truth(std::uint64_t k) const {
+  if (!catheter_) return std::nullopt;
+  const double t = timestamp(k);
+  return catheter_->truth(t, scene_.breathing_offset(t, phase_noise(k)));
 }
 
 }  // namespace mspipe::synthetic

@@ -7,8 +7,10 @@
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <vector>
 
+#include "catheter.hpp"
 #include "endoscope_motion.hpp"
 #include "instruments.hpp"
 #include "mspipe/payloads/camera_model.hpp"
@@ -44,6 +46,7 @@ struct SyntheticEndoscopeOptions {
   double tof_max_range_m = 4.0;
   int gt_points = 2000;  ///< size of the ground-truth vertex subset
   RcmMotionOptions motion;
+  CatheterOptions catheter;  ///< off by default
 };
 
 /// Everything one frame produces.
@@ -52,9 +55,10 @@ struct SyntheticSample {
   /// ToF depth only (224x171); `T_left_right` holds the ToF camera's pose in
   /// the colour (left) camera's frame. Empty when ToF is off.
   Frame tof;
-  CameraPose groundtruth;  ///< T_world_camera of the left camera
-  CameraPose kinematics;   ///< the same, as the arm reports it (noisy)
-  PointCloud points;       ///< deformed world positions of the fixed vertex subset
+  CameraPose groundtruth;                 ///< T_world_camera of the left camera
+  CameraPose kinematics;                  ///< the same, as the arm reports it (noisy)
+  PointCloud points;                      ///< deformed world positions of the fixed vertex subset
+  std::optional<CatheterTruth> catheter;  ///< with the catheter on: its marked segment and the surgeon's tool
 };
 
 class SyntheticEndoscope {
@@ -83,10 +87,16 @@ class SyntheticEndoscope {
   const Scene& scene() const { return scene_; }
   const RcmMotion& motion() const { return motion_; }
   const Instruments& instruments() const { return instruments_; }
+  /// The catheter and the surgeon's tool, when `options.catheter.enabled`.
+  const std::optional<Catheter>& catheter() const { return catheter_; }
+  /// Its ground truth at frame k (std::nullopt when the catheter is off).
+  std::optional<CatheterTruth> catheter_truth(std::uint64_t k) const;
   const SyntheticEndoscopeOptions& options() const { return options_; }
 
   /// Table 7.1 id written for instrument pixels.
   int instrument_label() const { return instrument_label_; }
+  /// Table 7.1 id written for catheter pixels.
+  int catheter_label() const { return catheter_label_; }
 
  private:
   struct World;  // the geometry of one instant
@@ -100,6 +110,7 @@ class SyntheticEndoscope {
   TissueTexture texture_;
   RcmMotion motion_;
   Instruments instruments_;
+  std::optional<Catheter> catheter_;
   CameraModel camera_, tof_camera_;
   Eigen::Isometry3d T_colour_tof_ = Eigen::Isometry3d::Identity();
   std::vector<Eigen::Vector2f> tissue_uv_;
@@ -107,6 +118,7 @@ class SyntheticEndoscope {
   std::vector<int> gt_ids_;
   TriangleMesh mesh_;  ///< the scene's mesh with texture colours
   int instrument_label_ = 1;
+  int catheter_label_ = 8;
 };
 
 }  // namespace mspipe::synthetic

@@ -7,6 +7,7 @@
 #include "mspipe/payloads/mesh.hpp"
 #include "mspipe/payloads/point_cloud.hpp"
 #include "mspipe/payloads/pose.hpp"
+#include "mspipe/payloads/tracked_object.hpp"
 #include "mspipe/plugin.hpp"
 #include "mspipe/realtime_pacer.hpp"
 #include "synthetic_endoscope.hpp"
@@ -30,6 +31,11 @@ class SyntheticEndoscopeStage : public Stage {
         .output<CameraPose>("kinematics", "the arm's kinematic camera pose: ground truth plus noise")
         .output<PointCloud>("points", "deformed world positions of a fixed vertex subset, same order every frame")
         .output<TriangleMesh>("mesh", "undeformed labelled scene (pre-operative model), once with the first frame")
+        .output<TrackedObject>("catheter",
+                               "with catheter on, for evaluation only: the marked segment's centre on the tube's axis "
+                               "(world, m), its velocity and its pixel in the left image")
+        .output<CameraPose>("catheter_pose", "with catheter on: T_world_marker (x along the tube, z up)")
+        .output<CameraPose>("surgeon_tool", "with catheter on: the surgeon tool's tip (z along the shaft)")
         .param(ParamSpec::integer("frames", 300).min(0).help("number of frames"))
         .param(
             ParamSpec::real("rate_hz", 30).greater_than(0).max(1000).unit("Hz").help("frame k is stamped k / rate_hz"))
@@ -79,14 +85,42 @@ class SyntheticEndoscopeStage : public Stage {
                    .range(0, 30)
                    .unit("deg")
                    .help("endoscope yaw/pitch oscillation about the RCM"))
+        .param(ParamSpec::real("roll_amplitude_deg", 5)
+                   .range(0, 30)
+                   .unit("deg")
+                   .help("endoscope roll oscillation about its shaft"))
         .param(ParamSpec::real("insertion_amplitude_m", 0.01)
                    .range(0, 0.03)
                    .unit("m")
                    .help("endoscope insertion oscillation"))
+        .param(ParamSpec::reals("rcm", {0.0, -0.05, 0.16})
+                   .length(3, 3)
+                   .range(-0.5, 0.5)
+                   .unit("m")
+                   .help("the endoscope's remote centre of motion (world)"))
+        .param(ParamSpec::real("tilt_deg", 12).range(-45, 45).unit("deg").help("mean tilt of its shaft towards +y"))
         .param(ParamSpec::real("motion_period_s", 12)
                    .greater_than(0)
                    .unit("s")
                    .help("period of the endoscope's pitch oscillation"))
+        .param(ParamSpec::flag("catheter", false)
+                   .help("a marked catheter on the tissue and the surgeon's tool that grasps it and pulls it up"))
+        .param(ParamSpec::reals("catheter_anchor", {0.030, 0.004})
+                   .length(2, 2)
+                   .range(-0.09, 0.09)
+                   .unit("m")
+                   .help("world (x, y) where the catheter leaves the tissue"))
+        .param(ParamSpec::real("catheter_heading_deg", -90).range(-180, 180).unit("deg").help("from world +x to +y"))
+        .param(ParamSpec::real("surgeon_approach_s", 1.0).min(0).unit("s").help("the surgeon's tool leaves its park"))
+        .param(ParamSpec::real("surgeon_grasp_s", 4.0).min(0).unit("s").help("its jaws close on the catheter"))
+        .param(ParamSpec::real("surgeon_lift_s", 8.0).min(0).unit("s").help("it starts pulling the catheter up"))
+        .param(ParamSpec::real("surgeon_lift_duration_s", 2.0).greater_than(0).unit("s").help("the pull's duration"))
+        .param(ParamSpec::real("surgeon_lift_mm", 25).range(0, 100).unit("mm").help("rise of the grasped point"))
+        .param(ParamSpec::real("surgeon_release_s", -1).unit("s").help("it lets the catheter fall back (< 0: never)"))
+        .param(ParamSpec::real("surgeon_occlude_s", -1)
+                   .unit("s")
+                   .help("before its approach it hovers over the marked segment, hiding it (< 0: never)"))
+        .param(ParamSpec::real("surgeon_occlude_duration_s", 0.8).greater_than(0).unit("s").help("the hover's time"))
         .param(ParamSpec::flag("realtime", false).help("pace frames at rate_hz instead of as fast as possible"));
   }
 
@@ -120,7 +154,26 @@ class SyntheticEndoscopeStage : public Stage {
     o.gt_points = static_cast<int>(p.integer("gt_points"));
     o.motion.pivot_amplitude_deg = p.real("pivot_amplitude_deg");
     o.motion.insertion_amplitude_m = p.real("insertion_amplitude_m");
+    o.motion.roll_amplitude_deg = p.real("roll_amplitude_deg");
     o.motion.period_s = p.real("motion_period_s");
+    const std::vector<double>& rcm = p.reals("rcm");
+    o.motion.rcm = Eigen::Vector3d(rcm[0], rcm[1], rcm[2]);
+    o.motion.tilt_deg = p.real("tilt_deg");
+    o.catheter.enabled = p.flag("catheter");
+    const std::vector<double>& a = p.reals("catheter_anchor");
+    o.catheter.anchor = Eigen::Vector2d(a[0], a[1]);
+    o.catheter.heading_deg = p.real("catheter_heading_deg");
+    SurgeonScript& k = o.catheter.surgeon;
+    k.approach_s = p.real("surgeon_approach_s");
+    k.grasp_s = p.real("surgeon_grasp_s");
+    k.lift_s = p.real("surgeon_lift_s");
+    k.lift_duration_s = p.real("surgeon_lift_duration_s");
+    k.lift_m = p.real("surgeon_lift_mm") * 1e-3;
+    k.release_s = p.real("surgeon_release_s");
+    k.occlude_s = p.real("surgeon_occlude_s");
+    k.occlude_duration_s = p.real("surgeon_occlude_duration_s");
+    if (o.catheter.enabled)
+      if (auto problem = o.catheter.validate()) throw ConfigError(context().node_name() + ": " + *problem);
     generator_ = std::make_unique<SyntheticEndoscope>(o);
     count_ = static_cast<std::uint64_t>(p.integer("frames"));
     realtime_ = p.flag("realtime");
@@ -138,11 +191,31 @@ class SyntheticEndoscopeStage : public Stage {
     out.emit("groundtruth", std::move(s.groundtruth), t);
     out.emit("kinematics", std::move(s.kinematics), t);
     out.emit("points", std::move(s.points), t);
+    if (s.catheter) emit_catheter(*s.catheter, t, out);
     ++index_;
     return Flow::kContinue;
   }
 
  private:
+  void emit_catheter(const CatheterTruth& g, double t, Outputs& out) const {
+    TrackedObject o;
+    o.timestamp = t;
+    o.name = "catheter";
+    o.valid = true;
+    o.frame = "world";
+    o.position = g.T_world_marker.translation();
+    o.velocity = g.marker_velocity;
+    const Eigen::Vector3d pc = generator_->groundtruth_pose(index_).inverse() * o.position;
+    if (pc.z() > 0) o.pixel = generator_->camera().project(pc);
+    out.emit("catheter", std::move(o), t);
+    CameraPose marker, tool;
+    marker.timestamp = tool.timestamp = t;
+    marker.T_world_camera = g.T_world_marker;
+    tool.T_world_camera = g.T_world_surgeon_tip;
+    out.emit("catheter_pose", std::move(marker), t);
+    out.emit("surgeon_tool", std::move(tool), t);
+  }
+
   std::unique_ptr<SyntheticEndoscope> generator_;
   std::uint64_t count_ = 0, index_ = 0;
   bool realtime_ = false;
