@@ -58,6 +58,19 @@ if(MSPIPE_BUILD_TESTS)
   target_compile_definitions(mspipe_tasks_tests PRIVATE MSPIPE_PROCEDURES="${CMAKE_SOURCE_DIR}/procedures")
   gtest_discover_tests(mspipe_tasks_tests DISCOVERY_TIMEOUT 60)
 
+  # Perception -> triggers on the rendered catheter scene: the synthetic scene, the template tracker, the task loop.
+  add_executable(mspipe_catheter_scene_tests
+    tests/test_catheter_scene.cpp
+    $<TARGET_OBJECTS:mspipe_tasks_lib>
+    $<TARGET_OBJECTS:mspipe_segmentation_lib>
+    $<TARGET_OBJECTS:mspipe_sensors_synthetic>)
+  target_include_directories(mspipe_catheter_scene_tests PRIVATE ${CMAKE_SOURCE_DIR}/plugins/sensors/synthetic
+                             ${CMAKE_SOURCE_DIR}/plugins/segmentation)
+  target_link_libraries(mspipe_catheter_scene_tests PRIVATE mspipe_tasks_lib mspipe_segmentation_lib GTest::gtest_main)
+  target_compile_options(mspipe_catheter_scene_tests PRIVATE ${MSPIPE_WARNINGS})
+  target_compile_definitions(mspipe_catheter_scene_tests PRIVATE MSPIPE_PROCEDURES="${CMAKE_SOURCE_DIR}/procedures")
+  gtest_discover_tests(mspipe_catheter_scene_tests DISCOVERY_TIMEOUT 60)
+
   add_test(NAME pipeline_bladder_pushing_scripted
     COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh $<TARGET_FILE:mspipe>
       ${CMAKE_SOURCE_DIR}/pipelines/bladder_pushing_scripted.yaml ${CMAKE_BINARY_DIR}/pipeline_runs/bladder_pushing_scripted
