@@ -6,8 +6,9 @@
 // is exact at any time.
 //
 // Geometry: a tube of radius r along a centreline c(s), s the arc length at
-// rest from the anchor (where it leaves the tissue at the bladder neck) to
-// the free end. At rest c0(s) lies on the tissue (riding its breathing). The
+// rest from the anchor (where it leaves the tissue; right of the prostate by
+// default, where the arm can wait beside it) to the free end. At rest c0(s)
+// lies on the tissue (riding its breathing). The
 // surgeon's tool holds the grasp point s_g from `grasp_s` on; its
 // displacement D(t) from the rest position bends the tube as
 //   c(s, t) = c0(s, t) + w(s) D(t),  w = smoothstep(0, s_g, s) (1 beyond s_g),
