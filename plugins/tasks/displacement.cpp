@@ -67,4 +67,13 @@ TriangleMesh displace_mesh(const TriangleMesh& mesh, const Eigen::Isometry3d& T,
   return out;
 }
 
+TriangleMesh mesh_in_unit(TriangleMesh mesh, const std::string& unit) {
+  const double from = mesh.unit == "mm" ? 1e-3 : 1.0, to = unit == "mm" ? 1e-3 : 1.0;
+  const auto k = static_cast<float>(from / to);
+  if (k != 1.0f)
+    for (auto& v : mesh.vertices) v *= k;
+  mesh.unit = unit == "mm" ? "mm" : "m";
+  return mesh;
+}
+
 }  // namespace mspipe::tasks

@@ -33,4 +33,9 @@ Eigen::Isometry3d seeded_displacement(const DisplacementOptions& options);
 /// rotated, labels and colours kept, `frame` renamed.
 TriangleMesh displace_mesh(const TriangleMesh& mesh, const Eigen::Isometry3d& T, const std::string& frame);
 
+/// The mesh with its vertices converted to `unit` ("m" or "mm"). A transform
+/// in one unit applied to a mesh in another (registration.apply does not
+/// convert) puts the model metres away from where it belongs.
+TriangleMesh mesh_in_unit(TriangleMesh mesh, const std::string& unit);
+
 }  // namespace mspipe::tasks

@@ -22,7 +22,7 @@ class DisplaceModelStage : public Stage {
             "mesh and the true T_world_model (the inverse, translation in `unit`) for tasks.targets.groundtruth and "
             "eval.registration. Metrics: yaw_deg, tilt_deg, translation_mm, rotation_deg.")
         .input<TriangleMesh>("mesh", "the model in the world")
-        .output<TriangleMesh>("mesh", "the model in its own frame (same unit, labels kept)")
+        .output<TriangleMesh>("mesh", "the model in its own frame, in `unit` (labels kept)")
         .output<Transform>("groundtruth", "the true T_world_model")
         .param(ParamSpec::integer("seed", 1).min(0).help("of the displacement"))
         .param(ParamSpec::real("max_yaw_deg", 180).range(0, 180).unit("deg").help("turn about up"))
@@ -31,7 +31,9 @@ class DisplaceModelStage : public Stage {
         .param(ParamSpec::real("max_translation_mm", 30).min(0).unit("mm").help("longest shift"))
         .param(ParamSpec::reals("up", {0, 0, 1}).length(3, 3).help("the world's (and the model's) vertical"))
         .param(ParamSpec::text("frame", "model").help("frame name of the moved mesh"))
-        .param(ParamSpec::text("unit", "mm").one_of({"m", "mm"}).help("unit of the ground-truth translation"));
+        .param(ParamSpec::text("unit", "mm")
+                   .one_of({"m", "mm"})
+                   .help("unit of the ground-truth translation and of the moved mesh"));
   }
 
   void configure(const Params& p) override {
@@ -48,7 +50,8 @@ class DisplaceModelStage : public Stage {
       throw ConfigError(context().node_name() + ": " + e.what());
     }
     frame_ = p.text("frame");
-    unit_per_m_ = p.text("unit") == "mm" ? 1e3 : 1.0;
+    unit_ = p.text("unit");
+    unit_per_m_ = unit_ == "mm" ? 1e3 : 1.0;
     T_model_world_ = seeded_displacement(o_);
     const Eigen::Vector3d up = o_.up.normalized();
     const Eigen::Matrix3d& R = T_model_world_.linear();
@@ -69,7 +72,8 @@ class DisplaceModelStage : public Stage {
     gt.T_to_from.translation() *= unit_per_m_;
     gt.from_frame = frame_;
     gt.to_frame = mesh->frame.empty() ? "world" : mesh->frame;
-    out.emit("mesh", displace_mesh(*mesh, T_model_world_, frame_), t);
+    // The mesh in the ground truth's unit: the registration's transforms (mm here) are applied to it as is.
+    out.emit("mesh", mesh_in_unit(displace_mesh(*mesh, T_model_world_, frame_), unit_), t);
     out.emit("groundtruth", gt, t);
     return Flow::kContinue;
   }
@@ -77,6 +81,7 @@ class DisplaceModelStage : public Stage {
  private:
   DisplacementOptions o_;
   std::string frame_;
+  std::string unit_ = "mm";
   double unit_per_m_ = 1e3;
   Eigen::Isometry3d T_model_world_ = Eigen::Isometry3d::Identity();
 };

@@ -90,6 +90,25 @@ TEST(Displacement, MovedSceneKeepsItsBladderApexAndMovesBack) {
   EXPECT_GT((moved - truth).norm(), 1e-3);  // it did move
 }
 
+TEST(Displacement, MeshInUnitConvertsVerticesOnly) {
+  TriangleMesh m;
+  m.unit = "m";
+  m.vertices = {{0.1f, -0.02f, 0.03f}};
+  m.normals = {{0.f, 0.f, 1.f}};
+  const TriangleMesh mm = mesh_in_unit(m, "mm");
+  EXPECT_EQ(mm.unit, "mm");
+  EXPECT_LT((mm.vertices[0] - Eigen::Vector3f(100.f, -20.f, 30.f)).norm(), 1e-4f);
+  EXPECT_EQ(mm.normals[0], m.normals[0]);
+  // A transform in mm applied to the converted mesh lands where the metric one puts the metre mesh.
+  const Eigen::Isometry3d T(Eigen::Translation3d(0.01, 0.02, -0.005));
+  Eigen::Isometry3d T_mm = T;
+  T_mm.translation() *= 1e3;
+  EXPECT_LT(((T_mm * mm.vertices[0].cast<double>()) * 1e-3 - T * m.vertices[0].cast<double>()).norm(), 1e-7);
+  const TriangleMesh back = mesh_in_unit(mm, "m");
+  EXPECT_EQ(back.unit, "m");
+  EXPECT_LT((back.vertices[0] - m.vertices[0]).norm(), 1e-7f);
+}
+
 TEST(Displacement, InvalidOptionsNameTheField) {
   DisplacementOptions o;
   o.max_yaw_deg = 200;
