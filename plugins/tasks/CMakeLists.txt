@@ -14,8 +14,10 @@ add_library(mspipe_tasks_lib OBJECT
   targets.cpp
   script.cpp
   object_adapter.cpp
-  displacement.cpp)
-target_link_libraries(mspipe_tasks_lib PUBLIC mspipe_core yaml-cpp)
+  displacement.cpp
+  registration_checks.cpp
+  scene_plot.cpp)
+target_link_libraries(mspipe_tasks_lib PUBLIC mspipe_core yaml-cpp opencv_imgproc)
 target_include_directories(mspipe_tasks_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(mspipe_tasks_lib PRIVATE ${MSPIPE_WARNINGS})
 set_target_properties(mspipe_tasks_lib PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
@@ -32,9 +34,12 @@ mspipe_add_plugin(tasks
           targets_stage.cpp
           script_stage.cpp
           displacement_stage.cpp
+          scene_plot_stage.cpp
           $<TARGET_OBJECTS:mspipe_tasks_lib>
-  LIBRARIES yaml-cpp)
+  LIBRARIES yaml-cpp opencv_imgproc opencv_imgcodecs ${PCL_COMMON_LIBRARIES})
 target_include_directories(mspipe_tasks PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# The observers read PointCloud payloads (PCL headers).
+target_include_directories(mspipe_tasks SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 
 if(MSPIPE_BUILD_TESTS)
   add_executable(mspipe_tasks_tests
@@ -47,6 +52,8 @@ if(MSPIPE_BUILD_TESTS)
     tests/test_task_loop.cpp
     tests/test_targets.cpp
     tests/test_displacement.cpp
+    tests/test_registration_checks.cpp
+    tests/test_scene_plot.cpp
     # The synthetic scene's plain geometry: the ground truth of the apex and collision tests.
     ${CMAKE_SOURCE_DIR}/plugins/sensors/synthetic/scene.cpp
     $<TARGET_OBJECTS:mspipe_tasks_lib>)

@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "mspipe/payloads/metrics.hpp"
+#include "mspipe/payloads/point_cloud.hpp"
 #include "mspipe/payloads/pose.hpp"
 #include "mspipe/payloads/task.hpp"
 #include "mspipe/payloads/tracked_object.hpp"
@@ -13,6 +14,7 @@
 #include "mspipe/plugin.hpp"
 #include "object_adapter.hpp"
 #include "observers.hpp"
+#include "registration_checks.hpp"
 #include "stage_params.hpp"
 
 namespace mspipe::tasks {
@@ -31,34 +33,127 @@ TaskEvents tagged(std::vector<TaskEvent> events, double t, const std::string& no
   return out;
 }
 
+// Points of a cloud in metres.
+std::vector<Eigen::Vector3d> cloud_points_m(const PointCloud& c) {
+  const double k = c.unit == "mm" ? 1e-3 : 1.0;
+  std::vector<Eigen::Vector3d> out;
+  out.reserve(c.points->size());
+  for (const auto& p : c.points->points) out.push_back(k * p.getVector3fMap().cast<double>());
+  return out;
+}
+
+// A transform whose translation is in `unit_to_m` metres per unit, in metres.
+Eigen::Isometry3d metric_transform(const Transform& T, double unit_to_m) {
+  Eigen::Isometry3d out = T.T_to_from;
+  out.translation() *= unit_to_m;
+  return out;
+}
+
 class ObserveRegistration : public Stage {
  public:
   static StageSpec spec() {
     return StageSpec("tasks.observe_registration", "target_registered / registration_lost from registration quality")
         .description(
-            "Emits target_registered when a transform's fitness >= min_fitness and RMSE <= max_rmse, "
-            "registration_lost when a later one fails; one TaskEvents per transform.")
-        .input<Transform>("transform", "registrations (e.g. registration.icp's T_target_model)")
+            "Emits target_registered when a transform passes every plausibility check of "
+            "registration_checks.hpp, registration_lost when a later one fails; one TaskEvents per transform. "
+            "Checks: fitness >= min_fitness, RMSE <= max_rmse, tilt of the model's up <= max_tilt_deg; with the "
+            "map and targets, every target within max_target_distance_mm of a map point; with the map, the model "
+            "and viewpoint_mm, coverage of the map's footprint >= min_coverage; with the global transform and the "
+            "model, agreement of global and fine within max_disagreement_mm. Metrics <node>.<check> (lengths in "
+            "mm), <node>.passed, <node>.failed_check (first failed, or 'none').")
+        .input<Transform>("transform", "registrations T_world_model (e.g. registration.icp's), translation in `unit`")
+        .input<Transform>("global", "the global registration ICP started from, zipped", kPortOptional)
+        .input<TargetPoints>("targets", "targets from the same registration (tasks.targets), zipped", kPortOptional)
+        .input<PointCloud>("map", "the map registered onto (world, m or mm)", kPortLatched | kPortOptional)
+        .input<PointCloud>("model", "the model's points (model frame, m or mm)", kPortLatched | kPortOptional)
         .output<TaskEvents>("events", "one item per transform")
         .param(ParamSpec::real("min_fitness", 0.5).range(0, 1).help("NaN fitness fails unless 0"))
-        .param(ParamSpec::real("max_rmse").optional().greater_than(0).help("in the transform's unit; NaN passes"));
+        .param(ParamSpec::real("max_rmse").optional().greater_than(0).help("in the transform's unit; NaN passes"))
+        .param(ParamSpec::text("unit", "m").one_of({"m", "mm"}).help("unit of the transforms' translation and RMSE"))
+        .param(ParamSpec::real("max_tilt_deg", 180).range(0, 180).unit("deg").help("180: no check"))
+        .param(ParamSpec::reals("up", {0, 0, 1}).length(3, 3).help("vertical of the model frame and the world"))
+        .param(ParamSpec::real("max_target_distance_mm", 10)
+                   .greater_than(0)
+                   .unit("mm")
+                   .help("targets farther from every map point fail"))
+        .param(ParamSpec::real("min_coverage", 0.5).range(0, 1).help("share of the map's footprint the model explains"))
+        .param(ParamSpec::real("coverage_distance_mm", 6).greater_than(0).unit("mm").help("depth agreement"))
+        .param(ParamSpec::real("coverage_cell_mm", 5).greater_than(0).unit("mm").help("footprint cell"))
+        .param(ParamSpec::reals("viewpoint_mm", {})
+                   .help("x y z, world: where the map was seen from; empty: no "
+                         "coverage check"))
+        .param(ParamSpec::real("max_disagreement_mm")
+                   .optional()
+                   .greater_than(0)
+                   .unit("mm")
+                   .help("RMS distance of the model moved by global and by fine"));
   }
   void configure(const Params& p) override {
-    RegistrationObserverOptions o;
+    unit_to_m_ = p.text("unit") == "mm" ? 1e-3 : 1.0;
+    RegistrationCheckOptions o;
     o.min_fitness = p.real("min_fitness");
-    if (p.has("max_rmse")) o.max_rmse = p.real("max_rmse");
+    if (p.has("max_rmse")) o.max_rmse = p.real("max_rmse") * unit_to_m_;
+    o.max_tilt_deg = p.real("max_tilt_deg");
+    const auto& up = p.reals("up");
+    o.up = Eigen::Vector3d(up[0], up[1], up[2]);
+    o.max_target_distance = p.real("max_target_distance_mm") * 1e-3;
+    o.min_coverage = p.real("min_coverage");
+    o.coverage_distance = p.real("coverage_distance_mm") * 1e-3;
+    o.coverage_cell = p.real("coverage_cell_mm") * 1e-3;
+    if (p.has("max_disagreement_mm")) o.max_disagreement = p.real("max_disagreement_mm") * 1e-3;
+    const auto& vp = p.reals("viewpoint_mm");
+    if (vp.size() == 3)
+      viewpoint_ = Eigen::Vector3d(vp[0], vp[1], vp[2]) * 1e-3;
+    else if (!vp.empty())
+      throw ConfigError(context().node_name() + ": viewpoint_mm needs 3 numbers (x y z), got " +
+                        std::to_string(vp.size()));
     if (auto problem = o.validate()) throw ConfigError(context().node_name() + ": " + *problem);
-    observer_.emplace(o);
+    options_ = o;
   }
   Flow process(const Inputs& in, Outputs& out) override {
     const auto T = in.get<Transform>("transform");
     const double t = stamp(in, "transform", 0.0);
-    out.emit("events", tagged(observer_->observe(t, T->fitness, T->rmse), t, context().node_name()), t);
+    RegistrationEvidence e;
+    e.T_world_model = metric_transform(*T, unit_to_m_);
+    e.fitness = T->fitness;
+    e.rmse = T->rmse * unit_to_m_;
+    if (auto g = in.get<Transform>("global")) e.global = metric_transform(*g, unit_to_m_);
+    if (auto targets = in.get<TargetPoints>("targets"))
+      for (const auto& tp : targets->points)
+        if (tp.valid) e.targets.push_back(tp.position);
+    if (!map_) {
+      if (auto m = in.get<PointCloud>("map")) map_ = cloud_points_m(*m);
+      if (auto m = in.get<PointCloud>("model")) model_ = cloud_points_m(*m);
+      if (!map_) map_.emplace();
+    }
+    e.map = *map_;
+    e.model = model_;
+    e.viewpoint = viewpoint_;
+    const RegistrationVerdict v = check_registration(e, options_);
+    for (const auto& c : v.checks) {
+      if (!c.evaluated) continue;
+      const bool length = c.name == "rmse" || c.name == "target_distance" || c.name == "agreement";
+      context().metric(length ? c.name + "_mm" : c.name, length ? c.value * 1e3 : c.value);
+    }
+    const RegistrationCheck* failed = v.first_failure();
+    context().metric("passed", failed ? 0.0 : 1.0);
+    context().metric("failed_check", failed ? failed->name : std::string("none"));
+    const std::string detail = v.describe();
+    if (failed)
+      context().warn("registration not trusted: " + detail);
+    else
+      context().info("registration plausible: " + detail);
+    out.emit("events", tagged(observer_.observe_verdict(t, failed == nullptr, detail), t, context().node_name()), t);
     return Flow::kContinue;
   }
 
  private:
-  std::optional<RegistrationObserver> observer_;
+  RegistrationCheckOptions options_;
+  RegistrationObserver observer_;
+  double unit_to_m_ = 1.0;
+  std::optional<Eigen::Vector3d> viewpoint_;
+  std::optional<std::vector<Eigen::Vector3d>> map_;
+  std::vector<Eigen::Vector3d> model_;
 };
 
 class ObserveTracking : public Stage {

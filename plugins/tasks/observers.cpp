@@ -26,13 +26,16 @@ RegistrationObserver::RegistrationObserver(RegistrationObserverOptions options) 
 std::vector<TaskEvent> RegistrationObserver::observe(double t, double fitness, double rmse) {
   const bool fit_ok = options_.min_fitness <= 0 || (!std::isnan(fitness) && fitness >= options_.min_fitness);
   const bool rmse_ok = std::isnan(rmse) || rmse <= options_.max_rmse;
-  const bool ok = fit_ok && rmse_ok;
+  std::ostringstream d;
+  d << "fitness " << fitness << ", rmse " << rmse;
+  return observe_verdict(t, fit_ok && rmse_ok, d.str());
+}
+
+std::vector<TaskEvent> RegistrationObserver::observe_verdict(double t, bool ok, const std::string& detail) {
   std::vector<TaskEvent> out;
   if (ok == registered_) return out;
   registered_ = ok;
-  std::ostringstream d;
-  d << "fitness " << fitness << ", rmse " << rmse;
-  out.push_back({ok ? "target_registered" : "registration_lost", "", "observe_registration", t, d.str()});
+  out.push_back({ok ? "target_registered" : "registration_lost", "", "observe_registration", t, detail});
   return out;
 }
 

@@ -28,6 +28,8 @@ class RegistrationObserver {
  public:
   explicit RegistrationObserver(RegistrationObserverOptions options = {});
   std::vector<TaskEvent> observe(double t, double fitness, double rmse);
+  /// A registration judged elsewhere (registration_checks.hpp); `detail` goes into the event.
+  std::vector<TaskEvent> observe_verdict(double t, bool ok, const std::string& detail);
   bool registered() const { return registered_; }
 
  private:
