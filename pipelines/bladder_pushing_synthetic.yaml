@@ -10,19 +10,24 @@ description: >-
   (the estimated apex against the scene's own apex), task.final_target_error_mm (tool tip against the true goal),
   task.outcome, task.duration_s, task.time_to_target_s (apex reached, from the first frame), accuracy.tre_rmse_mm.
   Artifacts: map.ply (SLAM map), registered.ply (the model in the world), transform.txt, tool_path.csv,
-  transitions.csv, trajectory.tum.
+  transitions.csv, trajectory.tum, scene.png (model, map, tool path and apex, top and side views).
 args:
   frames: {default: 150, help: "frames of the scene (30 per second) the map is built from (5 s)"}
   seed: {default: 1, help: "seed of the scene (texture, kinematic noise, instruments), the model's pose and the arm's error"}
   breathing: {default: false, help: "breathing deformation of the scene (eq. 7.1, 4 mm at 0.25 Hz)"}
   instruments: {default: 0, help: "moving instruments in the view"}
   filters: {default: "[]", help: "slam.orb dynamic-feature filters, e.g. [epipolar]"}
+  frame_mask: {default: true, help: "slam.orb uses the generator's instrument mask (false: only the filters reject instrument features)"}
   max_yaw_deg: {default: 180, help: "the model's unknown turn about the vertical, uniform in +-max"}
   max_shift_mm: {default: 30, help: "the model's unknown shift, length uniform in [0, max]"}
   voxel_mm: {default: "3", help: "voxel size of the model and the map (mm); feature radii scale with it"}
   icp_mm: {default: "6", help: "ICP maximum correspondence distance (mm)"}
   noise_mm: {default: 1.0, help: "3-D RMS positioning error of the arm (mm)"}
   min_fitness: {default: 0.85, help: "target_registered needs this ICP fitness (share of map points within icp_mm of the model)"}
+  max_tilt_deg: {default: 10, help: "target_registered needs the model's vertical within this of the world's (the patient lies on the table)"}
+  max_target_mm: {default: 20, help: "target_registered needs the apex within this of a map point (the arm goes where the map has seen tissue)"}
+  min_coverage: {default: 0.7, help: "target_registered needs this share of the map's footprint where the model's visible surface lies at the map's depth"}
+  max_disagreement_mm: {default: 10, help: "target_registered needs the global and the ICP results this close (RMS over the model)"}
   max_error_mm: {default: 10, help: "quality gate on the tool's final error against the true goal (mm)"}
 nodes:
   scene:
@@ -31,7 +36,7 @@ nodes:
              tof: false, gt_points: 0}
   slam:
     type: slam.orb
-    params: {mode: monocular, parallel: false, seed: "${seed}", filters: "${filters}"}
+    params: {mode: monocular, parallel: false, seed: "${seed}", filters: "${filters}", use_frame_mask: "${frame_mask}"}
   # The pre-operative model: the scene's undeformed labelled mesh at an unknown pose.
   preop:
     type: tasks.displace_model
@@ -64,9 +69,16 @@ nodes:
   truth:
     type: tasks.targets
     params: {names: [bladder_apex], rules: [highest], labels: [bladder], unit: m}
-  # A registration explaining less of the map is not trusted: no target_registered, the arm stays at its safe
-  # position and the run ends incomplete after timeout_s.
-  registered: {type: tasks.observe_registration, params: {min_fitness: "${min_fitness}"}}
+  # A registration is trusted only when it passes every plausibility check (plugins/tasks/registration_checks.hpp):
+  # fitness, the model's tilt, the apex near a map point, the model's visible surface at the map's depth over the
+  # map's footprint (seen from the endoscope's mean position in this scene, [0, -25, 85] mm), global and ICP
+  # agreeing. Otherwise no target_registered: the arm stays at its safe position and the run ends incomplete
+  # after timeout_s. The apex lies at the map's edge (9-16 mm from the nearest map point when registered right).
+  registered:
+    type: tasks.observe_registration
+    params: {unit: mm, min_fitness: "${min_fitness}", max_tilt_deg: "${max_tilt_deg}",
+             max_target_distance_mm: "${max_target_mm}", min_coverage: "${min_coverage}",
+             viewpoint_mm: [0, -25, 85], max_disagreement_mm: "${max_disagreement_mm}"}
   task:
     type: tasks.closed_loop
     params:
@@ -78,6 +90,10 @@ nodes:
       max_final_error_mm: "${max_error_mm}"
       timeout_s: 60
       state_every: 10
+  # scene.png: the registered model, the map, the tool's path and the apex (estimated and true), top and side views.
+  plot:
+    type: tasks.scene_plot
+    params: {target: bladder_apex, title: "bladder pushing, seed ${seed}"}
 edges:
   - scene.frames -> slam.frames
   - scene.kinematics -> slam.kinematics
@@ -99,7 +115,16 @@ edges:
   - preop.groundtruth -> targets.groundtruth
   - scene.mesh -> truth.model
   - fine.transform -> registered.transform
+  - coarse.transform -> registered.global
+  - targets.targets -> registered.targets
+  - map_pre.cloud -> registered.map
+  - model_pre.cloud -> registered.model
   - registered.events -> task.events
   - targets.targets -> task.targets
   - apply.mesh -> task.model
   - truth.targets -> task.groundtruth
+  - apply.mesh -> plot.model
+  - slam.map -> plot.map
+  - task.robot -> plot.robot
+  - targets.targets -> plot.targets
+  - truth.targets -> plot.groundtruth
