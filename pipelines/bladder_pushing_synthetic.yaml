@@ -29,6 +29,7 @@ args:
   min_coverage: {default: 0.7, help: "target_registered needs this share of the map's footprint where the model's visible surface lies at the map's depth"}
   max_disagreement_mm: {default: 10, help: "target_registered needs the global and the ICP results this close (RMS over the model)"}
   max_error_mm: {default: 10, help: "quality gate on the tool's final error against the true goal (mm)"}
+  expect_outcome: {default: success, help: "quality gate on the task's outcome (incomplete: the registration must be refused)"}
 nodes:
   scene:
     type: sensors.synthetic_endoscope
@@ -86,7 +87,7 @@ nodes:
       seed: "${seed}"
       position_noise_mm: "${noise_mm}"
       target_state: bladder_pushing/push_bladder/S1
-      expect_outcome: success
+      expect_outcome: "${expect_outcome}"
       max_final_error_mm: "${max_error_mm}"
       timeout_s: 60
       state_every: 10

@@ -7,14 +7,15 @@
 #   scripts/bladder_pushing_table.sh [SEEDS] [SETTINGS...]
 #     SEEDS     e.g. 1-20 (default) or 3-3
 #     SETTINGS  static, instruments, breathing (default: all three)
-#   MSPIPE=path/to/mspipe  OUT=folder  FRAMES=150  FILTER=epipolar
+#   MSPIPE=path/to/mspipe (default $BUILD_DIR/bin/mspipe, BUILD_DIR=build)  OUT=folder  FRAMES=150
+#   FILTER=epipolar
 #
 # instruments = 2 instruments, slam.orb without the generator's mask
 # (frame_mask=false), the FILTER geometric filter. A run folder that already
 # has metrics.json is not run again (delete OUT to start over).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
-mspipe=${MSPIPE:-$root/build/bin/mspipe}
+mspipe=${MSPIPE:-${BUILD_DIR:-$root/build}/bin/mspipe}
 out=${OUT:-$root/runs/bladder_pushing_table}
 frames=${FRAMES:-150}
 filter=${FILTER:-epipolar}

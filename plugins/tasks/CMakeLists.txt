@@ -78,7 +78,16 @@ if(MSPIPE_BUILD_TESTS)
     COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh $<TARGET_FILE:mspipe>
       ${CMAKE_SOURCE_DIR}/pipelines/bladder_pushing_synthetic.yaml ${CMAKE_BINARY_DIR}/pipeline_runs/bladder_pushing_synthetic
       targets.bladder_apex_error_mm accuracy.tre_rmse_mm task.outcome task.duration_s task.time_to_target_s
-      task.final_target_error_mm)
+      task.final_target_error_mm registered.coverage registered.agreement_mm registered.passed plot.path_points)
+  # The wrong registration that passed the fitness gate (TRE 144 mm, fitness 0.856; the arm pushed 94 mm from
+  # the apex): the registration checks must refuse it, the arm stays at its safe position (outcome incomplete).
+  add_test(NAME pipeline_bladder_pushing_refuses_wrong_registration
+    COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh $<TARGET_FILE:mspipe>
+      ${CMAKE_SOURCE_DIR}/pipelines/bladder_pushing_synthetic.yaml
+      ${CMAKE_BINARY_DIR}/pipeline_runs/bladder_pushing_refuses_wrong_registration
+      registered.failed_check task.outcome
+      -- --set seed=2 --set instruments=2 --set filters=[epipolar] --set expect_outcome=incomplete)
   set_tests_properties(pipeline_bladder_pushing_scripted pipeline_tasks_catheter_open_loop
-                       pipeline_bladder_pushing_synthetic PROPERTIES TIMEOUT 300)
+                       pipeline_bladder_pushing_synthetic pipeline_bladder_pushing_refuses_wrong_registration
+                       PROPERTIES TIMEOUT 300)
 endif()
