@@ -15,8 +15,10 @@ add_library(mspipe_tasks_lib OBJECT
   script.cpp
   object_adapter.cpp
   displacement.cpp
-  object_error.cpp)
-target_link_libraries(mspipe_tasks_lib PUBLIC mspipe_core yaml-cpp)
+  object_error.cpp
+  registration_checks.cpp
+  scene_plot.cpp)
+target_link_libraries(mspipe_tasks_lib PUBLIC mspipe_core yaml-cpp opencv_imgproc)
 target_include_directories(mspipe_tasks_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(mspipe_tasks_lib PRIVATE ${MSPIPE_WARNINGS})
 set_target_properties(mspipe_tasks_lib PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
@@ -34,9 +36,12 @@ mspipe_add_plugin(tasks
           script_stage.cpp
           displacement_stage.cpp
           object_error_stage.cpp
+          scene_plot_stage.cpp
           $<TARGET_OBJECTS:mspipe_tasks_lib>
-  LIBRARIES yaml-cpp)
+  LIBRARIES yaml-cpp opencv_imgproc opencv_imgcodecs ${PCL_COMMON_LIBRARIES})
 target_include_directories(mspipe_tasks PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# The observers read PointCloud payloads (PCL headers).
+target_include_directories(mspipe_tasks SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 
 if(MSPIPE_BUILD_TESTS)
   add_executable(mspipe_tasks_tests
@@ -49,6 +54,8 @@ if(MSPIPE_BUILD_TESTS)
     tests/test_task_loop.cpp
     tests/test_targets.cpp
     tests/test_displacement.cpp
+    tests/test_registration_checks.cpp
+    tests/test_scene_plot.cpp
     # The synthetic scene's plain geometry: the ground truth of the apex and collision tests.
     ${CMAKE_SOURCE_DIR}/plugins/sensors/synthetic/scene.cpp
     $<TARGET_OBJECTS:mspipe_tasks_lib>)
@@ -86,7 +93,15 @@ if(MSPIPE_BUILD_TESTS)
     COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh $<TARGET_FILE:mspipe>
       ${CMAKE_SOURCE_DIR}/pipelines/bladder_pushing_synthetic.yaml ${CMAKE_BINARY_DIR}/pipeline_runs/bladder_pushing_synthetic
       targets.bladder_apex_error_mm accuracy.tre_rmse_mm task.outcome task.duration_s task.time_to_target_s
-      task.final_target_error_mm)
+      task.final_target_error_mm registered.coverage registered.agreement_mm registered.passed plot.path_points)
+  # The wrong registration that passed the fitness gate (TRE 144 mm, fitness 0.856; the arm pushed 94 mm from
+  # the apex): the registration checks must refuse it, the arm stays at its safe position (outcome incomplete).
+  add_test(NAME pipeline_bladder_pushing_refuses_wrong_registration
+    COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh $<TARGET_FILE:mspipe>
+      ${CMAKE_SOURCE_DIR}/pipelines/bladder_pushing_synthetic.yaml
+      ${CMAKE_BINARY_DIR}/pipeline_runs/bladder_pushing_refuses_wrong_registration
+      registered.failed_check task.outcome
+      -- --set seed=2 --set instruments=2 --set filters=[epipolar] --set expect_outcome=incomplete)
   # The catheter grasp on the synthetic scene (11 s of frames, ~11 s wall); gated on success and the grasp error.
   add_test(NAME pipeline_catheter_grasp_synthetic
     COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh $<TARGET_FILE:mspipe>
@@ -99,6 +114,7 @@ if(MSPIPE_BUILD_TESTS)
       ${CMAKE_BINARY_DIR}/pipeline_runs/catheter_grasp_synthetic_occluded
       task.outcome task.resets task.grasp_error_mm -- --set occlude_s=1.0)
   set_tests_properties(pipeline_bladder_pushing_scripted pipeline_tasks_catheter_open_loop
-                       pipeline_bladder_pushing_synthetic pipeline_catheter_grasp_synthetic
-                       pipeline_catheter_grasp_synthetic_occluded PROPERTIES TIMEOUT 300)
+                       pipeline_bladder_pushing_synthetic pipeline_bladder_pushing_refuses_wrong_registration
+                       pipeline_catheter_grasp_synthetic pipeline_catheter_grasp_synthetic_occluded
+                       PROPERTIES TIMEOUT 300)
 endif()
