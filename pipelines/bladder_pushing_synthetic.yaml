@@ -28,6 +28,7 @@ args:
   max_target_mm: {default: 20, help: "target_registered needs the apex within this of a map point (the arm goes where the map has seen tissue)"}
   min_coverage: {default: 0.7, help: "target_registered needs this share of the map's footprint where the model's visible surface lies at the map's depth"}
   max_disagreement_mm: {default: 10, help: "target_registered needs the global and the ICP results this close (RMS over the model)"}
+  max_scene_motion_mm: {default: 1.0, help: "target_registered needs the SLAM camera path and the arm's measured one to agree this closely once their noise is averaged out (RMS, mm): a rigid-scene map of moving tissue is not trusted"}
   max_error_mm: {default: 10, help: "quality gate on the tool's final error against the true goal (mm)"}
   expect_outcome: {default: success, help: "quality gate on the task's outcome (incomplete: the registration must be refused)"}
 nodes:
@@ -79,7 +80,8 @@ nodes:
     type: tasks.observe_registration
     params: {unit: mm, min_fitness: "${min_fitness}", max_tilt_deg: "${max_tilt_deg}",
              max_target_distance_mm: "${max_target_mm}", min_coverage: "${min_coverage}",
-             viewpoint_mm: [0, -25, 85], max_disagreement_mm: "${max_disagreement_mm}"}
+             viewpoint_mm: [0, -25, 85], max_disagreement_mm: "${max_disagreement_mm}",
+             max_scene_motion_mm: "${max_scene_motion_mm}"}
   task:
     type: tasks.closed_loop
     params:
@@ -120,6 +122,8 @@ edges:
   - targets.targets -> registered.targets
   - map_pre.cloud -> registered.map
   - model_pre.cloud -> registered.model
+  - slam.trajectory -> registered.trajectory
+  - slam.measured -> registered.measured
   - registered.events -> task.events
   - targets.targets -> task.targets
   - apply.mesh -> task.model

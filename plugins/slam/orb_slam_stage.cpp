@@ -92,6 +92,9 @@ class OrbSlamStage : public Stage {
         .output<CameraPose>("poses", "T_world_camera per frame, valid=false when not tracked (never dropped)")
         .output<Trajectory>("trajectory", "every tracked frame, at end of stream")
         .output<Trajectory>("keyframes", "the keyframes (keyframes_only), at end of stream")
+        .output<Trajectory>("measured",
+                            "the kinematic camera poses it was given (input 'kinematics'), at end of stream: with "
+                            "'trajectory', how far the SLAM and the arm disagree (a moving scene)")
         .output<PointCloud>("map", "map points with normal (mean viewing direction) and observing colour")
         .param(ParamSpec::text("mode", "monocular").one_of({"monocular", "stereo", "rgbd"}).help("sensor"))
         .param(ParamSpec::path("vocabulary", "").help("bag-of-words vocabulary (.msvoc); '': the built-in one"))
@@ -329,6 +332,13 @@ class OrbSlamStage : public Stage {
     }
     out.emit("trajectory", trajectory, t_end);
     out.emit("keyframes", keyframes, t_end);
+    {
+      Trajectory measured;
+      std::lock_guard<std::mutex> lock(system_->map().mutex());
+      for (const TrajectoryRecord& r : system_->tracker().records())
+        if (r.has_kinematics) measured.poses.push_back({r.timestamp, r.kinematic_T_world_camera});
+      out.emit("measured", std::move(measured), t_end);
+    }
     out.emit("map", std::move(map), t_end);
 
     // Metrics.

@@ -66,6 +66,10 @@ class ObserveRegistration : public Stage {
         .input<TargetPoints>("targets", "targets from the same registration (tasks.targets), zipped", kPortOptional)
         .input<PointCloud>("map", "the map registered onto (world, m or mm)", kPortLatched | kPortOptional)
         .input<PointCloud>("model", "the model's points (model frame, m or mm)", kPortLatched | kPortOptional)
+        .input<Trajectory>("trajectory", "the SLAM's trajectory (world, m), for scene_motion",
+                           kPortLatched | kPortOptional)
+        .input<Trajectory>("measured", "the arm's measured camera poses (slam.orb 'measured'), for scene_motion",
+                           kPortLatched | kPortOptional)
         .output<TaskEvents>("events", "one item per transform")
         .param(ParamSpec::real("min_fitness", 0.5).range(0, 1).help("NaN fitness fails unless 0"))
         .param(ParamSpec::real("max_rmse").optional().greater_than(0).help("in the transform's unit; NaN passes"))
@@ -86,7 +90,14 @@ class ObserveRegistration : public Stage {
                    .optional()
                    .greater_than(0)
                    .unit("mm")
-                   .help("RMS distance of the model moved by global and by fine"));
+                   .help("RMS distance of the model moved by global and by fine"))
+        .param(ParamSpec::real("max_scene_motion_mm")
+                   .optional()
+                   .greater_than(0)
+                   .unit("mm")
+                   .help("SLAM against measured camera path, low-passed (needs 'trajectory' and 'measured')"))
+        .param(
+            ParamSpec::real("scene_motion_window_s", 0.5).greater_than(0).unit("s").help("moving-average half width"));
   }
   void configure(const Params& p) override {
     unit_to_m_ = p.text("unit") == "mm" ? 1e-3 : 1.0;
@@ -101,6 +112,8 @@ class ObserveRegistration : public Stage {
     o.coverage_distance = p.real("coverage_distance_mm") * 1e-3;
     o.coverage_cell = p.real("coverage_cell_mm") * 1e-3;
     if (p.has("max_disagreement_mm")) o.max_disagreement = p.real("max_disagreement_mm") * 1e-3;
+    if (p.has("max_scene_motion_mm")) o.max_scene_motion = p.real("max_scene_motion_mm") * 1e-3;
+    o.scene_motion_window_s = p.real("scene_motion_window_s");
     const auto& vp = p.reals("viewpoint_mm");
     if (vp.size() == 3)
       viewpoint_ = Eigen::Vector3d(vp[0], vp[1], vp[2]) * 1e-3;
@@ -129,10 +142,22 @@ class ObserveRegistration : public Stage {
     e.map = *map_;
     e.model = model_;
     e.viewpoint = viewpoint_;
+    const auto centres = [](const Trajectory& tr) {
+      std::vector<std::pair<double, Eigen::Vector3d>> c;
+      for (const StampedPose& s : tr.poses) c.emplace_back(s.timestamp, s.T_world_camera.translation());
+      return c;
+    };
+    if (auto tr = in.get<Trajectory>("trajectory")) e.slam_centres = centres(*tr);
+    if (auto tr = in.get<Trajectory>("measured")) e.measured_centres = centres(*tr);
+    if (std::isfinite(options_.max_scene_motion) && (e.slam_centres.empty() || e.measured_centres.empty()))
+      context().warn(
+          "max_scene_motion_mm is set but 'trajectory' or 'measured' has not arrived: scene_motion "
+          "not checked");
     const RegistrationVerdict v = check_registration(e, options_);
     for (const auto& c : v.checks) {
       if (!c.evaluated) continue;
-      const bool length = c.name == "rmse" || c.name == "target_distance" || c.name == "agreement";
+      const bool length =
+          c.name == "rmse" || c.name == "target_distance" || c.name == "agreement" || c.name == "scene_motion";
       context().metric(length ? c.name + "_mm" : c.name, length ? c.value * 1e3 : c.value);
     }
     const RegistrationCheck* failed = v.first_failure();

@@ -19,7 +19,9 @@ std::string num(double v) {
   return s.str();
 }
 
-bool is_length(const std::string& name) { return name == "rmse" || name == "target_distance" || name == "agreement"; }
+bool is_length(const std::string& name) {
+  return name == "rmse" || name == "target_distance" || name == "agreement" || name == "scene_motion";
+}
 
 // The footprint grid: angular cells of the view from the viewpoint.
 std::int64_t cell_key(std::int64_t iu, std::int64_t iv) { return (iu << 32) ^ (iv & 0xffffffffLL); }
@@ -39,6 +41,9 @@ std::optional<std::string> RegistrationCheckOptions::validate() const {
   if (!(coverage_cell > 0 && std::isfinite(coverage_cell)))
     return "coverage_cell must be > 0 m and finite, got " + num(coverage_cell);
   if (!(max_disagreement > 0)) return "max_disagreement must be > 0 m, got " + num(max_disagreement);
+  if (!(max_scene_motion > 0)) return "max_scene_motion must be > 0 m, got " + num(max_scene_motion);
+  if (!(scene_motion_window_s > 0 && std::isfinite(scene_motion_window_s)))
+    return "scene_motion_window_s must be > 0 s and finite, got " + num(scene_motion_window_s);
   return std::nullopt;
 }
 
@@ -179,7 +184,39 @@ RegistrationVerdict check_registration(const RegistrationEvidence& e, const Regi
   } else {
     add("agreement", kNaN, o.max_disagreement, false, true);
   }
+
+  const double motion = scene_motion(e.slam_centres, e.measured_centres, o.scene_motion_window_s);
+  add("scene_motion", motion, o.max_scene_motion, !std::isnan(motion) && std::isfinite(o.max_scene_motion),
+      motion <= o.max_scene_motion);
   return v;
+}
+
+double scene_motion(const std::vector<std::pair<double, Eigen::Vector3d>>& slam,
+                    const std::vector<std::pair<double, Eigen::Vector3d>>& measured, double window_s) {
+  // Pairs by time (both sorted by time; a greedy merge).
+  std::vector<std::pair<double, Eigen::Vector3d>> d;  // time, slam - measured
+  std::size_t j = 0;
+  for (const auto& [t, c] : slam) {
+    while (j < measured.size() && measured[j].first < t - 1e-3) ++j;
+    if (j < measured.size() && std::abs(measured[j].first - t) <= 1e-3) d.emplace_back(t, c - measured[j].second);
+  }
+  if (d.size() < 10) return kNaN;
+  // Moving average over +-window: the arm's per-frame noise averages out, a periodic or drifting
+  // disagreement (the scene moving under a rigid-scene SLAM) stays.
+  std::vector<Eigen::Vector3d> smooth(d.size(), Eigen::Vector3d::Zero());
+  std::size_t lo = 0, hi = 0;
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (std::size_t k = 0; k < d.size(); ++k) {
+    while (hi < d.size() && d[hi].first <= d[k].first + window_s) sum += d[hi++].second;
+    while (d[lo].first < d[k].first - window_s) sum -= d[lo++].second;
+    smooth[k] = sum / static_cast<double>(hi - lo);
+  }
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& s : smooth) mean += s;
+  mean /= static_cast<double>(smooth.size());
+  double ss = 0.0;
+  for (const auto& s : smooth) ss += (s - mean).squaredNorm();
+  return std::sqrt(ss / static_cast<double>(smooth.size()));
 }
 
 }  // namespace mspipe::tasks

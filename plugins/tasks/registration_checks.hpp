@@ -15,6 +15,10 @@
 // |                 | the model's visible surface lies at the map's depth          |                 |
 // | agreement       | RMS distance between the model moved by the global and by    | > max_disagreement |
 // |                 | the fine transform (m)                                       |                 |
+// | scene_motion    | RMS of the low-passed, mean-free difference between the SLAM | > max_scene_motion |
+// |                 | camera centres and the arm's measured ones (m): a rigid-scene |                 |
+// |                 | SLAM rides with moving tissue (breathing), the arm does not,  |                 |
+// |                 | so the map (and every target on it) is not where it seems     |                 |
 //
 // A check whose evidence is missing (no map, no targets, ...) is not evaluated
 // and does not fail. Lengths are in metres.
@@ -23,6 +27,7 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -45,6 +50,10 @@ struct RegistrationCheckOptions {
   /// m: the global and fine registrations must agree (ICP refines, it should
   /// not travel far; a long slide means the global result was not its basin).
   double max_disagreement = std::numeric_limits<double>::infinity();
+  /// m: the SLAM's camera path may differ from the arm's measured one by this much once their
+  /// uncorrelated noise is averaged out (a moving-average window of +-scene_motion_window_s).
+  double max_scene_motion = std::numeric_limits<double>::infinity();
+  double scene_motion_window_s = 0.5;  ///< > 0
   /// Returns a message naming the field, its value and the violated bound.
   std::optional<std::string> validate() const;
 };
@@ -60,6 +69,8 @@ struct RegistrationEvidence {
   std::vector<Eigen::Vector3d> map;          ///< map points, world
   std::vector<Eigen::Vector3d> targets;      ///< target points, world (from the fine registration)
   std::optional<Eigen::Vector3d> viewpoint;  ///< where the camera observed the map from, world
+  /// (time s, camera centre, world): the SLAM's trajectory and the arm's measured camera poses.
+  std::vector<std::pair<double, Eigen::Vector3d>> slam_centres, measured_centres;
 };
 
 struct RegistrationCheck {
@@ -82,6 +93,11 @@ struct RegistrationVerdict {
 };
 
 RegistrationVerdict check_registration(const RegistrationEvidence& evidence, const RegistrationCheckOptions& options);
+
+/// The scene_motion value alone (see the table): centres associated by time
+/// (within 1 ms); NaN with fewer than 10 pairs.
+double scene_motion(const std::vector<std::pair<double, Eigen::Vector3d>>& slam,
+                    const std::vector<std::pair<double, Eigen::Vector3d>>& measured, double window_s);
 
 /// The coverage value alone (see the table): NaN without map, model or
 /// viewpoint; 0 when the model is nowhere in the map's footprint.

@@ -1,4 +1,5 @@
 // Stage adapter of the synthetic endoscope (the renderer is SyntheticEndoscope).
+#include <algorithm>
 #include <chrono>
 #include <memory>
 #include <thread>
@@ -186,6 +187,14 @@ class SyntheticEndoscopeStage : public Stage {
     SyntheticSample s = generator_->render(index_);
     const double t = s.frame.timestamp;
     if (index_ == 0) out.emit("mesh", std::make_shared<const TriangleMesh>(generator_->preoperative_mesh()), t);
+    // How much of the view the instruments cover (the 10-40 %), from the generator's own mask.
+    if (!s.frame.mask.empty()) {
+      const double fraction =
+          static_cast<double>(cv::countNonZero(s.frame.mask)) / static_cast<double>(s.frame.mask.total());
+      instrument_fraction_sum_ += fraction;
+      instrument_fraction_max_ = std::max(instrument_fraction_max_, fraction);
+      ++masked_frames_;
+    }
     out.emit("frames", std::move(s.frame), t);
     if (generator_->options().tof) out.emit("tof", std::move(s.tof), t);
     out.emit("groundtruth", std::move(s.groundtruth), t);
@@ -196,7 +205,15 @@ class SyntheticEndoscopeStage : public Stage {
     return Flow::kContinue;
   }
 
+  void finish(Outputs&) override {
+    if (masked_frames_ == 0) return;
+    context().metric("instrument_fraction_mean", instrument_fraction_sum_ / static_cast<double>(masked_frames_));
+    context().metric("instrument_fraction_max", instrument_fraction_max_);
+  }
+
  private:
+  double instrument_fraction_sum_ = 0.0, instrument_fraction_max_ = 0.0;
+  std::size_t masked_frames_ = 0;
   void emit_catheter(const CatheterTruth& g, double t, Outputs& out) const {
     TrackedObject o;
     o.timestamp = t;

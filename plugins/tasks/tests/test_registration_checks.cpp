@@ -100,7 +100,11 @@ std::vector<std::string> failed(const RegistrationVerdict& v) {
 TEST(RegistrationChecks, TheTrueRegistrationPassesEveryCheck) {
   const auto v = check_registration(evidence(fixture().T_world_model), strict());
   EXPECT_TRUE(v.passed()) << v.describe();
-  for (const auto& c : v.checks) EXPECT_TRUE(c.evaluated) << c.name;
+  // scene_motion needs the two camera paths (SceneMotion.* below); every other check is evaluated.
+  for (const auto& c : v.checks)
+    if (c.name != "scene_motion") {
+      EXPECT_TRUE(c.evaluated) << c.name;
+    }
   EXPECT_NEAR(v.find("tilt")->value, 0.0, 1e-6);
   EXPECT_GT(v.find("coverage")->value, 0.9) << v.describe();
   // The apex (0, 32, 29) mm lies inside the map's region: a map point within a few mm.
@@ -210,3 +214,55 @@ TEST(RegistrationChecks, ValidateNamesFieldValueAndBound) {
   ASSERT_TRUE(o.validate());
   EXPECT_NE(o.validate()->find("coverage_cell"), std::string::npos);
 }
+
+namespace mspipe::tasks {
+namespace {
+
+// A camera path at 30 Hz, the arm's measurement with 1 mm per-axis white noise, and a SLAM path that either
+// follows the true path (rigid scene) or rides with breathing tissue (4 mm at 0.25 Hz along z).
+std::pair<std::vector<std::pair<double, Eigen::Vector3d>>, std::vector<std::pair<double, Eigen::Vector3d>>>
+scene_motion_paths(double breathing_m, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> noise(0.0, 0.001);
+  std::vector<std::pair<double, Eigen::Vector3d>> slam, measured;
+  for (int k = 0; k < 150; ++k) {
+    const double t = k / 30.0;
+    const Eigen::Vector3d truth(0.01 * t, -0.004 * t, 0.08 + 0.002 * std::sin(t));
+    measured.emplace_back(t, truth + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
+    slam.emplace_back(t, truth - Eigen::Vector3d(0, 0, breathing_m * std::sin(2 * M_PI * 0.25 * t)));
+  }
+  return {slam, measured};
+}
+
+TEST(SceneMotion, ARigidSceneAgreesWithTheArmAndABreathingOneDoesNot) {
+  const auto rigid = scene_motion_paths(0.0, 1);
+  const auto breathing = scene_motion_paths(0.004, 1);
+  const double still = scene_motion(rigid.first, rigid.second, 0.5);
+  const double moving = scene_motion(breathing.first, breathing.second, 0.5);
+  EXPECT_LT(still, 0.0004) << "the arm's 1 mm noise averages out over +-0.5 s";
+  EXPECT_GT(moving, 0.0015) << "4 mm of breathing stays";
+  RegistrationEvidence e;
+  e.fitness = 0.9;
+  e.slam_centres = breathing.first;
+  e.measured_centres = breathing.second;
+  RegistrationCheckOptions o;
+  o.max_scene_motion = 0.001;
+  const RegistrationVerdict v = check_registration(e, o);
+  ASSERT_NE(v.first_failure(), nullptr);
+  EXPECT_EQ(v.first_failure()->name, "scene_motion");
+  e.slam_centres = rigid.first;
+  e.measured_centres = rigid.second;
+  EXPECT_TRUE(check_registration(e, o).passed());
+}
+
+TEST(SceneMotion, TooFewPairsLeaveItUnevaluated) {
+  const auto rigid = scene_motion_paths(0.0, 2);
+  std::vector<std::pair<double, Eigen::Vector3d>> few(rigid.first.begin(), rigid.first.begin() + 5);
+  EXPECT_TRUE(std::isnan(scene_motion(few, rigid.second, 0.5)));
+  RegistrationCheckOptions o;
+  o.scene_motion_window_s = 0;
+  EXPECT_TRUE(o.validate().has_value());
+}
+
+}  // namespace
+}  // namespace mspipe::tasks

@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# The multi-seed table of docs/medical-slam.md: pipelines/medical_slam_synthetic.yaml (300 frames, monocular
+# with kinematic scale, network labels) over seeds, instrument counts and filter configurations; one run at a
+# time. Prints a markdown table of the mean and worst ATE per cell, the instruments' share of the view and the
+# tracked fraction.
+#   scripts/medical_slam_table.sh [SEEDS] [OUT]     e.g. scripts/medical_slam_table.sh "3 4 5" runs/ms_table
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+mspipe=${MSPIPE:-$root/build/bin/mspipe}
+seeds=${1:-"3 4 5"}
+out=${2:-$root/runs/medical_slam_table}
+mkdir -p "$out"
+configs=("0 none" "2 none" "2 semantic" "2 epipolar" "2 epipolar,semantic" "4 none" "4 semantic" "4 epipolar" "4 epipolar,semantic")
+for c in "${configs[@]}"; do
+  read -r n f <<<"$c"
+  for s in $seeds; do
+    d="$out/i${n}_${f//,/+}_s$s"
+    [ -f "$d/metrics.json" ] && continue
+    "$mspipe" run "$root/pipelines/medical_slam_synthetic.yaml" --quiet --out "$d" --set seed="$s" \
+      --set instruments="$n" --set filters="$f" --set max_ate_m=1 >"$d.log" 2>&1 || echo "run $d failed: see $d.log" >&2
+  done
+done
+python3 - "$out" "$seeds" "${configs[@]}" <<'PY'
+import json, os, sys
+out, seeds, configs = sys.argv[1], sys.argv[2].split(), sys.argv[3:]
+print("| instruments | view covered (mean, max) | filters | ATE mean (worst) over seeds | ATE / path | tracked |")
+print("|---|---|---|---|---|---|")
+for c in configs:
+    n, f = c.split()
+    ates, pct, frac, fm, fx = [], [], [], [], []
+    for s in seeds:
+        p = os.path.join(out, f"i{n}_{f.replace(',', '+')}_s{s}", "metrics.json")
+        if not os.path.exists(p): continue
+        m = json.load(open(p))
+        if "ate.ate_rmse_m" not in m: continue
+        ates.append(m["ate.ate_rmse_m"] * 1000); pct.append(m["ate.ate_percent_of_length"])
+        frac.append(m.get("slam.tracked_fraction", 0)); fm.append(m.get("scene.instrument_fraction_mean", 0)); fx.append(m.get("scene.instrument_fraction_max", 0))
+    if not ates: print(f"| {n} | | {f} | no run | | |"); continue
+    mean = lambda v: sum(v) / len(v)
+    print(f"| {n} | {100*mean(fm):.1f} %, {100*max(fx):.1f} % | {f} | {mean(ates):.3f} ({max(ates):.3f}) mm, {len(ates)} seeds | {mean(pct):.2f} % | {100*mean(frac):.1f} % |")
+PY
