@@ -17,6 +17,8 @@ args:
   breathing: {default: false, help: "breathing deformation of the scene (eq. 7.1, 4 mm at 0.25 Hz)"}
   instruments: {default: 0, help: "moving instruments in the view"}
   filters: {default: "[]", help: "slam.orb dynamic-feature filters, e.g. [epipolar]"}
+  mode: {default: monocular, help: "slam.orb mode: monocular (kinematic scale, the thesis's chain) or rgbd (the scene's rendered depth)"}
+  breathing_model: {default: false, help: "slam.orb fits the breathing model and tracks with it (needs mode rgbd; first fit after 5 s: use frames >= 200)"}
   frame_mask: {default: true, help: "slam.orb uses the generator's instrument mask (false: only the filters reject instrument features)"}
   max_yaw_deg: {default: 180, help: "the model's unknown turn about the vertical, uniform in +-max"}
   max_shift_mm: {default: 30, help: "the model's unknown shift, length uniform in [0, max]"}
@@ -38,7 +40,8 @@ nodes:
              tof: false, gt_points: 0}
   slam:
     type: slam.orb
-    params: {mode: monocular, parallel: false, seed: "${seed}", filters: "${filters}", use_frame_mask: "${frame_mask}"}
+    params: {mode: "${mode}", parallel: false, seed: "${seed}", filters: "${filters}", use_frame_mask: "${frame_mask}",
+             breathing_model: "${breathing_model}"}
   # The pre-operative model: the scene's undeformed labelled mesh at an unknown pose.
   preop:
     type: tasks.displace_model

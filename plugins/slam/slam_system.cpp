@@ -255,6 +255,7 @@ void SlamSystem::finish() {
   mapper_->finish();
   if (options_.mode == SensorMode::kMonocular && options_.tracking.kinematic_refinement)
     tracker_->refine_kinematic_alignment();
+  tracker_->refine_poses_with_breathing_model();
 }
 
 std::vector<std::pair<double, std::optional<Eigen::Isometry3d>>> SlamSystem::frame_poses() const {

@@ -77,6 +77,7 @@ Tracker::~Tracker() = default;
 
 std::optional<Eigen::Isometry3d> Tracker::pose_of(const TrajectoryRecord& record) const {
   if (!record.tracked || !record.reference) return std::nullopt;
+  if (record.refined_T_cw) return record.refined_T_cw;
   KeyFramePtr ref = record.reference;
   Eigen::Isometry3d T = record.T_c_r;
   while (ref->bad()) {
@@ -163,6 +164,15 @@ FrameTrackingInfo Tracker::track(SlamFrame frame, const std::optional<Eigen::Iso
       r.tracked = true;
       r.reference = current_.reference;
       r.T_c_r = current_.T_cw() * current_.reference->T_wc();
+      if (breathing_) {
+        for (std::size_t i = 0; i < current_.points.size(); ++i) {
+          const MapPointPtr& p = current_.points[i];
+          if (!p || current_.outliers[i]) continue;
+          const cv::KeyPoint& kp = current_.features.keys_un[i];
+          r.matches.push_back({p, Eigen::Vector2d(kp.pt.x, kp.pt.y), current_.features.observation_right_u(i),
+                               current_.pyramid->inv_sigma2[static_cast<std::size_t>(kp.octave)]});
+        }
+      }
     }
     records_.push_back(std::move(r));
 
@@ -856,6 +866,37 @@ void Tracker::refine_kinematic_alignment_locked() {
   if (!a || !(a->scale_relative_std < scale_relative_std_)) return;
   apply_world_transform(a->S);
   scale_relative_std_ = a->scale_relative_std;
+}
+
+int Tracker::refine_poses_with_breathing_model() {
+  std::lock_guard<std::mutex> lock(map_.mutex());
+  if (!breathing_ || !breathing_->model().valid) return 0;
+  int refined = 0;
+  for (TrajectoryRecord& r : records_) {
+    const auto initial = pose_of(r);
+    if (!initial || r.matches.empty()) continue;
+    std::vector<Eigen::Vector3d> points_w;
+    std::vector<Observation> observations;
+    for (const TrajectoryRecord::Match& m : r.matches) {
+      MapPointPtr p = m.point;
+      while (p && p->replaced_by) p = p->replaced_by;  // fused since
+      if (!p || p->bad()) continue;
+      Observation o;
+      o.pixel = m.pixel;
+      o.right_u = m.right_u;
+      o.inv_sigma2 = m.inv_sigma2;
+      points_w.push_back(p->position_at(r.timestamp));
+      observations.push_back(o);
+    }
+    if (observations.size() < 20) continue;
+    const PoseOptimizationResult o = optimize_pose(*initial, points_w, observations, current_.camera->intrinsics());
+    // Kept only when most matches still agree: a frame whose points were mostly culled keeps its pose.
+    if (o.num_inliers < 20 || 2 * o.num_inliers < static_cast<int>(observations.size())) continue;
+    r.refined_T_cw = o.T_camera_world;
+    ++refined;
+  }
+  breathing_refined_frames_ = refined;
+  return refined;
 }
 
 void Tracker::start_in_loaded_map() {

@@ -89,6 +89,16 @@ struct TrajectoryRecord {
   /// The robot's measured pose of this frame, when kinematics are connected.
   bool has_kinematics = false;
   Eigen::Isometry3d kinematic_T_world_camera = Eigen::Isometry3d::Identity();
+  /// With the breathing model: the frame's matched points and their pixels,
+  /// kept so that the end of the run can re-estimate its pose with the final
+  /// model (refine_poses_with_breathing_model), and the pose it gave.
+  struct Match {
+    MapPointPtr point;
+    Eigen::Vector2d pixel = Eigen::Vector2d::Zero();
+    double right_u = 0.0, inv_sigma2 = 1.0;
+  };
+  std::vector<Match> matches;
+  std::optional<Eigen::Isometry3d> refined_T_cw;
 };
 
 class Tracker {
@@ -109,6 +119,14 @@ class Tracker {
   /// tracked frame's measured pose (done at each keyframe; call once more at
   /// the end). Call without the map lock.
   void refine_kinematic_alignment();
+  /// With the breathing model (once fitted): re-estimates every tracked
+  /// frame's pose from its kept matches with the final model's point
+  /// positions at the frame's time (frames tracked before the first fit rode
+  /// with the tissue). Returns the frames re-estimated. Call at the end,
+  /// without the map lock.
+  int refine_poses_with_breathing_model();
+  /// What the last refine_poses_with_breathing_model() re-estimated.
+  int breathing_refined_frames() const { return breathing_refined_frames_; }
 
   void set_relocalizer(Relocalizer* relocalizer) { relocalizer_ = relocalizer; }
   /// The map was filled from a map file before the first frame: start lost,
@@ -191,6 +209,7 @@ class Tracker {
   double kinematic_sigma_ = 0.001;
   int initializations_ = 0;
   std::unique_ptr<BreathingCompensator> breathing_;
+  int breathing_refined_frames_ = 0;
 };
 
 }  // namespace mspipe::slam
