@@ -1,9 +1,10 @@
 mspipe: 1
 description: >-
   End-to-end bladder pushing (thesis 6.2.2, 7.4) on the synthetic pelvis: the scene's labelled pre-operative model
-  at a seeded unknown pose (a turn about the vertical and a shift) -> monocular SLAM with kinematic scale (the
-  arm's measured camera poses; the map is metric, in the robot's world) -> the sparse map cloud (outliers removed)
-  -> label-blind ISS + FPFH + RANSAC global registration of the model onto the map, point-to-plane ICP -> the
+  at a seeded unknown pose (a turn about the vertical and a shift) -> the shipped network's labels per frame ->
+  monocular SLAM with kinematic scale (the arm's measured camera poses; the map is metric, in the robot's world)
+  and dynamic-feature filters -> the semantic map (outliers removed) -> label-aware ISS + FPFH + RANSAC global
+  registration of the model onto the map, point-to-plane ICP -> the
   bladder apex (its highest vertex) and the push target in the robot's world -> target_registered -> the
   bladder-pushing machine (procedures/bladder_pushing.yaml) on the simulated RCM arm, the registered model as its
   collision model. The arm waits at its safe position while the map is built. Metrics: targets.bladder_apex_error_mm
@@ -19,6 +20,7 @@ args:
   filters: {default: "[]", help: "slam.orb dynamic-feature filters, e.g. [epipolar]"}
   mode: {default: monocular, help: "slam.orb mode: monocular (kinematic scale, the thesis's chain) or rgbd (the scene's rendered depth)"}
   breathing_model: {default: false, help: "slam.orb fits the breathing model and tracks with it (needs mode rgbd; first fit after 5 s: use frames >= 200)"}
+  use_labels: {default: true, help: "label-aware registration on the semantic map (labels from the network); false: label-blind"}
   frame_mask: {default: true, help: "slam.orb uses the generator's instrument mask (false: only the filters reject instrument features)"}
   max_yaw_deg: {default: 180, help: "the model's unknown turn about the vertical, uniform in +-max"}
   max_shift_mm: {default: 30, help: "the model's unknown shift, length uniform in [0, max]"}
@@ -38,6 +40,11 @@ nodes:
     type: sensors.synthetic_endoscope
     params: {frames: "${frames}", seed: "${seed}", breathing: "${breathing}", instruments: "${instruments}",
              tof: false, gt_points: 0}
+  # Labels from the shipped network (never the generator's): each map point takes its most frequent label.
+  segment:
+    type: segmentation.semantic
+    params: {model: ../plugins/segmentation/models/surgical_unet.onnx,
+             label_table: ../plugins/segmentation/models/surgical_labels.txt}
   slam:
     type: slam.orb
     params: {mode: "${mode}", parallel: false, seed: "${seed}", filters: "${filters}", use_frame_mask: "${frame_mask}",
@@ -56,7 +63,7 @@ nodes:
              outlier_neighbours: 10, outlier_std_ratio: 1.0}
   coarse:
     type: registration.global
-    params: {voxel_mm: "${voxel_mm}", use_labels: false, seed: "${seed}"}
+    params: {voxel_mm: "${voxel_mm}", use_labels: "${use_labels}", seed: "${seed}"}
   fine:
     type: registration.icp
     params: {method: point_to_plane, max_correspondence_mm: "${icp_mm}", partial_target: true}
@@ -101,7 +108,8 @@ nodes:
     type: tasks.scene_plot
     params: {target: bladder_apex, title: "bladder pushing, seed ${seed}"}
 edges:
-  - scene.frames -> slam.frames
+  - scene.frames -> segment.frames
+  - segment.frames -> slam.frames
   - scene.kinematics -> slam.kinematics
   - scene.mesh -> preop.mesh
   - preop.mesh -> model_pre.mesh

@@ -96,12 +96,14 @@ if(MSPIPE_BUILD_TESTS)
       task.final_target_error_mm registered.coverage registered.agreement_mm registered.passed plot.path_points)
   # The wrong registration that passed the fitness gate (TRE 144 mm, fitness 0.856; the arm pushed 94 mm from
   # the apex): the registration checks must refuse it, the arm stays at its safe position (outcome incomplete).
+  # Label-blind: with the semantic map's labels this seed registers right (TRE 0.99 mm).
   add_test(NAME pipeline_bladder_pushing_refuses_wrong_registration
     COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh $<TARGET_FILE:mspipe>
       ${CMAKE_SOURCE_DIR}/pipelines/bladder_pushing_synthetic.yaml
       ${CMAKE_BINARY_DIR}/pipeline_runs/bladder_pushing_refuses_wrong_registration
       registered.failed_check task.outcome
-      -- --set seed=2 --set instruments=2 --set filters=[epipolar] --set expect_outcome=incomplete)
+      -- --set seed=2 --set instruments=2 --set filters=[epipolar] --set expect_outcome=incomplete
+         --set use_labels=false)
   # The catheter grasp on the synthetic scene (11 s of frames, ~11 s wall); gated on success and the grasp error.
   add_test(NAME pipeline_catheter_grasp_synthetic
     COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh $<TARGET_FILE:mspipe>
