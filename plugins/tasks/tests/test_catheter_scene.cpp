@@ -18,16 +18,15 @@
 #include "task_loop.hpp"
 #include "template_tracker.hpp"
 
+#include "shipped_procedure.hpp"
+
 using namespace mspipe;
 using namespace mspipe::tasks;
 
 namespace {
 
 std::shared_ptr<const Procedure> load(const std::string& file) {
-  Diagnostics d;
-  auto p = load_procedure(std::string(MSPIPE_PROCEDURES) + "/" + file, d);
-  if (!p) return nullptr;
-  return std::make_shared<const Procedure>(std::move(*p));
+  return mspipe::tasks::testing::load_shipped_procedure(file);
 }
 
 // The pipeline's scene with a quicker surgeon (grasp at 2 s, pull 3-4 s) so

@@ -9,16 +9,15 @@
 #include "procedure.hpp"
 #include "supervisor.hpp"
 
+#include "shipped_procedure.hpp"
+
 using namespace mspipe;
 using namespace mspipe::tasks;
 
 namespace {
 
 std::shared_ptr<const Procedure> load(const std::string& file) {
-  Diagnostics d;
-  auto p = load_procedure(std::string(MSPIPE_PROCEDURES) + "/" + file, d);
-  if (!p) return nullptr;
-  return std::make_shared<const Procedure>(std::move(*p));
+  return mspipe::tasks::testing::load_shipped_procedure(file);
 }
 
 // Feeds the supervisor through the real observers, on a 30 Hz clock.

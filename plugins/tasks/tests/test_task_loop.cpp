@@ -11,16 +11,15 @@
 #include "targets.hpp"
 #include "task_loop.hpp"
 
+#include "shipped_procedure.hpp"
+
 using namespace mspipe;
 using namespace mspipe::tasks;
 
 namespace {
 
 std::shared_ptr<const Procedure> load(const std::string& file) {
-  Diagnostics d;
-  auto p = load_procedure(std::string(MSPIPE_PROCEDURES) + "/" + file, d);
-  if (!p) return nullptr;
-  return std::make_shared<const Procedure>(std::move(*p));
+  return mspipe::tasks::testing::load_shipped_procedure(file);
 }
 
 const synthetic::Scene& scene() {
