@@ -365,10 +365,8 @@ class EvalLabelAgreementStage : public Stage {
     ctx.metric("agreement", a.agreement());
     ctx.metric("matched", static_cast<double>(a.matched));
     ctx.metric("points", static_cast<double>(a.points));
-    const std::vector<LabelInfo>& table = surgical_labels();
     for (const auto& [label, c] : a.per_label) {
-      const std::string name = label < static_cast<int>(table.size()) ? table[static_cast<std::size_t>(label)].name
-                                                                      : "label_" + std::to_string(label);
+      const std::string name = surgical_label_name(label);
       ctx.metric("precision." + name, c.matched ? static_cast<double>(c.agreeing) / static_cast<double>(c.matched) : 0);
       ctx.metric("matched." + name, static_cast<double>(c.matched));
     }

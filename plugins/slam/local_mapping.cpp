@@ -253,7 +253,8 @@ void LocalMapper::create_new_points(const KeyFramePtr& kf) {
       const double cos_stereo = std::min(cos_stereo1, cos_stereo2);
 
       Eigen::Vector3d X;
-      if (cos_rays < cos_stereo && cos_rays > 0 && (stereo1 || stereo2 || cos_rays < 0.9998)) {
+      const bool by_rays = cos_rays < cos_stereo && cos_rays > 0 && (stereo1 || stereo2 || cos_rays < 0.9998);
+      if (by_rays) {
         if (!triangulate_dlt(K, kf->T_cw(), kf2->T_cw(), Eigen::Vector2d(kp1.pt.x, kp1.pt.y),
                              Eigen::Vector2d(kp2.pt.x, kp2.pt.y), &X))
           continue;
@@ -271,7 +272,7 @@ void LocalMapper::create_new_points(const KeyFramePtr& kf) {
       if (field) motion = field->interpolate(X);
       if (motion) {
         const Eigen::Vector3d d1 = motion->offset(kf->timestamp), d2 = motion->offset(kf2->timestamp);
-        if (cos_rays < cos_stereo && cos_rays > 0 && (stereo1 || stereo2 || cos_rays < 0.9998)) {
+        if (by_rays) {
           if (!triangulate_dlt(K, shifted_by(kf->T_cw(), d1), shifted_by(kf2->T_cw(), d2),
                                Eigen::Vector2d(kp1.pt.x, kp1.pt.y), Eigen::Vector2d(kp2.pt.x, kp2.pt.y), &X))
             continue;

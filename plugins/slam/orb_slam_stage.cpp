@@ -323,12 +323,8 @@ class OrbSlamStage : public Stage {
         ++per_label[e.label];
       }
       if (!semantic_map_file_.empty()) write_semantic_map_ply(ctx.artifact_path(semantic_map_file_).string(), points);
-      const std::vector<LabelInfo>& table = surgical_labels();
-      for (const auto& [label, n] : per_label) {
-        const std::string name = label < static_cast<int>(table.size()) ? table[static_cast<std::size_t>(label)].name
-                                                                        : "label_" + std::to_string(label);
-        ctx.metric("semantic_map." + name, static_cast<double>(n));
-      }
+      for (const auto& [label, n] : per_label)
+        ctx.metric("semantic_map." + surgical_label_name(label), static_cast<double>(n));
     }
     out.emit("trajectory", trajectory, t_end);
     out.emit("keyframes", keyframes, t_end);

@@ -156,8 +156,7 @@ class ObserveRegistration : public Stage {
     const RegistrationVerdict v = check_registration(e, options_);
     for (const auto& c : v.checks) {
       if (!c.evaluated) continue;
-      const bool length =
-          c.name == "rmse" || c.name == "target_distance" || c.name == "agreement" || c.name == "scene_motion";
+      const bool length = is_length_check(c.name);
       context().metric(length ? c.name + "_mm" : c.name, length ? c.value * 1e3 : c.value);
     }
     const RegistrationCheck* failed = v.first_failure();

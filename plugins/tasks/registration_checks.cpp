@@ -19,10 +19,6 @@ std::string num(double v) {
   return s.str();
 }
 
-bool is_length(const std::string& name) {
-  return name == "rmse" || name == "target_distance" || name == "agreement" || name == "scene_motion";
-}
-
 // The footprint grid: angular cells of the view from the viewpoint.
 std::int64_t cell_key(std::int64_t iu, std::int64_t iv) { return (iu << 32) ^ (iv & 0xffffffffLL); }
 
@@ -45,6 +41,10 @@ std::optional<std::string> RegistrationCheckOptions::validate() const {
   if (!(scene_motion_window_s > 0 && std::isfinite(scene_motion_window_s)))
     return "scene_motion_window_s must be > 0 s and finite, got " + num(scene_motion_window_s);
   return std::nullopt;
+}
+
+bool is_length_check(const std::string& name) {
+  return name == "rmse" || name == "target_distance" || name == "agreement" || name == "scene_motion";
 }
 
 bool RegistrationVerdict::passed() const { return first_failure() == nullptr; }
@@ -70,8 +70,8 @@ std::string RegistrationVerdict::describe() const {
     if (!first) s << ", ";
     first = false;
     const bool lower_bound = c.name == "fitness" || c.name == "coverage";
-    const double k = is_length(c.name) ? 1e3 : 1.0;
-    const char* unit = is_length(c.name) ? " mm" : c.name == "tilt" ? " deg" : "";
+    const double k = is_length_check(c.name) ? 1e3 : 1.0;
+    const char* unit = is_length_check(c.name) ? " mm" : c.name == "tilt" ? " deg" : "";
     s << c.name << ' ' << c.value * k << unit;
     if (c.passed)
       s << (lower_bound ? " >= " : " <= ") << c.bound * k << " ok";

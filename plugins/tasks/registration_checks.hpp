@@ -92,6 +92,9 @@ struct RegistrationVerdict {
   std::string describe() const;
 };
 
+/// Whether check `name`'s value and bound are lengths (m; reported in mm).
+bool is_length_check(const std::string& name);
+
 RegistrationVerdict check_registration(const RegistrationEvidence& evidence, const RegistrationCheckOptions& options);
 
 /// The scene_motion value alone (see the table): centres associated by time

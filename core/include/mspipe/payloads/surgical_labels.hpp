@@ -43,6 +43,13 @@ inline int surgical_label_id(const std::string& name) {
   return -1;
 }
 
+/// The name of label `id` (e.g. for metric names), or "label_<id>" beyond the table.
+inline std::string surgical_label_name(int id) {
+  const std::vector<LabelInfo>& table = surgical_labels();
+  if (id >= 0 && id < static_cast<int>(table.size())) return table[static_cast<std::size_t>(id)].name;
+  return "label_" + std::to_string(id);
+}
+
 /// The label names indexed by id (for TriangleMesh::label_names).
 inline std::vector<std::string> surgical_label_names() {
   std::vector<std::string> names;
