@@ -9,6 +9,8 @@ args:
   frames: {default: 300, help: number of frames (30 per second)}
   seed: {default: 3, help: scene seed}
   instruments: {default: 2, help: moving instruments in the view}
+  instrument_spread: {default: 1.0, help: "scales the tips' distance from the view's midline (below 1: nearer its centre)"}
+  instrument_clearance_m: {default: 0.008, help: "lowest mean height of the instrument tips above the tissue (m): higher covers more of the view"}
   breathing: {default: false, help: "breathing deformation (eq. 7.1, 4 mm at 0.25 Hz)"}
   breathing_model: {default: false, help: "fit the breathing-motion model while tracking and track/map with it (needs mode rgbd or stereo)"}
   mode: {default: monocular, help: "slam.orb mode: monocular (kinematic scale) or rgbd (the scene's rendered depth)"}
@@ -19,7 +21,8 @@ args:
 nodes:
   scene:
     type: sensors.synthetic_endoscope
-    params: {frames: "${frames}", seed: "${seed}", instruments: "${instruments}", breathing: "${breathing}",
+    params: {frames: "${frames}", seed: "${seed}", instruments: "${instruments}",
+             instrument_clearance_m: "${instrument_clearance_m}", instrument_spread: "${instrument_spread}", breathing: "${breathing}",
              tof: false, gt_points: 0}
   segment:
     type: segmentation.semantic

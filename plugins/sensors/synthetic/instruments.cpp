@@ -73,7 +73,8 @@ void add_box(Geometry& g, const Eigen::Vector3d& c, const Eigen::Matrix3d& axes,
 
 }  // namespace
 
-Instruments::Instruments(int count, std::uint64_t seed, const Scene& scene) : scene_(&scene) {
+Instruments::Instruments(int count, std::uint64_t seed, const Scene& scene, double clearance_m, double spread)
+    : scene_(&scene) {
   std::mt19937_64 rng(seed * 0xD1B54A32D192ED03ull + 7);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   for (int i = 0; i < count; ++i) {
@@ -82,10 +83,11 @@ Instruments::Instruments(int count, std::uint64_t seed, const Scene& scene) : sc
     const double angle = (side < 0 ? M_PI : 0.0) + side * (0.35 - 0.5 * u(rng)) + (i / 2) * 0.5;
     p.trocar = Eigen::Vector3d(0.11 * std::cos(angle), 0.09 * std::sin(angle) - 0.01, 0.13 + 0.02 * u(rng));
     p.centre = Eigen::Vector2d(side * (0.012 + 0.012 * u(rng)), -0.015 + 0.035 * u(rng));
+    p.centre.x() *= spread;
     p.amplitude = Eigen::Vector2d(0.008 + 0.008 * u(rng), 0.008 + 0.008 * u(rng));
     p.omega = Eigen::Vector3d(0.5 + 0.6 * u(rng), 0.4 + 0.6 * u(rng), 1.5 + 1.5 * u(rng));
     p.phase = Eigen::Vector3d(2 * M_PI * u(rng), 2 * M_PI * u(rng), 2 * M_PI * u(rng));
-    p.clearance_m = 0.008 + 0.006 * u(rng);
+    p.clearance_m = clearance_m + 0.006 * u(rng);
     paths_.push_back(p);
   }
 }

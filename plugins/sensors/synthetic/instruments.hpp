@@ -39,7 +39,12 @@ void add_instrument(Geometry& out, const Eigen::Vector3d& trocar, const Eigen::V
 
 class Instruments {
  public:
-  Instruments(int count, std::uint64_t seed, const Scene& scene);
+  /// `clearance_m`: the lowest mean height of a tip above the tissue; each
+  /// instrument's mean height is drawn in [clearance_m, clearance_m + 6 mm].
+  /// Higher tips are nearer the endoscope and cover more of its view.
+  /// `spread` scales the tips' mean distance from the midline (x = 0), where
+  /// the endoscope looks: below 1 the instruments work nearer the view's centre.
+  Instruments(int count, std::uint64_t seed, const Scene& scene, double clearance_m = 0.008, double spread = 1.0);
   int count() const { return static_cast<int>(paths_.size()); }
   /// The tip position of instrument i at time t (world).
   Eigen::Vector3d tip(int i, double t) const;

@@ -59,7 +59,8 @@ SyntheticEndoscope::SyntheticEndoscope(const SyntheticEndoscopeOptions& options)
       scene_(scene_options(options)),
       texture_(scene_, texture_options(options)),
       motion_(options.motion),
-      instruments_(options.instruments, options.seed, scene_) {
+      instruments_(options.instruments, options.seed, scene_, options.instrument_clearance_m,
+                   options.instrument_spread) {
   camera_.width = options_.width;
   camera_.height = options_.height;
   camera_.fx = options_.fx > 0 ? options_.fx : 0.5 * options_.width / std::tan(0.5 * options_.hfov_deg * kDeg);

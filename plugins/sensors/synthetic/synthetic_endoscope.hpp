@@ -38,6 +38,10 @@ struct SyntheticEndoscopeOptions {
   bool specular = true;
   BreathingOptions breathing;  ///< off by default
   int instruments = 2;
+  /// Lowest mean height of the instrument tips above the tissue (each draws
+  /// its own in [this, this + 6 mm]); higher tips cover more of the view.
+  double instrument_clearance_m = 0.008;
+  double instrument_spread = 1.0;              ///< scales the tips' mean distance from the view's midline
   double kinematic_translation_std_m = 0.001;  ///< per-axis noise of the arm's camera pose
   double kinematic_rotation_std_deg = 0.2;     ///< per-axis (rotation vector) noise
   bool tof = true;

@@ -71,6 +71,14 @@ class SyntheticEndoscopeStage : public Stage {
                    .unit("rad")
                    .help("std of the per-frame phase noise"))
         .param(ParamSpec::integer("instruments", 2).range(0, 6).help("number of instruments"))
+        .param(ParamSpec::real("instrument_clearance_m", 0.008)
+                   .range(0.003, 0.05)
+                   .unit("m")
+                   .help("lowest mean height of the instrument tips above the tissue (each in [this, this + 6 mm]); "
+                         "higher tips are nearer the endoscope and cover more of the view"))
+        .param(ParamSpec::real("instrument_spread", 1.0)
+                   .range(-2, 2)
+                   .help("scales the tips' mean distance from the view's midline (below 1: nearer its centre)"))
         .param(ParamSpec::real("kinematic_translation_std_m", 0.001)
                    .range(0, 0.1)
                    .unit("m")
@@ -148,6 +156,8 @@ class SyntheticEndoscopeStage : public Stage {
     o.breathing.phase_rad = p.real("breathing_phase_rad");
     o.breathing.phase_noise_std_rad = p.real("breathing_phase_noise_rad");
     o.instruments = static_cast<int>(p.integer("instruments"));
+    o.instrument_clearance_m = p.real("instrument_clearance_m");
+    o.instrument_spread = p.real("instrument_spread");
     o.kinematic_translation_std_m = p.real("kinematic_translation_std_m");
     o.kinematic_rotation_std_deg = p.real("kinematic_rotation_std_deg");
     o.tof = p.flag("tof");

@@ -192,6 +192,41 @@ TEST(SyntheticEndoscope, InstrumentLabelExactlyWhereTheMaskIs) {
   EXPECT_GT(total, 3000) << "the instruments should be in view";
 }
 
+// instrument_spread below 0 puts each tip past the view's midline, so its
+// shaft crosses the view: the 10-40 % coverage of the medical-SLAM scene
+// (b), where the default spread gives less. Measured on the mask.
+TEST(SyntheticEndoscope, InstrumentSpreadAndClearanceSetTheCoverage) {
+  auto coverage = [](double spread, double clearance) {
+    SyntheticEndoscopeOptions o;
+    o.width = 320;
+    o.height = 240;
+    o.instruments = 3;
+    o.tof = false;
+    o.instrument_spread = spread;
+    o.instrument_clearance_m = clearance;
+    const SyntheticEndoscope gen(o);
+    double sum = 0;
+    int frames = 0;
+    for (std::uint64_t k = 0; k < 300; k += 15, ++frames) {
+      const cv::Mat mask = gen.render(k).frame.mask;
+      sum += static_cast<double>(cv::countNonZero(mask)) / static_cast<double>(mask.total());
+    }
+    return sum / frames;
+  };
+  const double normal = coverage(1.0, 0.008), crossing = coverage(-1.0, 0.008);
+  EXPECT_GT(crossing, 1.5 * normal) << normal << " " << crossing;
+  EXPECT_GT(crossing, 0.10);
+  EXPECT_LT(crossing, 0.40);
+  // Each instrument's tip keeps its mean height above the tissue.
+  SyntheticEndoscopeOptions o;
+  o.instrument_clearance_m = 0.02;
+  const SyntheticEndoscope high(o);
+  for (int i = 0; i < high.instruments().count(); ++i) {
+    EXPECT_GE(high.instruments().path(i).clearance_m, 0.02);
+    EXPECT_LE(high.instruments().path(i).clearance_m, 0.026);
+  }
+}
+
 TEST(SyntheticEndoscope, SameSeedSameBytesOtherSeedDiffers) {
   SyntheticEndoscopeOptions o = breathing_options();
   o.width = 320;
