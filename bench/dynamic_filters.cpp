@@ -116,22 +116,25 @@ int main(int argc, char** argv) {
       std::vector<double> times, cpu;
       int dyn = 0, dyn_hit = 0, stat = 0, stat_hit = 0;
       double rejected = 0;
-      for (const auto& pair : pairs) {
-        std::vector<std::uint8_t> dynamic;
-        for (int r = 0; r < repeats; ++r) {
+      // Frames inner, repeats outer: consecutive calls never see the same
+      // frame, as in a tracker (robust_pose() reuses its answer for an
+      // identical input, which repeating a frame would time instead).
+      for (int r = 0; r < repeats; ++r)
+        for (const auto& pair : pairs) {
+          std::vector<std::uint8_t> dynamic;
           const auto t0 = std::chrono::steady_clock::now();
           const double c0 = cpu_ms();
           stack.classify(pair->input, dynamic);
           cpu.push_back(cpu_ms() - c0);
           times.push_back(ms_since(t0));
+          if (r + 1 < repeats) continue;
+          const auto s = testing::rejection_stats(pair->truth, dynamic);
+          dyn += s.dynamic;
+          dyn_hit += s.dynamic_rejected;
+          stat += s.statics;
+          stat_hit += s.static_rejected;
+          rejected += static_cast<double>(stack.last_rejected());
         }
-        const auto s = testing::rejection_stats(pair->truth, dynamic);
-        dyn += s.dynamic;
-        dyn_hit += s.dynamic_rejected;
-        stat += s.statics;
-        stat_hit += s.static_rejected;
-        rejected += static_cast<double>(stack.last_rejected());
-      }
       std::printf("%-36s %9.2f %9.2f %9.2f %9.1f %8.1f%% %8.2f%%\n", c.label, percentile(cpu, 0.5),
                   percentile(cpu, 0.95), percentile(times, 0.5), rejected / static_cast<double>(pairs.size()),
                   100.0 * dyn_hit / std::max(1, dyn), 100.0 * stat_hit / std::max(1, stat));

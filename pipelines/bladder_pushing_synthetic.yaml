@@ -34,6 +34,7 @@ args:
   max_disagreement_mm: {default: 10, help: "target_registered needs the global and the ICP results this close (RMS over the model)"}
   max_scene_motion_mm: {default: 1.0, help: "target_registered needs the SLAM camera path and the arm's measured one to agree this closely once their noise is averaged out (RMS, mm): a rigid-scene map of moving tissue is not trusted"}
   max_error_mm: {default: 10, help: "quality gate on the tool's final error against the true goal (mm)"}
+  global_init_file: {default: "", help: "skip the global search and start ICP from this 4x4 T_target_source (mm) file: a deliberately wrong start shows that the checks refuse a wrong registration"}
   expect_outcome: {default: success, help: "quality gate on the task's outcome (incomplete: the registration must be refused)"}
 nodes:
   scene:
@@ -63,7 +64,7 @@ nodes:
              outlier_neighbours: 10, outlier_std_ratio: 1.0}
   coarse:
     type: registration.global
-    params: {voxel_mm: "${voxel_mm}", use_labels: "${use_labels}", seed: "${seed}"}
+    params: {voxel_mm: "${voxel_mm}", use_labels: "${use_labels}", seed: "${seed}", init_file: "${global_init_file}"}
   fine:
     type: registration.icp
     params: {method: point_to_plane, max_correspondence_mm: "${icp_mm}", partial_target: true}

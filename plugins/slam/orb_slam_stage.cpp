@@ -82,7 +82,9 @@ class OrbSlamStage : public Stage {
          "pose per frame (valid=false when not tracked), and at end of stream the trajectory of every tracked "
          "frame (after the map's final corrections), the keyframes and the map. Artifacts: trajectory_file, "
          "keyframes_file (TUM; lost frames as '# t lost' lines), map_file (PLY), tracking_file (CSV). Metrics: "
-         ".track_ms_median/.track_ms_p95 (per frame, excluding inline mapping), .tracked_fraction (frames "
+         ".track_ms_median/.track_ms_p95 (per frame, excluding inline mapping), .filter_ms_median/.filter_ms_p95 "
+         "(the dynamic-feature filters' part of it, input included), .filter_ms_mean.<filter> (its evaluate() per "
+         "filtered frame), .tracked_fraction (frames "
          "tracked from the first initialisation on), .frames, .lost_frames, .keyframes, .map_points, .scale "
          "(total scale applied to the unit map: kinematic or 1/median depth; 1 for stereo/RGB-D), "
          ".scale_initial (eq. 6.3), .initializations, .rejected_mask and .rejected.<filter> (features).")
@@ -338,12 +340,13 @@ class OrbSlamStage : public Stage {
     out.emit("map", std::move(map), t_end);
 
     // Metrics.
-    std::vector<double> times;
+    std::vector<double> times, filter_times;
     std::size_t after_init = 0, tracked_after_init = 0, lost = 0;
     bool initialized = false;
     int rejected_mask = 0;
     for (const FrameResult& r : rows_) {
       times.push_back(r.time_ms);
+      filter_times.push_back(r.filter_ms);
       initialized = initialized || r.initialized_here;
       if (initialized) {
         ++after_init;
@@ -356,6 +359,10 @@ class OrbSlamStage : public Stage {
     }
     ctx.metric("track_ms_median", percentile(times, 0.5));
     ctx.metric("track_ms_p95", percentile(times, 0.95));
+    if (!system_->filters().names().empty()) {
+      ctx.metric("filter_ms_median", percentile(filter_times, 0.5));
+      ctx.metric("filter_ms_p95", percentile(filter_times, 0.95));
+    }
     ctx.metric("frames", static_cast<double>(rows_.size()));
     ctx.metric("lost_frames", static_cast<double>(lost));
     ctx.metric("tracked_fraction",
@@ -373,6 +380,9 @@ class OrbSlamStage : public Stage {
     ctx.metric("rejected_mask", static_cast<double>(rejected_mask));
     for (std::size_t k = 0; k < rejected_totals_.size(); ++k)
       ctx.metric("rejected." + system_->filters().names()[k], static_cast<double>(rejected_totals_[k]));
+    const FeatureFilterStack& stack = system_->filters();
+    for (const FilterCount& c : stack.counts())
+      if (stack.frames() > 0) ctx.metric("filter_ms_mean." + c.name, c.ms / static_cast<double>(stack.frames()));
     if (relocalizer_) {
       const RelocalizationStats rs = relocalizer_->stats();
       ctx.metric("relocalization_attempts", static_cast<double>(rs.attempts));
@@ -426,13 +436,13 @@ class OrbSlamStage : public Stage {
     AtomicFile f(path);
     f.stream() << "frame,timestamp,state,features,matches,inliers,keyframe,rejected_mask";
     for (const std::string& n : system_->filters().names()) f.stream() << ",rejected_" << n;
-    f.stream() << ",time_ms\n" << std::setprecision(6) << std::fixed;
+    f.stream() << ",time_ms,filter_ms\n" << std::setprecision(6) << std::fixed;
     for (const FrameResult& r : rows_) {
       f.stream() << r.index << ',' << r.timestamp << ',' << to_string(r.state) << ',' << r.features << ',' << r.matches
                  << ',' << r.inliers << ',' << (r.keyframe ? 1 : 0) << ',' << r.rejected_mask;
       for (std::size_t k = 0; k < rejected_totals_.size(); ++k)
         f.stream() << ',' << (k < r.rejected_by_filter.size() ? r.rejected_by_filter[k] : 0);
-      f.stream() << ',' << r.time_ms << '\n';
+      f.stream() << ',' << r.time_ms << ',' << r.filter_ms << '\n';
     }
     f.commit();
   }

@@ -244,6 +244,7 @@ FrameResult SlamSystem::process(const Frame& frame, const CameraPose* kinematics
   r.keyframe = info.keyframe;
   r.initialized_here = info.initialized_here;
   r.mapping_ms = info.mapping_ms;
+  r.filter_ms = info.filter_ms;
   r.time_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() - info.mapping_ms;
   return r;

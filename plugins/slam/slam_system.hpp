@@ -72,6 +72,7 @@ struct FrameResult {
   bool initialized_here = false;
   double time_ms = 0.0;     ///< wall time of process() without inline local mapping (tracking)
   double mapping_ms = 0.0;  ///< inline local mapping of the keyframes made here (0 with the mapping thread)
+  double filter_ms = 0.0;   ///< the dynamic-feature filters, input included (part of time_ms)
 };
 
 /// A map point for export.

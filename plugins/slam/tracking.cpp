@@ -749,6 +749,7 @@ void Tracker::match_unassigned_to_previous(const SlamFrame& previous, std::vecto
 void Tracker::run_filters(const SlamFrame* previous, const std::vector<int>* previous_match, FrameTrackingInfo& info) {
   if (!filters_ || filters_->empty() || filters_ran_) return;
   filters_ran_ = true;
+  const auto t0 = std::chrono::steady_clock::now();
   const std::size_t n = current_.size();
   FeatureFilterInput in;
   in.frame = source_;
@@ -766,7 +767,7 @@ void Tracker::run_filters(const SlamFrame* previous, const std::vector<int>* pre
   in.has_map_point.assign(n, false);
   in.map_point_world.assign(n, Eigen::Vector3d::Zero());
   in.map_point_id.assign(n, 0);
-  if (previous) {
+  if (previous && filters_->reads_previous()) {
     in.previous_grey = previous->features.grey;
     if (previous_match) {  // initialisation: previous feature -> current feature
       for (std::size_t i = 0; i < previous_match->size(); ++i) {
@@ -816,6 +817,7 @@ void Tracker::run_filters(const SlamFrame* previous, const std::vector<int>* pre
     info.rejected_by_filter[k] = static_cast<int>(filters_->counts()[k].frame);
   for (std::size_t i = 0; i < n; ++i)
     if (current_.features.rejected[i]) current_.points[i] = nullptr;
+  info.filter_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
 // --- kinematic scale ---------------------------------------------------------------------

@@ -77,6 +77,9 @@ struct FrameTrackingInfo {
   bool keyframe = false;                ///< a keyframe was made from it
   bool initialized_here = false;        ///< the map was (re)initialised at this frame
   double mapping_ms = 0.0;              ///< time spent in inline local mapping for its keyframes
+  /// Time spent on the dynamic-feature filters (their input, then every
+  /// filter and the combination); part of the tracking time; 0 without filters.
+  double filter_ms = 0.0;
 };
 
 /// One frame of the trajectory: its pose relative to its reference keyframe.

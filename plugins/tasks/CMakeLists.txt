@@ -94,16 +94,18 @@ if(MSPIPE_BUILD_TESTS)
       ${CMAKE_SOURCE_DIR}/pipelines/bladder_pushing_synthetic.yaml ${CMAKE_BINARY_DIR}/pipeline_runs/bladder_pushing_synthetic
       targets.bladder_apex_error_mm accuracy.tre_rmse_mm task.outcome task.duration_s task.time_to_target_s
       task.final_target_error_mm registered.coverage registered.agreement_mm registered.passed plot.path_points)
-  # The wrong registration that passed the fitness gate (TRE 144 mm, fitness 0.856; the arm pushed 94 mm from
-  # the apex): the registration checks must refuse it, the arm stays at its safe position (outcome incomplete).
-  # Label-blind: with the semantic map's labels this seed registers right (TRE 0.99 mm).
+  # A wrong registration must be refused and the arm must stay at its safe position (outcome incomplete).
+  # Until the epipolar filter's homography search was capped, label-blind seed 2 with instruments mis-registered by itself (TRE 144 mm,
+  # fitness 0.856); such natural failures come and go with every SLAM change, so the wrong registration is
+  # now made on purpose: ICP starts from the model turned 90 degrees at the origin
+  # (tests/pipelines/data/wrong_start_yaw90.txt) instead of the global search's result.
   add_test(NAME pipeline_bladder_pushing_refuses_wrong_registration
     COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh $<TARGET_FILE:mspipe>
       ${CMAKE_SOURCE_DIR}/pipelines/bladder_pushing_synthetic.yaml
       ${CMAKE_BINARY_DIR}/pipeline_runs/bladder_pushing_refuses_wrong_registration
       registered.failed_check task.outcome
       -- --set seed=2 --set instruments=2 --set filters=[epipolar] --set expect_outcome=incomplete
-         --set use_labels=false)
+         --set use_labels=false --set global_init_file=${CMAKE_SOURCE_DIR}/tests/pipelines/data/wrong_start_yaw90.txt)
   # The catheter grasp on the synthetic scene (11 s of frames, ~11 s wall); gated on success and the grasp error.
   add_test(NAME pipeline_catheter_grasp_synthetic
     COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh $<TARGET_FILE:mspipe>

@@ -60,8 +60,10 @@ double patch_difference(const cv::Mat& reference, const Eigen::Vector2d& p, cons
                         double min_contrast, double accept_below = -1.0);
 
 struct AppearanceResult {
-  std::vector<double> correlation;  ///< per compared keyframe
-  bool scene_changed = false;       ///< some correlation below K
+  /// Per compared keyframe; empty when K >= 1 (every frame is checked, no
+  /// histogram is computed).
+  std::vector<double> correlation;
+  bool scene_changed = false;  ///< some correlation below K (with K >= 1: a keyframe to compare with)
   RobustPose pose;
   /// Per keypoint D(p), or, for a static point, the first difference found
   /// below max_difference; NaN where untested.

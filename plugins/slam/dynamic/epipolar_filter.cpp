@@ -1,5 +1,6 @@
 #include "dynamic/epipolar_filter.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -81,8 +82,16 @@ EpipolarResult epipolar_distances(const std::vector<Eigen::Vector2d>& previous,
   // A 2-D error has a 1.25 times larger chi-square bound than a 1-D one at the
   // same confidence (sqrt(5.99 / 3.84)).
   const double h_threshold = 1.25 * options.ransac_threshold_px;
-  cv::Mat H =
-      cv::findHomography(p0, p1, cv::RANSAC, h_threshold, cv::noArray(), options.max_iterations, options.confidence);
+  // H matters only when it explains about as many matches as F (GRIC then
+  // weighs their errors): the iterations that find, at the confidence, an H
+  // with 0.8 times F's inlier ratio. Without this cap a non-planar scene runs
+  // RANSAC to max_iterations for an H that cannot win.
+  const double w = 0.8 * static_cast<double>(result.inliers) / static_cast<double>(n);
+  const double h_iterations = std::ceil(std::log(1 - options.confidence) / std::log(1 - std::pow(w, 4)));
+  const int max_h_iterations = std::isfinite(h_iterations)
+                                   ? std::clamp(static_cast<int>(h_iterations), 1, options.max_iterations)
+                                   : options.max_iterations;
+  cv::Mat H = cv::findHomography(p0, p1, cv::RANSAC, h_threshold, cv::noArray(), max_h_iterations, options.confidence);
   if (H.rows != 3 || H.cols != 3) return result;
   result.H = to_eigen(H);
   std::vector<double> transfer(n);

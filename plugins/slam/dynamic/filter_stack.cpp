@@ -1,6 +1,7 @@
 #include "dynamic/filter_stack.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <stdexcept>
 
 #include "dynamic/builtin_filters.hpp"
@@ -82,6 +83,8 @@ FeatureFilterStack::FeatureFilterStack(const FilterStackOptions& options) : opti
       throw ConfigError("feature filter '" + s.name + "': " + e.what());
     }
     item->semantic = find_feature_filter(s.name)->evidence == FeatureEvidence::kSemantic;
+    reads_previous_ = reads_previous_ || find_feature_filter(s.name)->reads_previous;
+    item->verdict.want_objects = combination_ != FilterCombination::kUnion;
     (item->semantic ? semantic : geometric).push_back(s.name);
     if (item->semantic) semantic_ = static_cast<int>(filters_.size());
     filters_.push_back(std::move(item));
@@ -108,7 +111,9 @@ void FeatureFilterStack::classify(const FeatureFilterInput& input, std::vector<s
   if (filters_.empty()) return;
   for (std::size_t f = 0; f < filters_.size(); ++f) {
     Item& item = *filters_[f];
+    const auto t0 = std::chrono::steady_clock::now();
     item.filter->evaluate(input, item.verdict);
+    counts_[f].ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     // A third-party evaluate() may leave vectors short: treat missing entries as 0.
     item.verdict.dynamic.resize(n, 0);
     item.verdict.tested.resize(n, 0);

@@ -54,6 +54,7 @@ struct FilterCount {
   std::uint64_t frame = 0;   ///< in the last frame
   std::uint64_t total = 0;   ///< over every frame so far
   std::uint64_t tested = 0;  ///< features it could judge, over every frame
+  double ms = 0.0;           ///< wall time in its evaluate(), over every frame
 };
 
 class FeatureFilterStack {
@@ -77,6 +78,8 @@ class FeatureFilterStack {
   std::uint64_t total_rejected() const { return total_rejected_; }  ///< by the combination, every frame
   std::uint64_t frames() const { return frames_; }
   const std::vector<std::string>& names() const { return names_; }
+  /// Whether some filter reads the previous frame (FeatureFilterInfo::reads_previous).
+  bool reads_previous() const { return reads_previous_; }
   FilterCombination combination() const { return combination_; }
 
  private:
@@ -86,6 +89,7 @@ class FeatureFilterStack {
   std::vector<FilterCount> counts_;
   FilterCombination combination_ = FilterCombination::kUnion;
   FilterStackOptions options_;
+  bool reads_previous_ = false;
   int semantic_ = -1;  // index of the semantic filter in per-object modes
   std::uint64_t last_rejected_ = 0, total_rejected_ = 0, frames_ = 0;
 };

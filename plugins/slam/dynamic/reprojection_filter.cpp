@@ -82,6 +82,7 @@ FeatureFilterInfo ReprojectionFilter::info() {
   };
   info.make = [](const Params& p) -> std::unique_ptr<FeatureFilter> { return std::make_unique<ReprojectionFilter>(p); };
   info.evidence = FeatureEvidence::kGeometric;
+  info.reads_previous = false;
   return info;
 }
 

@@ -145,7 +145,9 @@ double median_error(const FeatureFilterInput& input, const Eigen::Isometry3d& T_
 
 }  // namespace
 
-RobustPose robust_pose(const FeatureFilterInput& input, const RobustPoseOptions& options) {
+namespace {
+
+RobustPose compute_robust_pose(const FeatureFilterInput& input, const RobustPoseOptions& options) {
   RobustPose out;
   const bool pnp = options.source != PoseSource::kPredicted && solve_pnp(input, options, out);
   const bool predicted_allowed = options.source != PoseSource::kPnp && input.has_predicted_pose;
@@ -161,6 +163,78 @@ RobustPose robust_pose(const FeatureFilterInput& input, const RobustPoseOptions&
     }
   }
   return out;
+}
+
+// Exactly what robust_pose() reads, copied: filters of one stack (reprojection,
+// appearance) ask for the same frame's pose, and a stored answer is reused only
+// for an input equal in every field it depends on, so the cache can never
+// answer for another frame.
+struct PoseQuery {
+  RobustPoseOptions options;
+  double fx = 0, fy = 0, cx = 0, cy = 0;
+  std::vector<Eigen::Vector3f> pixels;  // x, y, octave of the keypoints with a map point
+  std::vector<std::uint32_t> index;     // their keypoint indices
+  std::vector<Eigen::Vector3d> points;  // their map points
+  std::size_t keypoints = 0;
+  bool has_predicted = false;
+  Eigen::Matrix4d predicted = Eigen::Matrix4d::Zero();
+
+  void assign(const FeatureFilterInput& input, const RobustPoseOptions& o) {
+    options = o;
+    fx = input.camera.fx, fy = input.camera.fy, cx = input.camera.cx, cy = input.camera.cy;
+    keypoints = input.keypoints.size();
+    pixels.clear();
+    index.clear();
+    points.clear();
+    for (std::size_t i = 0; i < input.keypoints.size(); ++i) {
+      if (!input.has_map_point[i]) continue;
+      const cv::KeyPoint& k = input.keypoints[i];
+      pixels.emplace_back(k.pt.x, k.pt.y, static_cast<float>(k.octave));
+      index.push_back(static_cast<std::uint32_t>(i));
+      points.push_back(input.map_point_world[i]);
+    }
+    has_predicted = input.has_predicted_pose;
+    predicted = has_predicted ? input.T_camera_world_predicted.matrix() : Eigen::Matrix4d::Zero();
+  }
+  bool same_options(const RobustPoseOptions& o) const {
+    return o.source == options.source && o.min_matches == options.min_matches && o.iterations == options.iterations &&
+           o.ransac_threshold_px == options.ransac_threshold_px &&
+           o.refine_threshold_px == options.refine_threshold_px && o.scale_factor == options.scale_factor &&
+           o.confidence == options.confidence;
+  }
+  bool matches(const FeatureFilterInput& input, const RobustPoseOptions& o) const {
+    if (!same_options(o) || input.keypoints.size() != keypoints || input.camera.fx != fx || input.camera.fy != fy ||
+        input.camera.cx != cx || input.camera.cy != cy || input.has_predicted_pose != has_predicted)
+      return false;
+    if (has_predicted && input.T_camera_world_predicted.matrix() != predicted) return false;
+    std::size_t j = 0;
+    for (std::size_t i = 0; i < input.keypoints.size(); ++i) {
+      if (!input.has_map_point[i]) continue;
+      if (j >= index.size() || index[j] != i) return false;
+      const cv::KeyPoint& k = input.keypoints[i];
+      if (pixels[j] != Eigen::Vector3f(k.pt.x, k.pt.y, static_cast<float>(k.octave)) ||
+          points[j] != input.map_point_world[i])
+        return false;
+      ++j;
+    }
+    return j == index.size();
+  }
+};
+
+}  // namespace
+
+RobustPose robust_pose(const FeatureFilterInput& input, const RobustPoseOptions& options) {
+  if (input.has_map_point.size() != input.keypoints.size() || input.map_point_world.size() != input.keypoints.size())
+    return compute_robust_pose(input, options);  // let the solver report the inconsistency as before
+  thread_local PoseQuery last_query;
+  thread_local RobustPose last_pose;
+  thread_local bool cached = false;
+  if (cached && last_query.matches(input, options)) return last_pose;
+  last_pose = compute_robust_pose(input, options);
+  cached = false;
+  last_query.assign(input, options);
+  cached = true;
+  return last_pose;
 }
 
 }  // namespace mspipe::slam

@@ -27,6 +27,12 @@ struct SemanticOptions {
 /// label or mask image of an unsupported type or another size than the image.
 cv::Mat semantic_region(const Frame& frame, const SemanticOptions& options);
 
+/// Per keypoint (rounded to its pixel): 1 where semantic_region() is set,
+/// computed from the keypoints' neighbourhoods alone; empty when the frame has
+/// neither labels nor a mask to use. Throws as semantic_region().
+std::vector<std::uint8_t> semantic_at(const Frame& frame, const SemanticOptions& options,
+                                      const std::vector<cv::KeyPoint>& keypoints);
+
 class SemanticFilter : public VerdictFilter {
  public:
   explicit SemanticFilter(const SemanticOptions& options);  ///< throws std::invalid_argument when invalid
@@ -34,7 +40,8 @@ class SemanticFilter : public VerdictFilter {
   static FeatureFilterInfo info();
 
   /// Tested: every feature, when the frame has labels or a mask to use. The
-  /// objects are the region's 8-connected components.
+  /// objects are the region's 8-connected components, segmented only when
+  /// the verdict wants objects.
   void evaluate(const FeatureFilterInput& input, FeatureFilterVerdict& verdict) override;
 
  private:

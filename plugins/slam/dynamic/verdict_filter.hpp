@@ -18,6 +18,7 @@ class VerdictFilter : public FeatureFilter {
     if (dynamic.size() != input.keypoints.size())
       throw std::invalid_argument("feature filter: `dynamic` has " + std::to_string(dynamic.size()) + " entries for " +
                                   std::to_string(input.keypoints.size()) + " keypoints");
+    scratch_.want_objects = false;  // classify() reports no objects
     evaluate(input, scratch_);
     for (std::size_t i = 0; i < dynamic.size(); ++i)
       if (scratch_.dynamic[i]) dynamic[i] = 1;

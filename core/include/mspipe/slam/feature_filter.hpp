@@ -92,6 +92,10 @@ struct FeatureFilterVerdict {
   /// empty when the filter does not segment objects.
   std::vector<int> object;
   int num_objects = 0;
+  /// Set by the caller before evaluate(), kept by reset(): whether it
+  /// combines the verdicts per object. When false a filter may leave
+  /// `object` empty and skip segmenting (a union needs no objects).
+  bool want_objects = true;
   /// Resets to n features, nothing dynamic, nothing tested, no objects.
   MSPIPE_API void reset(std::size_t n);
 };
@@ -123,6 +127,11 @@ struct FeatureFilterInfo {
   /// Empty: MSPIPE_FEATURE_FILTER fills it with the class's constructor from Params.
   std::function<std::unique_ptr<FeatureFilter>(const Params&)> make;
   FeatureEvidence evidence = FeatureEvidence::kGeometric;
+  /// Whether evaluate() reads the previous frame (has_previous,
+  /// previous_pixel, previous_grey). When no configured filter does, the SLAM
+  /// skips matching each frame to the previous one, which costs about as
+  /// much as a cheap filter. Default true: safe for filters that do not say.
+  bool reads_previous = true;
   /// The file (shared object or executable) that registered it; filled by the registry.
   std::string origin;
 };

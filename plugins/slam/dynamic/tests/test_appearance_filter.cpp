@@ -133,7 +133,8 @@ TEST(AppearanceFilter, SyntheticInstrumentsAgainstGroundTruth) {
     AppearanceFilter filter(AppearanceOptions{});
     FeatureFilterVerdict verdict;
     filter.evaluate(pair->input, verdict);
-    ASSERT_TRUE(filter.last_result().scene_changed) << "correlation " << filter.last_result().correlation[0];
+    ASSERT_TRUE(filter.last_result().scene_changed);
+    EXPECT_TRUE(filter.last_result().correlation.empty()) << "K = 1 checks every frame without histograms";
     const auto s = testing::rejection_stats(pair->truth, verdict.dynamic, &verdict.tested);
     dynamic += s.dynamic;
     detected += s.dynamic_rejected;

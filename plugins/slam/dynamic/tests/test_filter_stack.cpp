@@ -5,6 +5,7 @@
 #include "dynamic/epipolar_filter.hpp"
 #include "dynamic/filter_stack.hpp"
 #include "dynamic/reprojection_filter.hpp"
+#include "dynamic/robust_pose.hpp"
 #include "dynamic/semantic_filter.hpp"
 #include "mspipe/error.hpp"
 #include "synthetic_filter_input.hpp"
@@ -195,6 +196,43 @@ TEST(FeatureFilterStack, StageParametersRoundTrip) {
   EXPECT_EQ(stack.combination(), FilterCombination::kPrior);
   p.set("filter_combination", std::string("vote"));
   EXPECT_FALSE(validate_params(specs, p).empty());
+}
+
+// The SLAM matches each frame to the previous one only for filters that read
+// it; a filter that does not say is assumed to. The robust pose two filters
+// share is computed once per frame and never reused for another frame.
+TEST(FeatureFilterStack, SaysWhetherItReadsThePreviousFrameAndSharesThePose) {
+  EXPECT_FALSE(FeatureFilterStack(stack_options({"semantic,appearance,reprojection"}, "union")).reads_previous());
+  EXPECT_TRUE(FeatureFilterStack(stack_options({"semantic,epipolar"}, "union")).reads_previous());
+  EXPECT_FALSE(FeatureFilterStack(stack_options({}, "union")).reads_previous());
+  FeatureFilterInfo unsaid("test_reads_unsaid", "a third-party filter that does not declare its inputs");
+  unsaid.make = [](const Params&) -> std::unique_ptr<FeatureFilter> {
+    return std::make_unique<SemanticFilter>(SemanticOptions{});
+  };
+  register_feature_filter(unsaid);
+  EXPECT_TRUE(FeatureFilterStack(stack_options({"semantic,test_reads_unsaid"}, "union")).reads_previous());
+
+  const auto& pairs = testing::shared_pairs(10);
+  ASSERT_GE(pairs.size(), 2u);
+  RobustPoseOptions o;
+  o.source = PoseSource::kPnp;
+  const RobustPose a0 = robust_pose(pairs[0]->input, o), b = robust_pose(pairs[1]->input, o);
+  const RobustPose a1 = robust_pose(pairs[0]->input, o);  // after another frame: recomputed, the same
+  const RobustPose a2 = robust_pose(pairs[0]->input, o);  // straight after: reused
+  ASSERT_TRUE(a0.valid && b.valid);
+  EXPECT_TRUE(a0.T_camera_world.isApprox(a1.T_camera_world, 1e-12));
+  EXPECT_TRUE(a0.T_camera_world.isApprox(a2.T_camera_world, 1e-12));
+  EXPECT_FALSE(a0.T_camera_world.isApprox(b.T_camera_world, 1e-6));
+  // The world shifted by d: not the same input, so not the stored answer but
+  // the shifted pose T_cw * Translation(-d).
+  FeatureFilterInput shifted = pairs[0]->input;
+  const Eigen::Vector3d d(0.01, -0.02, 0.005);
+  for (Eigen::Vector3d& X : shifted.map_point_world) X += d;
+  const RobustPose m = robust_pose(shifted, o);
+  ASSERT_TRUE(m.valid);
+  EXPECT_TRUE(m.T_camera_world.isApprox(a0.T_camera_world * Eigen::Translation3d(-d), 1e-6));
+  o.iterations = 50;  // other options: recomputed
+  EXPECT_TRUE(robust_pose(pairs[0]->input, o).valid);
 }
 
 }  // namespace

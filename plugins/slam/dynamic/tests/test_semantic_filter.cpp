@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include <opencv2/imgproc.hpp>
 
 #include "dynamic/builtin_filters.hpp"
@@ -111,6 +113,48 @@ TEST(SemanticFilter, SyntheticInstrumentsAgainstGroundTruth) {
     ASSERT_GT(dynamic, 100) << source;
     EXPECT_EQ(detected, dynamic) << source;
     EXPECT_EQ(false_alarms, 0) << source << " over " << statics;
+  }
+}
+
+// Without objects wanted (a union) the filter looks at the keypoints'
+// neighbourhoods alone: the same verdicts as the whole dilated region, for
+// blobs of labels and mask, keypoints up to the border, every dilation.
+TEST(SemanticFilter, KeypointPathAgreesWithTheRegion) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> ux(-0.4f, 159.4f), uy(-0.4f, 119.4f);
+  for (int type : {CV_8UC1, CV_16UC1}) {
+    Frame frame;
+    frame.image = cv::Mat(120, 160, CV_8UC1, cv::Scalar(0));
+    frame.labels = cv::Mat(120, 160, type, cv::Scalar(0));
+    frame.mask = cv::Mat(120, 160, CV_8UC1, cv::Scalar(0));
+    for (int b = 0; b < 12; ++b) {
+      const cv::Point c(static_cast<int>(ux(rng)), static_cast<int>(uy(rng)));
+      cv::circle(frame.labels, c, 2 + b % 7, cv::Scalar(b % 3 == 0 ? 1 : 4), cv::FILLED);
+      if (b % 4 == 0) cv::circle(frame.mask, c + cv::Point(9, 5), 3, cv::Scalar(255), cv::FILLED);
+    }
+    std::vector<cv::Point2f> points;
+    for (int i = 0; i < 2000; ++i) points.emplace_back(ux(rng), uy(rng));
+    const FeatureFilterInput in = input_with(frame, points);
+    for (bool mask : {false, true})
+      for (int dilation : {0, 1, 2, 3, 6}) {
+        SemanticOptions o;
+        o.classes = {1, 7};
+        o.use_mask = mask;
+        o.dilation_px = dilation;
+        SemanticFilter filter(o);
+        FeatureFilterVerdict with_objects, without;
+        without.want_objects = false;
+        filter.evaluate(in, with_objects);
+        filter.evaluate(in, without);
+        ASSERT_EQ(with_objects.dynamic.size(), points.size());
+        EXPECT_EQ(without.dynamic, with_objects.dynamic)
+            << "type " << type << " mask " << mask << " dilation " << dilation;
+        EXPECT_EQ(without.tested, with_objects.tested);
+        EXPECT_TRUE(without.object.empty());
+        int dynamic = 0;
+        for (std::uint8_t d : without.dynamic) dynamic += d;
+        EXPECT_GT(dynamic, 20) << "the scene has dynamic pixels to find";
+      }
   }
 }
 
