@@ -142,12 +142,19 @@ void FeatureGrid::build(const std::vector<cv::KeyPoint>& keys, const SlamCamera&
 std::vector<int> FeatureGrid::in_area(const std::vector<cv::KeyPoint>& keys, float x, float y, float radius,
                                       int min_level, int max_level) const {
   std::vector<int> out;
-  if (cells_.empty()) return out;
+  in_area(keys, x, y, radius, min_level, max_level, out);
+  return out;
+}
+
+void FeatureGrid::in_area(const std::vector<cv::KeyPoint>& keys, float x, float y, float radius, int min_level,
+                          int max_level, std::vector<int>& out) const {
+  out.clear();
+  if (cells_.empty()) return;
   const int min_cx = std::max(0, static_cast<int>(std::floor((x - min_x_ - radius) * inv_w_)));
   const int max_cx = std::min(kCols - 1, static_cast<int>(std::ceil((x - min_x_ + radius) * inv_w_)));
   const int min_cy = std::max(0, static_cast<int>(std::floor((y - min_y_ - radius) * inv_h_)));
   const int max_cy = std::min(kRows - 1, static_cast<int>(std::ceil((y - min_y_ + radius) * inv_h_)));
-  if (min_cx >= kCols || max_cx < 0 || min_cy >= kRows || max_cy < 0) return out;
+  if (min_cx >= kCols || max_cx < 0 || min_cy >= kRows || max_cy < 0) return;
   const bool check_levels = min_level > 0 || max_level >= 0;
   for (int cx = min_cx; cx <= max_cx; ++cx) {
     for (int cy = min_cy; cy <= max_cy; ++cy) {
@@ -162,7 +169,6 @@ std::vector<int> FeatureGrid::in_area(const std::vector<cv::KeyPoint>& keys, flo
     }
   }
   std::sort(out.begin(), out.end());
-  return out;
 }
 
 // --- FeatureSet --------------------------------------------------------------------

@@ -79,6 +79,9 @@ class FeatureGrid {
   /// in octaves [min_level, max_level] (-1: unbounded), ascending.
   std::vector<int> in_area(const std::vector<cv::KeyPoint>& keys, float x, float y, float radius, int min_level = -1,
                            int max_level = -1) const;
+  /// The same into `out` (cleared first), for loops that reuse one buffer.
+  void in_area(const std::vector<cv::KeyPoint>& keys, float x, float y, float radius, int min_level, int max_level,
+               std::vector<int>& out) const;
 
  private:
   float min_x_ = 0, min_y_ = 0, inv_w_ = 0, inv_h_ = 0;

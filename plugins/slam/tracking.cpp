@@ -10,6 +10,7 @@
 
 #include "bundle_adjustment.hpp"
 #include "frame_pose.hpp"
+#include "hamming.hpp"
 #include "kinematic_scale.hpp"
 #include "orb_matcher.hpp"
 #include "two_view_initializer.hpp"
@@ -718,15 +719,19 @@ void Tracker::match_unassigned_to_previous(const SlamFrame& previous, std::vecto
   const ScalePyramid& pyr = *current_.pyramid;
   std::vector<int> claimed(prev.size(), -1);
   std::vector<int> claim_distance(prev.size(), std::numeric_limits<int>::max());
+  std::vector<int> candidates;
+  if (cur.descriptors.cols != 32 || prev.descriptors.cols != 32 || cur.descriptors.type() != CV_8UC1 ||
+      prev.descriptors.type() != CV_8UC1)
+    return;  // not ORB descriptors: no matches rather than reads past a row
   for (std::size_t i = 0; i < cur.size(); ++i) {
     if (has[i]) continue;
     const cv::KeyPoint& k = cur.keys_un[i];
     const float radius = 15.0f * pyr.scale[static_cast<std::size_t>(k.octave)];
-    const std::vector<int> candidates =
-        prev.grid.in_area(prev.keys_un, k.pt.x, k.pt.y, radius, k.octave - 1, k.octave + 1);
+    prev.grid.in_area(prev.keys_un, k.pt.x, k.pt.y, radius, k.octave - 1, k.octave + 1, candidates);
+    const std::uint8_t* di = cur.descriptors.ptr<std::uint8_t>(static_cast<int>(i));
     int best = std::numeric_limits<int>::max(), best2 = best, best_idx = -1;
     for (int j : candidates) {
-      const int d = descriptor_distance(cur.descriptors.row(static_cast<int>(i)), prev.descriptors.row(j));
+      const int d = hamming_256(di, prev.descriptors.ptr<std::uint8_t>(j));
       if (d < best) {
         best2 = best;
         best = d;
