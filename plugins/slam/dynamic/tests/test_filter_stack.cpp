@@ -209,7 +209,7 @@ TEST(FeatureFilterStack, SaysWhetherItReadsThePreviousFrameAndSharesThePose) {
   unsaid.make = [](const Params&) -> std::unique_ptr<FeatureFilter> {
     return std::make_unique<SemanticFilter>(SemanticOptions{});
   };
-  register_feature_filter(unsaid);
+  if (find_feature_filter(unsaid.name) == nullptr) register_feature_filter(unsaid);  // the registry is process-wide
   EXPECT_TRUE(FeatureFilterStack(stack_options({"semantic,test_reads_unsaid"}, "union")).reads_previous());
 
   const auto& pairs = testing::shared_pairs(10);
@@ -218,7 +218,7 @@ TEST(FeatureFilterStack, SaysWhetherItReadsThePreviousFrameAndSharesThePose) {
   o.source = PoseSource::kPnp;
   const RobustPose a0 = robust_pose(pairs[0]->input, o), b = robust_pose(pairs[1]->input, o);
   const RobustPose a1 = robust_pose(pairs[0]->input, o);  // after another frame: recomputed, the same
-  const RobustPose a2 = robust_pose(pairs[0]->input, o);  // straight after: reused
+  const RobustPose a2 = robust_pose(pairs[0]->input, o);  // straight after: the stored answer
   ASSERT_TRUE(a0.valid && b.valid);
   EXPECT_TRUE(a0.T_camera_world.isApprox(a1.T_camera_world, 1e-12));
   EXPECT_TRUE(a0.T_camera_world.isApprox(a2.T_camera_world, 1e-12));
