@@ -105,8 +105,10 @@ int main(int argc, char** argv) {
         "\n== previous frame / map points / keyframe %d frame(s) back (%.0f ms), %d frames, %.0f features per "
         "frame; OpenCV ORB 1000 features: %.2f ms CPU median ==\n",
         gap, 1000.0 * gap / so.rate_hz, frames, features / frames, percentile(orb_ms, 0.5));
-    std::printf("%-36s %9s %9s %9s %9s %9s %9s\n", "filters", "cpu_ms", "cpu_p95", "wall_ms", "rejected", "recall",
-                "false");
+    // recall3: of the dynamic features with a previous match that moved more
+    // than 3 px across their true epipolar line (what the epipolar test can see).
+    std::printf("%-36s %9s %9s %9s %9s %9s %9s %9s\n", "filters", "cpu_ms", "cpu_p95", "wall_ms", "rejected", "recall",
+                "false", "recall3");
     for (const Config& c : configs) {
       FilterStackOptions o;
       o.filters = c.filters;
@@ -115,6 +117,7 @@ int main(int argc, char** argv) {
       FeatureFilterStack stack(o);
       std::vector<double> times, cpu;
       int dyn = 0, dyn_hit = 0, stat = 0, stat_hit = 0;
+      int across = 0, across_hit = 0;  // dynamic features moved > 3 px across their true epipolar line
       double rejected = 0;
       // Frames inner, repeats outer: consecutive calls never see the same
       // frame, as in a tracker (robust_pose() reuses its answer for an
@@ -134,10 +137,17 @@ int main(int argc, char** argv) {
           stat += s.statics;
           stat_hit += s.static_rejected;
           rejected += static_cast<double>(stack.last_rejected());
+          for (std::size_t i = 0; i < pair->truth.size(); ++i)
+            if (pair->truth[i] == testing::kDynamic && pair->input.has_previous[i] &&
+                pair->epipolar_motion_px[i] > 3.0) {
+              ++across;
+              across_hit += dynamic[i] ? 1 : 0;
+            }
         }
-      std::printf("%-36s %9.2f %9.2f %9.2f %9.1f %8.1f%% %8.2f%%\n", c.label, percentile(cpu, 0.5),
+      std::printf("%-36s %9.2f %9.2f %9.2f %9.1f %8.1f%% %8.2f%% %8.1f%%\n", c.label, percentile(cpu, 0.5),
                   percentile(cpu, 0.95), percentile(times, 0.5), rejected / static_cast<double>(pairs.size()),
-                  100.0 * dyn_hit / std::max(1, dyn), 100.0 * stat_hit / std::max(1, stat));
+                  100.0 * dyn_hit / std::max(1, dyn), 100.0 * stat_hit / std::max(1, stat),
+                  100.0 * across_hit / std::max(1, across));
     }
   }
 

@@ -40,7 +40,8 @@ double line_distance(const Eigen::Matrix3d& F, const Eigen::Vector2d& previous, 
 }  // namespace
 
 EpipolarResult epipolar_distances(const std::vector<Eigen::Vector2d>& previous,
-                                  const std::vector<Eigen::Vector2d>& current, const EpipolarOptions& options) {
+                                  const std::vector<Eigen::Vector2d>& current, const EpipolarOptions& options,
+                                  const std::vector<Eigen::Matrix3d>& homography_hypotheses) {
   if (previous.size() != current.size())
     throw std::invalid_argument("epipolar_distances: " + std::to_string(previous.size()) + " previous and " +
                                 std::to_string(current.size()) + " current pixels");
@@ -91,9 +92,13 @@ EpipolarResult epipolar_distances(const std::vector<Eigen::Vector2d>& previous,
   const int max_h_iterations = std::isfinite(h_iterations)
                                    ? std::clamp(static_cast<int>(h_iterations), 1, options.max_iterations)
                                    : options.max_iterations;
-  cv::Mat H = cv::findHomography(p0, p1, cv::RANSAC, h_threshold, cv::noArray(), max_h_iterations, options.confidence);
-  if (H.rows != 3 || H.cols != 3) return result;
-  result.H = to_eigen(H);
+  HomographyRansacOptions ho;
+  ho.threshold_px = h_threshold;
+  ho.confidence = options.confidence;
+  ho.max_iterations = max_h_iterations;
+  const HomographyRansacResult h = homography_ransac(previous, current, ho, homography_hypotheses);
+  if (!h.found) return result;
+  result.H = h.H;
   std::vector<double> transfer(n);
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Vector3d q = result.H * previous[i].homogeneous();
@@ -197,7 +202,11 @@ void EpipolarFilter::evaluate(const FeatureFilterInput& input, FeatureFilterVerd
     current.emplace_back(input.keypoints[i].pt.x, input.keypoints[i].pt.y);
     index.push_back(i);
   }
-  last_ = epipolar_distances(previous, current, options_);
+  // The camera moves smoothly: the last frame pair's H is the first
+  // hypothesis, which the samples then have to beat.
+  std::vector<Eigen::Matrix3d> homography_hypotheses;
+  if (last_.H.norm() > 0) homography_hypotheses.push_back(last_.H);
+  last_ = epipolar_distances(previous, current, options_, homography_hypotheses);
   if (!last_.estimated) return;
   for (std::size_t j = 0; j < index.size(); ++j) {
     const std::size_t i = index[j];

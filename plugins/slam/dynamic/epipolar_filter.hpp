@@ -18,6 +18,7 @@
 
 #include <Eigen/Core>
 
+#include "dynamic/homography_ransac.hpp"
 #include "dynamic/verdict_filter.hpp"
 
 namespace mspipe::slam {
@@ -53,13 +54,15 @@ struct EpipolarResult {
   std::vector<double> distance_px;
 };
 
-/// F by RANSAC (7-point minimal sets), refined by the normalised 8-point fit
-/// on its inliers; H by RANSAC with OpenCV's refinement; the model choice
-/// (GRIC with d = 3, k = 7 for F and d = 2, k = 8 for H, r = 4, lambda3 = 2);
-/// and every match's distance. `previous[i]` and `current[i]` are one match.
-/// Deterministic.
+/// F by RANSAC (OpenCV's, 7-point minimal sets), refined by the normalised
+/// 8-point fit on its inliers; H by homography_ransac() after scoring
+/// `homography_hypotheses` (e.g. the previous frame pair's H); the model
+/// choice (GRIC with d = 3, k = 7 for F and d = 2, k = 8 for H, r = 4,
+/// lambda3 = 2); and every match's distance. `previous[i]` and `current[i]`
+/// are one match. Deterministic.
 EpipolarResult epipolar_distances(const std::vector<Eigen::Vector2d>& previous,
-                                  const std::vector<Eigen::Vector2d>& current, const EpipolarOptions& options);
+                                  const std::vector<Eigen::Vector2d>& current, const EpipolarOptions& options,
+                                  const std::vector<Eigen::Matrix3d>& homography_hypotheses = {});
 
 class EpipolarFilter : public VerdictFilter {
  public:
