@@ -15,6 +15,7 @@
 #include "bundle_adjustment.hpp"
 #include "random_sampling.hpp"
 #include "triangulation.hpp"
+#include "two_view_dlt.hpp"
 
 namespace mspipe::slam {
 
@@ -62,17 +63,10 @@ struct Normalised {
 };
 
 Normalised normalise(const Points& p) {
-  Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
-  for (const auto& x : p) centroid += x;
-  centroid /= static_cast<double>(p.size());
-  double mean_distance = 0;
-  for (const auto& x : p) mean_distance += (x - centroid).norm();
-  mean_distance /= static_cast<double>(p.size());
-  const double s = mean_distance > 0 ? std::sqrt(2.0) / mean_distance : 1.0;
   Normalised n;
+  n.T = hartley_normalisation(p);
   n.points.reserve(p.size());
-  for (const auto& x : p) n.points.push_back(s * (x - centroid));
-  n.T << s, 0, -s * centroid.x(), 0, s, -s * centroid.y(), 0, 0, 1;
+  for (const auto& x : p) n.points.push_back((n.T * x.homogeneous()).hnormalized());
   return n;
 }
 
@@ -90,8 +84,7 @@ Eigen::Matrix3d solve_homography(const Points& a, const Points& b, const int* in
     const double x = a[indices[k]].x(), y = a[indices[k]].y();
     const double u = b[indices[k]].x(), v = b[indices[k]].y();
     Eigen::Matrix<double, 9, 1> r1, r2;
-    r1 << 0, 0, 0, -x, -y, -1, v * x, v * y, v;
-    r2 << x, y, 1, 0, 0, 0, -u * x, -u * y, -u;
+    homography_dlt_rows(x, y, u, v, r1, r2);
     AtA.noalias() += r1 * r1.transpose() + r2 * r2.transpose();
   }
   return null_vector(AtA);
@@ -103,8 +96,7 @@ Eigen::Matrix3d solve_fundamental(const Points& a, const Points& b, const int* i
   for (std::size_t k = 0; k < count; ++k) {
     const double x = a[indices[k]].x(), y = a[indices[k]].y();
     const double u = b[indices[k]].x(), v = b[indices[k]].y();
-    Eigen::Matrix<double, 9, 1> r;
-    r << u * x, u * y, u, v * x, v * y, v, x, y, 1;
+    const Eigen::Matrix<double, 9, 1> r = fundamental_dlt_row(x, y, u, v);
     AtA.noalias() += r * r.transpose();
   }
   const Eigen::Matrix3d F = null_vector(AtA);

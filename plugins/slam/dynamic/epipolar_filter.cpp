@@ -18,6 +18,9 @@ std::string EpipolarOptions::validate() const {
   if (min_matches < 8) return "min_matches = " + std::to_string(min_matches) + " is below the minimum 8";
   if (!(homography_threshold_px > 0))
     return "homography_threshold_px = " + format_option(homography_threshold_px) + " must be > 0";
+  if (!(reuse_sigmas >= 0)) return "reuse_sigmas = " + format_option(reuse_sigmas) + " is below the minimum 0";
+  if (full_search_every < 1)
+    return "full_search_every = " + std::to_string(full_search_every) + " is below the minimum 1";
   return {};
 }
 
@@ -41,7 +44,7 @@ double line_distance(const Eigen::Matrix3d& F, const Eigen::Vector2d& previous, 
 
 EpipolarResult epipolar_distances(const std::vector<Eigen::Vector2d>& previous,
                                   const std::vector<Eigen::Vector2d>& current, const EpipolarOptions& options,
-                                  const std::vector<Eigen::Matrix3d>& homography_hypotheses) {
+                                  const EpipolarPrior& prior) {
   if (previous.size() != current.size())
     throw std::invalid_argument("epipolar_distances: " + std::to_string(previous.size()) + " previous and " +
                                 std::to_string(current.size()) + " current pixels");
@@ -53,11 +56,25 @@ EpipolarResult epipolar_distances(const std::vector<Eigen::Vector2d>& previous,
     p0[i] = {previous[i].x(), previous[i].y()};
     p1[i] = {current[i].x(), current[i].y()};
   }
-  std::vector<std::uint8_t> mask;
-  cv::Mat F = cv::findFundamentalMat(p0, p1, cv::FM_RANSAC, options.ransac_threshold_px, options.confidence,
-                                     options.max_iterations, mask);
-  if (F.rows != 3 || F.cols != 3) return result;
-  Eigen::Matrix3d Fe = to_eigen(F);
+  Eigen::Matrix3d Fe = Eigen::Matrix3d::Zero();
+  if (prior.may_reuse_f && prior.F.norm() > 0 && prior.inlier_ratio > 0) {
+    int inliers = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      if (line_distance(prior.F, previous[i], current[i]) <= options.ransac_threshold_px) ++inliers;
+    const double expected = prior.inlier_ratio * static_cast<double>(n);
+    const double sigma = std::sqrt(expected * (1 - prior.inlier_ratio));
+    if (static_cast<double>(inliers) >= expected - options.reuse_sigmas * sigma) {
+      Fe = prior.F;
+      result.reused_f = true;
+    }
+  }
+  if (!result.reused_f) {
+    std::vector<std::uint8_t> mask;
+    cv::Mat F = cv::findFundamentalMat(p0, p1, cv::FM_RANSAC, options.ransac_threshold_px, options.confidence,
+                                       options.max_iterations, mask);
+    if (F.rows != 3 || F.cols != 3) return result;
+    Fe = to_eigen(F);
+  }
   // The 7-point model RANSAC keeps fits its sample exactly and the rest only
   // roughly: refit on all inliers (normalised 8-point), twice, re-selecting them.
   for (int round = 0; round < 2; ++round) {
@@ -96,6 +113,8 @@ EpipolarResult epipolar_distances(const std::vector<Eigen::Vector2d>& previous,
   ho.threshold_px = h_threshold;
   ho.confidence = options.confidence;
   ho.max_iterations = max_h_iterations;
+  std::vector<Eigen::Matrix3d> homography_hypotheses;
+  if (prior.H.norm() > 0) homography_hypotheses.push_back(prior.H);
   const HomographyRansacResult h = homography_ransac(previous, current, ho, homography_hypotheses);
   if (!h.found) return result;
   result.H = h.H;
@@ -148,6 +167,8 @@ EpipolarOptions options_from(const Params& p) {
             : model == "homography" ? EpipolarOptions::Model::kHomography
                                     : EpipolarOptions::Model::kAuto;
   o.homography_threshold_px = p.real("homography_threshold_px");
+  o.reuse_sigmas = p.real("reuse_sigmas");
+  o.full_search_every = static_cast<int>(p.integer("full_search_every"));
   return o;
 }
 }  // namespace
@@ -184,6 +205,13 @@ FeatureFilterInfo EpipolarFilter::info() {
           .greater_than(0)
           .unit("px")
           .help("transfer distance above which a feature is dynamic under the homography, at octave 0"),
+      ParamSpec::real("reuse_sigmas", d.reuse_sigmas)
+          .min(0)
+          .help("the last frame pair's F is reused (refined) when its inliers fall short of its own inlier ratio by "
+                "at most this many binomial standard deviations"),
+      ParamSpec::integer("full_search_every", d.full_search_every)
+          .min(1)
+          .help("RANSAC for F at least every this many frames; 1: every frame"),
   };
   info.make = [](const Params& p) -> std::unique_ptr<FeatureFilter> { return std::make_unique<EpipolarFilter>(p); };
   info.evidence = FeatureEvidence::kGeometric;
@@ -202,11 +230,18 @@ void EpipolarFilter::evaluate(const FeatureFilterInput& input, FeatureFilterVerd
     current.emplace_back(input.keypoints[i].pt.x, input.keypoints[i].pt.y);
     index.push_back(i);
   }
-  // The camera moves smoothly: the last frame pair's H is the first
-  // hypothesis, which the samples then have to beat.
-  std::vector<Eigen::Matrix3d> homography_hypotheses;
-  if (last_.H.norm() > 0) homography_hypotheses.push_back(last_.H);
-  last_ = epipolar_distances(previous, current, options_, homography_hypotheses);
+  // The camera moves smoothly: the last frame pair's F is reused while it
+  // explains this pair about as well as its own (a RANSAC for F at least every
+  // full_search_every frames), and its H is the homography search's first hypothesis.
+  EpipolarPrior prior;
+  if (last_.estimated) {
+    prior.F = last_.F;
+    prior.inlier_ratio = static_cast<double>(last_.inliers) / static_cast<double>(last_.distance_px.size());
+    prior.may_reuse_f = frames_since_search_ + 1 < options_.full_search_every;
+    prior.H = last_.H;
+  }
+  last_ = epipolar_distances(previous, current, options_, prior);
+  frames_since_search_ = last_.reused_f ? frames_since_search_ + 1 : 0;
   if (!last_.estimated) return;
   for (std::size_t j = 0; j < index.size(); ++j) {
     const std::size_t i = index[j];

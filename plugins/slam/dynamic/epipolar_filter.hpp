@@ -36,6 +36,14 @@ struct EpipolarOptions {
   Model model = Model::kAuto;  ///< kAuto: F or H by GRIC
   /// Transfer distance |x - H x_prev| above which a feature is dynamic under the homography (octave 0), > 0.
   double homography_threshold_px = 1.5;
+  /// The previous frame pair's F is reused (refined on this pair's inliers)
+  /// instead of a new RANSAC when its inliers here fall short of its inlier
+  /// ratio on its own pair, p, by at most this many binomial standard
+  /// deviations, sqrt(n p (1 - p)): the count's own sampling noise. >= 0.
+  double reuse_sigmas = 2.0;
+  /// RANSAC for F runs at least every this many frames (a reused F is never
+  /// older than that); 1: every frame, no reuse. >= 1.
+  int full_search_every = 10;
   /// Empty when valid, else a message naming the field, its value and the bound.
   std::string validate() const;
 };
@@ -44,7 +52,8 @@ struct EpipolarResult {
   bool estimated = false;  ///< false: too few matches or no consensus; nothing is judged
   /// x_current^T F x_previous = 0 for static points (pixels).
   Eigen::Matrix3d F = Eigen::Matrix3d::Zero();
-  int inliers = 0;  ///< matches within ransac_threshold_px of their epipolar line under the final F
+  int inliers = 0;        ///< matches within ransac_threshold_px of their epipolar line under the final F
+  bool reused_f = false;  ///< F is the prior's, refined, not a new RANSAC's
   Eigen::Matrix3d H = Eigen::Matrix3d::Zero();  ///< x_current ~ H x_previous (zero when not estimated)
   int homography_inliers = 0;                   ///< matches within 1.25 ransac_threshold_px of their transfer under H
   bool homography = false;                      ///< the test uses H (F was degenerate)
@@ -54,15 +63,25 @@ struct EpipolarResult {
   std::vector<double> distance_px;
 };
 
-/// F by RANSAC (OpenCV's, 7-point minimal sets), refined by the normalised
-/// 8-point fit on its inliers; H by homography_ransac() after scoring
-/// `homography_hypotheses` (e.g. the previous frame pair's H); the model
-/// choice (GRIC with d = 3, k = 7 for F and d = 2, k = 8 for H, r = 4,
-/// lambda3 = 2); and every match's distance. `previous[i]` and `current[i]`
-/// are one match. Deterministic.
+/// What the previous frame pair left: consecutive pairs of a smoothly moving
+/// camera have nearly the same F and H.
+struct EpipolarPrior {
+  Eigen::Matrix3d F = Eigen::Matrix3d::Zero();  ///< zero: none
+  double inlier_ratio = 0.0;                    ///< F's inliers / matches on its own pair
+  bool may_reuse_f = false;                     ///< false: RANSAC for F regardless (full_search_every)
+  Eigen::Matrix3d H = Eigen::Matrix3d::Zero();  ///< the first hypothesis of the homography search; zero: none
+};
+
+/// F by RANSAC (OpenCV's, 7-point minimal sets), or the prior's F when it
+/// may be reused and explains this pair about as well as its own
+/// (reuse_sigmas), then refined by the normalised 8-point fit on its inliers; H by
+/// homography_ransac() after scoring the prior's H; the model choice (GRIC
+/// with d = 3, k = 7 for F and d = 2, k = 8 for H, r = 4, lambda3 = 2); and
+/// every match's distance. `previous[i]` and `current[i]` are one match.
+/// Deterministic.
 EpipolarResult epipolar_distances(const std::vector<Eigen::Vector2d>& previous,
                                   const std::vector<Eigen::Vector2d>& current, const EpipolarOptions& options,
-                                  const std::vector<Eigen::Matrix3d>& homography_hypotheses = {});
+                                  const EpipolarPrior& prior = {});
 
 class EpipolarFilter : public VerdictFilter {
  public:
@@ -77,6 +96,7 @@ class EpipolarFilter : public VerdictFilter {
  private:
   EpipolarOptions options_;
   EpipolarResult last_;
+  int frames_since_search_ = 0;  ///< frames whose F was reused since the last RANSAC for F
 };
 
 }  // namespace mspipe::slam

@@ -10,6 +10,7 @@
 
 #include "dynamic/verdict_filter.hpp"
 #include "random_sampling.hpp"
+#include "two_view_dlt.hpp"
 
 namespace mspipe::slam {
 
@@ -21,28 +22,6 @@ std::string HomographyRansacOptions::validate() const {
 }
 
 namespace {
-
-// Hartley's normalisation: centroid to the origin, mean distance sqrt(2).
-template <typename Points>
-Eigen::Matrix3d normalising_transform(const Points& points) {
-  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
-  for (const Eigen::Vector2d& p : points) mean += p;
-  mean /= static_cast<double>(points.size());
-  double spread = 0;
-  for (const Eigen::Vector2d& p : points) spread += (p - mean).norm();
-  spread /= static_cast<double>(points.size());
-  const double s = spread > 0 ? std::sqrt(2.0) / spread : 1.0;
-  Eigen::Matrix3d T;
-  T << s, 0, -s * mean.x(), 0, s, -s * mean.y(), 0, 0, 1;
-  return T;
-}
-
-// The DLT's two rows for x1 ~ H x0 (h row-major).
-void dlt_rows(double x0, double y0, double x1, double y1, Eigen::Matrix<double, 9, 1>& a,
-              Eigen::Matrix<double, 9, 1>& b) {
-  a << x0, y0, 1, 0, 0, 0, -x1 * x0, -x1 * y0, -x1;
-  b << 0, 0, 0, x0, y0, 1, -y1 * x0, -y1 * y0, -y1;
-}
 
 Eigen::Matrix3d to_matrix(const Eigen::Matrix<double, 9, 1>& h) {
   Eigen::Matrix3d H;
@@ -57,7 +36,7 @@ bool four_point_normalised(const std::array<Eigen::Vector2d, 4>& p0, const std::
   Eigen::Matrix<double, 9, 1> a, b;
   for (int i = 0; i < 4; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    dlt_rows(p0[k].x(), p0[k].y(), p1[k].x(), p1[k].y(), a, b);
+    homography_dlt_rows(p0[k].x(), p0[k].y(), p1[k].x(), p1[k].y(), a, b);
     At.col(2 * i) = a;
     At.col(2 * i + 1) = b;
   }
@@ -109,7 +88,7 @@ bool refit_on_inliers(Eigen::Matrix3d& H, const MatchArrays& m, const MatchArray
   int count = 0;
   for (std::size_t i = 0; i < m.x0.size(); ++i) {
     if (!is_inlier(H, m, i, threshold2)) continue;
-    dlt_rows(normalised.x0[i], normalised.y0[i], normalised.x1[i], normalised.y1[i], a, b);
+    homography_dlt_rows(normalised.x0[i], normalised.y0[i], normalised.x1[i], normalised.y1[i], a, b);
     AtA.selfadjointView<Eigen::Lower>().rankUpdate(a);
     AtA.selfadjointView<Eigen::Lower>().rankUpdate(b);
     ++count;
@@ -137,7 +116,7 @@ int iterations_for(double inlier_ratio, double confidence, int max_iterations) {
 
 bool four_point_homography(const std::array<Eigen::Vector2d, 4>& previous,
                            const std::array<Eigen::Vector2d, 4>& current, Eigen::Matrix3d& H) {
-  const Eigen::Matrix3d T0 = normalising_transform(previous), T1 = normalising_transform(current);
+  const Eigen::Matrix3d T0 = hartley_normalisation(previous), T1 = hartley_normalisation(current);
   std::array<Eigen::Vector2d, 4> p0, p1;
   for (std::size_t i = 0; i < 4; ++i) {
     p0[i] = (T0 * previous[i].homogeneous()).hnormalized();
@@ -170,7 +149,7 @@ HomographyRansacResult homography_ransac(const std::vector<Eigen::Vector2d>& pre
   std::iota(order.begin(), order.end(), std::size_t{0});
   for (std::size_t i = order.size() - 1; i > 0; --i)
     std::swap(order[i], order[static_cast<std::size_t>(sampler.sample<1>(static_cast<int>(i) + 1)[0])]);
-  const Eigen::Matrix3d T0 = normalising_transform(previous), T1 = normalising_transform(current);
+  const Eigen::Matrix3d T0 = hartley_normalisation(previous), T1 = hartley_normalisation(current);
   const Eigen::Matrix3d T1_inverse = T1.inverse();
   MatchArrays m(order.size()), normalised(order.size());
   for (std::size_t k = 0; k < order.size(); ++k) {

@@ -119,6 +119,50 @@ TEST(EpipolarFilter, TooFewMatchesGiveNoVerdict) {
   }
 }
 
+// The last pair's F is reused while it explains the next pair about as well
+// (a camera moving on smoothly): the verdicts are a fresh RANSAC's. A pair of
+// another motion gets a new RANSAC; full_search_every bounds the reuse.
+TEST(EpipolarFilter, ReusesTheLastPairsFWhileItStillFits) {
+  auto pair_input = [](const Eigen::Vector3d& t, double rotation_deg, std::uint64_t seed) {
+    const auto v = make_two_view(300, t, rotation_deg, seed);
+    std::vector<Eigen::Vector2d> shift(v.points.size(), Eigen::Vector2d::Zero());
+    for (std::size_t i = 0; i < shift.size(); i += 5) shift[i] = 3.0 * testing::epipolar_normal(v, i);
+    return two_view_input(v, shift, 0.2, seed + 1);
+  };
+  const FeatureFilterInput first = pair_input({0.12, 0.03, 0.05}, 4.0, 1);
+  const FeatureFilterInput same_motion = pair_input({0.12, 0.03, 0.05}, 4.0, 5);
+  const FeatureFilterInput other_motion = pair_input({-0.02, 0.15, 0.0}, -3.0, 9);
+  EpipolarOptions o;
+  o.model = EpipolarOptions::Model::kFundamental;
+  EpipolarFilter filter(o);
+  FeatureFilterVerdict verdict, fresh;
+  filter.evaluate(first, verdict);
+  ASSERT_TRUE(filter.last_result().estimated);
+  EXPECT_FALSE(filter.last_result().reused_f);
+  filter.evaluate(same_motion, verdict);
+  EXPECT_TRUE(filter.last_result().reused_f);
+  EpipolarFilter(o).evaluate(same_motion, fresh);
+  EXPECT_EQ(verdict.dynamic, fresh.dynamic);
+  for (std::size_t i = 0; i < verdict.dynamic.size(); ++i) EXPECT_EQ(verdict.dynamic[i], i % 5 == 0 ? 1 : 0);
+  filter.evaluate(other_motion, verdict);
+  EXPECT_FALSE(filter.last_result().reused_f) << "the last F does not fit another motion";
+  for (std::size_t i = 0; i < verdict.dynamic.size(); ++i) EXPECT_EQ(verdict.dynamic[i], i % 5 == 0 ? 1 : 0);
+
+  o.full_search_every = 1;
+  EpipolarFilter always(o);
+  always.evaluate(first, verdict);
+  always.evaluate(same_motion, verdict);
+  EXPECT_FALSE(always.last_result().reused_f);
+  o.full_search_every = 2;
+  EpipolarFilter every_other(o);
+  std::vector<bool> reused;
+  for (int k = 0; k < 5; ++k) {
+    every_other.evaluate(k % 2 ? first : same_motion, verdict);
+    reused.push_back(every_other.last_result().reused_f);
+  }
+  EXPECT_EQ(reused, (std::vector<bool>{false, true, false, true, false}));
+}
+
 TEST(EpipolarFilter, OptionsAndInputAreChecked) {
   EpipolarOptions o;
   o.threshold_px = 0;
@@ -127,6 +171,12 @@ TEST(EpipolarFilter, OptionsAndInputAreChecked) {
   o.min_matches = 5;
   EXPECT_EQ(o.validate(), "min_matches = 5 is below the minimum 8");
   EXPECT_THROW(EpipolarFilter{o}, std::invalid_argument);
+  o = EpipolarOptions();
+  o.reuse_sigmas = -1;
+  EXPECT_EQ(o.validate(), "reuse_sigmas = -1 is below the minimum 0");
+  o = EpipolarOptions();
+  o.full_search_every = 0;
+  EXPECT_EQ(o.validate(), "full_search_every = 0 is below the minimum 1");
   FeatureFilterInput in = two_view_input(make_two_view(20, {0.1, 0, 0}, 1, 1),
                                          std::vector<Eigen::Vector2d>(20, Eigen::Vector2d::Zero()), 0, 1);
   in.previous_pixel.pop_back();
