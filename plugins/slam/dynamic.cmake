@@ -75,15 +75,14 @@ if(MSPIPE_BUILD_TESTS)
       ate.ate_rmse_m ate.ate_percent_of_length slam.tracked_fraction slam.rejected.epipolar slam.rejected.semantic
       segment.time_ms_median)
   # Three instruments whose shafts cross the view (18 % of it on average, up to 40 %): unfiltered the ATE is
-  # 1.33 mm, 7.4x the static scene's 0.18 mm; the default filters must stay under 0.5 mm. Over seeds 3-6 they
-  # gave 0.18-0.46 mm (docs/medical-slam.md: at this coverage the occluded tissue costs what the generator's own
-  # mask costs too), so the gate is the spread seen over seeds, not this seed's one value (0.41 mm measured).
+  # 1.33 mm, 7.4x the static scene's 0.18 mm; the default filters must keep it within the issue's 1.5x static,
+  # the pipeline's default gate of 0.27 mm (0.21 mm measured; 0.21-0.27 mm over seeds 3-6, docs/medical-slam.md).
   add_test(NAME pipeline_medical_slam_crossing_instruments
     COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh $<TARGET_FILE:mspipe>
       ${CMAKE_SOURCE_DIR}/pipelines/medical_slam_synthetic.yaml
       ${CMAKE_BINARY_DIR}/pipeline_runs/medical_slam_crossing_instruments
       ate.ate_rmse_m scene.instrument_fraction_mean scene.instrument_fraction_max slam.rejected.semantic
-      -- --set instruments=3 --set instrument_spread=-1 --set max_ate_m=0.0005)
+      -- --set instruments=3 --set instrument_spread=-1)
   set_tests_properties(pipeline_medical_slam_crossing_instruments PROPERTIES TIMEOUT 600)
   # The semantic map: labels against the scene's mesh, label-aware registration of the pre-operative model.
   add_test(NAME pipeline_medical_slam_semantic
