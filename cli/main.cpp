@@ -12,6 +12,7 @@
 #include "mspipe/runtime/pipeline.hpp"
 #include "mspipe/runtime/registry.hpp"
 #include "mspipe/runtime/runner.hpp"
+#include "mspipe/slam/feature_filter.hpp"
 #include "mspipe/version.hpp"
 
 namespace fs = std::filesystem;
@@ -70,13 +71,15 @@ prints every problem as FILE:LINE:COL: error: MESSAGE. Exit 0 when valid, 78 oth
 const char* kPluginsHelp = R"(usage: mspipe plugins [--json]
 
 Lists every loaded plugin file with its version, ABI and build fingerprint, and
-the stage types it offers. Runs no stage code beyond the declarations.
+the stage types it offers; then the dynamic-feature filters the plugins
+registered (slam.orb's `filters`). Runs no stage code beyond the declarations.
 )";
 
-const char* kInspectHelp = R"(usage: mspipe inspect STAGE_TYPE [--json]
+const char* kInspectHelp = R"(usage: mspipe inspect STAGE_TYPE|FILTER [--json]
 
 Shows a stage type's ports (name, type) and parameters (type, default, range,
-unit, help). Runs no stage code beyond the declarations.
+unit, help), or a dynamic-feature filter's parameters (set in slam.orb's
+filter_params as FILTER.PARAM=VALUE). Runs no stage code beyond the declarations.
 )";
 
 const char* kGraphHelp = R"(usage: mspipe graph PIPELINE.yaml [--format dot|text] [--set NAME=VALUE]...
@@ -286,6 +289,16 @@ int cmd_graph(const Cli& cli) {
   return kOk;
 }
 
+// The filter called `name`, or nullptr (also when two libraries registered
+// it: feature_filter_problems() names them, and `plugins` prints that).
+const FeatureFilterInfo* find_filter_quietly(const std::string& name) {
+  try {
+    return find_feature_filter(name);
+  } catch (const std::exception&) {
+    return nullptr;
+  }
+}
+
 std::string fingerprint_core(const std::string& fp) { return fp.substr(0, fp.find("; PCL")); }
 
 int cmd_plugins(const Cli& cli) {
@@ -310,6 +323,14 @@ int cmd_plugins(const Cli& cli) {
       }
       std::cout << "]}";
     }
+    std::cout << "\n ],\n \"feature_filters\": [";
+    const std::vector<std::string> filters = feature_filter_names();
+    for (std::size_t i = 0; i < filters.size(); ++i) {
+      const FeatureFilterInfo* f = find_filter_quietly(filters[i]);
+      std::cout << (i ? ",\n  " : "\n  ") << "{\"name\": " << json_quote(filters[i])
+                << ", \"summary\": " << json_quote(f ? f->summary : "")
+                << ", \"file\": " << json_quote(f ? f->origin : "") << "}";
+    }
     std::cout << "\n ]}\n";
     return kOk;
   }
@@ -327,12 +348,63 @@ int cmd_plugins(const Cli& cli) {
       std::cout << "  " << std::left << std::setw(32) << type << " " << (t ? t->spec.summary() : "") << "\n";
     }
   }
+  const std::vector<std::string> filters = feature_filter_names();
+  if (!filters.empty()) {
+    std::cout << "\ndynamic-feature filters (slam.orb `filters`; `mspipe inspect NAME` for their parameters):\n";
+    for (const std::string& name : filters) {
+      const FeatureFilterInfo* f = find_filter_quietly(name);
+      std::cout << "  " << std::left << std::setw(32) << name << " " << (f ? f->summary : "") << "\n";
+    }
+  }
+  for (const std::string& problem : feature_filter_problems()) std::cout << "  warning: " << problem << "\n";
   return kOk;
 }
 
 std::string default_text(const ParamSpec& p) {
   if (p.has_default()) return format_value(p.default_value());
   return p.required() ? "(required)" : "(optional)";
+}
+
+void print_params(const std::vector<ParamSpec>& params) {
+  if (params.empty()) std::cout << "  (none)\n";
+  for (const auto& p : params) {
+    std::cout << "  " << p.name() << " (" << to_string(p.type()) << ") = " << default_text(p);
+    if (!p.constraint_text().empty()) std::cout << "  " << p.constraint_text();
+    if (!p.unit_text().empty()) std::cout << "  [" << p.unit_text() << "]";
+    std::cout << "\n";
+    if (!p.help_text().empty()) std::cout << "      " << p.help_text() << "\n";
+  }
+}
+
+std::string params_json(const std::vector<ParamSpec>& params) {
+  std::string out = "[";
+  for (std::size_t i = 0; i < params.size(); ++i) {
+    const auto& p = params[i];
+    out += (i ? ",\n  " : "\n  ") + std::string("{\"name\": ") + json_quote(p.name()) +
+           ", \"type\": " + json_quote(to_string(p.type())) +
+           ", \"default\": " + (p.has_default() ? json_quote(format_value(p.default_value())) : "null") +
+           ", \"required\": " + (p.required() ? "true" : "false") + ", \"range\": " + json_quote(p.constraint_text()) +
+           ", \"unit\": " + json_quote(p.unit_text()) + ", \"help\": " + json_quote(p.help_text()) + "}";
+  }
+  return out + "\n ]";
+}
+
+// A dynamic-feature filter, as `inspect` shows it: registered by a plugin,
+// configured through slam.orb's `filter_params`.
+int inspect_feature_filter(const FeatureFilterInfo& f, bool json) {
+  const char* evidence = f.evidence == FeatureEvidence::kSemantic ? "semantic" : "geometric";
+  if (json) {
+    std::cout << "{\"feature_filter\": " << json_quote(f.name) << ", \"summary\": " << json_quote(f.summary)
+              << ", \"file\": " << json_quote(f.origin) << ", \"evidence\": " << json_quote(evidence)
+              << ", \"reads_previous\": " << (f.reads_previous ? "true" : "false")
+              << ",\n \"params\": " << params_json(f.params) << "}\n";
+    return kOk;
+  }
+  std::cout << f.name << ": " << f.summary << "\n  dynamic-feature filter, from " << f.origin
+            << "\n  evidence: " << evidence << "; reads the previous frame: " << (f.reads_previous ? "yes" : "no")
+            << "\n\nparameters (slam.orb filter_params: " << f.name << ".PARAM=VALUE):\n";
+  print_params(f.params);
+  return kOk;
 }
 
 int cmd_inspect(const Cli& cli) {
@@ -343,7 +415,10 @@ int cmd_inspect(const Cli& cli) {
   const std::string& name = cli.positional[0];
   const StageType* t = registry.find(name);
   if (!t) {
-    std::cerr << "mspipe: error: unknown stage type '" << name << "'" << did_you_mean(name, registry.type_names())
+    if (const FeatureFilterInfo* f = find_filter_quietly(name)) return inspect_feature_filter(*f, cli.json);
+    std::vector<std::string> known = registry.type_names();
+    for (const std::string& filter : feature_filter_names()) known.push_back(filter);
+    std::cerr << "mspipe: error: unknown stage type or filter '" << name << "'" << did_you_mean(name, known)
               << " (see `mspipe plugins`)\n";
     return kUsage;
   }
@@ -366,17 +441,8 @@ int cmd_inspect(const Cli& cli) {
     std::cout << "{\"type\": " << json_quote(s.type()) << ", \"summary\": " << json_quote(s.summary())
               << ", \"description\": " << json_quote(s.description_text())
               << ", \"plugin\": " << json_quote(plugin.file.string()) << ",\n \"inputs\": " << ports(s.inputs(), true)
-              << ",\n \"outputs\": " << ports(s.outputs(), false) << ",\n \"params\": [";
-    for (std::size_t i = 0; i < s.params().size(); ++i) {
-      const auto& p = s.params()[i];
-      std::cout << (i ? ",\n  " : "\n  ") << "{\"name\": " << json_quote(p.name())
-                << ", \"type\": " << json_quote(to_string(p.type()))
-                << ", \"default\": " << (p.has_default() ? json_quote(format_value(p.default_value())) : "null")
-                << ", \"required\": " << (p.required() ? "true" : "false")
-                << ", \"range\": " << json_quote(p.constraint_text()) << ", \"unit\": " << json_quote(p.unit_text())
-                << ", \"help\": " << json_quote(p.help_text()) << "}";
-    }
-    std::cout << "\n ]}\n";
+              << ",\n \"outputs\": " << ports(s.outputs(), false) << ",\n \"params\": " << params_json(s.params())
+              << "}\n";
     return kOk;
   }
   std::cout << s.type() << ": " << s.summary() << "\n  plugin: " << plugin.file.string() << "\n";
@@ -396,14 +462,7 @@ int cmd_inspect(const Cli& cli) {
   print_ports("inputs", s.inputs());
   print_ports("outputs", s.outputs());
   std::cout << "\nparameters:\n";
-  if (s.params().empty()) std::cout << "  (none)\n";
-  for (const auto& p : s.params()) {
-    std::cout << "  " << p.name() << " (" << to_string(p.type()) << ") = " << default_text(p);
-    if (!p.constraint_text().empty()) std::cout << "  " << p.constraint_text();
-    if (!p.unit_text().empty()) std::cout << "  [" << p.unit_text() << "]";
-    std::cout << "\n";
-    if (!p.help_text().empty()) std::cout << "      " << p.help_text() << "\n";
-  }
+  print_params(s.params());
   return kOk;
 }
 

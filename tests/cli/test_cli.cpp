@@ -192,6 +192,28 @@ TEST(Cli, InspectListsDeclaredParameters) {
   EXPECT_TRUE(contains(r.output, "did you mean 'test.params'?")) << r.output;
 }
 
+// The dynamic-feature filters a plugin registers are introspectable as stages are.
+TEST(Cli, InspectShowsFeatureFilters) {
+  Result r = mspipe("plugins");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(contains(r.output, "dynamic-feature filters")) << r.output;
+  for (const char* name : {"epipolar", "reprojection", "appearance", "semantic"})
+    EXPECT_TRUE(contains(r.output, std::string("\n  ") + name + " ")) << name << "\n" << r.output;
+  r = mspipe("inspect epipolar");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(contains(r.output, "dynamic-feature filter, from ")) << r.output;
+  EXPECT_TRUE(contains(r.output, "slam.orb filter_params: epipolar.PARAM=VALUE")) << r.output;
+  EXPECT_TRUE(contains(r.output, "threshold_px (real) = 1  > 0  [px]")) << r.output;
+  EXPECT_TRUE(contains(r.output, "full_search_every (int) = 10  >= 1")) << r.output;
+  r = mspipe("inspect semantic --json");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(contains(r.output, "\"feature_filter\": \"semantic\"")) << r.output;
+  EXPECT_TRUE(contains(r.output, "\"evidence\": \"semantic\", \"reads_previous\": false")) << r.output;
+  r = mspipe("inspect epipolr");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_TRUE(contains(r.output, "did you mean 'epipolar'?")) << r.output;
+}
+
 TEST(Cli, RunWritesOutputsAndSetOverrides) {
   const fs::path dir = temp_dir("run");
   const fs::path file = write(dir / "count.yaml",
