@@ -415,7 +415,12 @@ int cmd_inspect(const Cli& cli) {
   const std::string& name = cli.positional[0];
   const StageType* t = registry.find(name);
   if (!t) {
-    if (const FeatureFilterInfo* f = find_filter_quietly(name)) return inspect_feature_filter(*f, cli.json);
+    try {
+      if (const FeatureFilterInfo* f = find_feature_filter(name)) return inspect_feature_filter(*f, cli.json);
+    } catch (const std::exception& e) {  // two libraries registered the name: the message names both
+      std::cerr << "mspipe: error: " << e.what() << "\n";
+      return kPlugin;
+    }
     std::vector<std::string> known = registry.type_names();
     for (const std::string& filter : feature_filter_names()) known.push_back(filter);
     std::cerr << "mspipe: error: unknown stage type or filter '" << name << "'" << did_you_mean(name, known)

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
 
 namespace mspipe::slam {
 
@@ -42,6 +43,18 @@ inline Eigen::Matrix<double, 9, 1> fundamental_dlt_row(double x, double y, doubl
   Eigen::Matrix<double, 9, 1> r;
   r << u * x, u * y, u, v * x, v * y, v, x, y, 1;
   return r;
+}
+
+/// A 9-vector of a row-major 3x3 matrix (h or f above) as the matrix.
+inline Eigen::Matrix3d row_major_3x3(const Eigen::Matrix<double, 9, 1>& v) {
+  return Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(v.data());
+}
+
+/// The least-squares solution of A x = 0 with |x| = 1 from the normal matrix
+/// A^T A (only its lower triangle is read), reshaped row-major.
+inline Eigen::Matrix3d dlt_null_vector(const Eigen::Matrix<double, 9, 9>& AtA) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>> solver(AtA);
+  return row_major_3x3(solver.eigenvectors().col(0));  // eigenvalues ascend
 }
 
 }  // namespace mspipe::slam

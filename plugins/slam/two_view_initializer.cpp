@@ -70,13 +70,6 @@ Normalised normalise(const Points& p) {
   return n;
 }
 
-/// Null vector of the accumulated normal matrix (unit norm), reshaped row-major.
-Eigen::Matrix3d null_vector(const Eigen::Matrix<double, 9, 9>& AtA) {
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>> solver(AtA);
-  const Eigen::Matrix<double, 9, 1> h = solver.eigenvectors().col(0);
-  return Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(h.data());
-}
-
 /// DLT homography b ~ H a over the listed correspondences (normalised points).
 Eigen::Matrix3d solve_homography(const Points& a, const Points& b, const int* indices, std::size_t count) {
   Eigen::Matrix<double, 9, 9> AtA = Eigen::Matrix<double, 9, 9>::Zero();
@@ -87,7 +80,7 @@ Eigen::Matrix3d solve_homography(const Points& a, const Points& b, const int* in
     homography_dlt_rows(x, y, u, v, r1, r2);
     AtA.noalias() += r1 * r1.transpose() + r2 * r2.transpose();
   }
-  return null_vector(AtA);
+  return dlt_null_vector(AtA);
 }
 
 /// 8-point fundamental matrix b^T F a = 0 (normalised points), rank 2 enforced.
@@ -99,7 +92,7 @@ Eigen::Matrix3d solve_fundamental(const Points& a, const Points& b, const int* i
     const Eigen::Matrix<double, 9, 1> r = fundamental_dlt_row(x, y, u, v);
     AtA.noalias() += r * r.transpose();
   }
-  const Eigen::Matrix3d F = null_vector(AtA);
+  const Eigen::Matrix3d F = dlt_null_vector(AtA);
   const Eigen::JacobiSVD<Eigen::Matrix3d> svd(F, Eigen::ComputeFullU | Eigen::ComputeFullV);
   Eigen::Vector3d s = svd.singularValues();
   s(2) = 0;

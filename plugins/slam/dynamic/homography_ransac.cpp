@@ -23,12 +23,6 @@ std::string HomographyRansacOptions::validate() const {
 
 namespace {
 
-Eigen::Matrix3d to_matrix(const Eigen::Matrix<double, 9, 1>& h) {
-  Eigen::Matrix3d H;
-  H << h(0), h(1), h(2), h(3), h(4), h(5), h(6), h(7), h(8);
-  return H;
-}
-
 // The 4-point solution in normalised coordinates.
 bool four_point_normalised(const std::array<Eigen::Vector2d, 4>& p0, const std::array<Eigen::Vector2d, 4>& p1,
                            Eigen::Matrix3d& H) {
@@ -50,7 +44,7 @@ bool four_point_normalised(const std::array<Eigen::Vector2d, 4>& p0, const std::
   }
   if (!(rmin > 1e-8 * rmax)) return false;  // three (nearly) collinear points: no unique H
   const Eigen::Matrix<double, 9, 9> Q = qr.householderQ();
-  H = to_matrix(Q.col(8));
+  H = row_major_3x3(Q.col(8));
   return true;
 }
 
@@ -94,10 +88,7 @@ bool refit_on_inliers(Eigen::Matrix3d& H, const MatchArrays& m, const MatchArray
     ++count;
   }
   if (count < 4) return false;
-  // Reads the lower triangle, which rankUpdate filled; eigenvalues ascend.
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>> eig(AtA);
-  if (eig.info() != Eigen::Success) return false;
-  const Eigen::Matrix3d refined = T1.inverse() * to_matrix(eig.eigenvectors().col(0)) * T0;
+  const Eigen::Matrix3d refined = T1.inverse() * dlt_null_vector(AtA) * T0;  // rankUpdate filled the lower triangle
   const double norm = refined.norm();
   if (!(norm > 0) || !refined.allFinite()) return false;
   H = refined / norm;
