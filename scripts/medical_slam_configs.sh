@@ -3,7 +3,9 @@
 # on every scene with every filter configuration, then RGB-D with and without the breathing model. Runs one at a
 # time and --sequential, so that slam.track_ms_median is the tracking time alone (the network and the renderer
 # never share the cores with it). Prints a markdown table: ATE, tracked fraction, tracking time per frame, the
-# filters' part of it (input included) and the time added against the same scene unfiltered.
+# filters' part of it (input included) and that part against the scene's unfiltered tracking time (the median of
+# three unfiltered runs: single runs' tracking medians vary by up to 30 % on a shared machine, the filters' own
+# time much less).
 #   scripts/medical_slam_configs.sh [SEED] [OUT]     e.g. scripts/medical_slam_configs.sh 3 runs/ms_configs
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -40,7 +42,9 @@ breathing=(
 run() {  # DIR ARGS...
   local d=$1
   shift
-  [ -f "$d/metrics.json" ] && return 0
+  # A finished run is kept; an interrupted one (its metrics say so) is run again.
+  [ -f "$d/metrics.json" ] && ! grep -q '"run.status": "interrupted"' "$d/metrics.json" && return 0
+  rm -rf "$d"
   # shellcheck disable=SC2068
   "$mspipe" run "$root/pipelines/medical_slam_synthetic.yaml" --sequential --quiet --out "$d" --set seed="$seed" \
     --set max_ate_m=1 $@ >"$d.log" 2>&1 || echo "run $d failed: see $d.log" >&2
@@ -51,6 +55,10 @@ for s in "${scenes[@]}"; do
     IFS='|' read -r fn fl comb <<<"$f"
     # shellcheck disable=SC2086
     run "$out/${sn}__${fn// /_}" $sargs --set filters="$fl" --set combination="$comb"
+  done
+  for r in 2 3; do
+    # shellcheck disable=SC2086
+    run "$out/${sn}__none_run$r" $sargs --set filters=none
   done
 done
 for b in "${breathing[@]}"; do
@@ -68,23 +76,34 @@ def load(d):
     p = os.path.join(out, d, "metrics.json")
     return json.load(open(p)) if os.path.exists(p) else None
 runs = sorted(d for d in os.listdir(out) if os.path.isdir(os.path.join(out, d)))
-print("| scene | view covered (mean, max) | filters | ATE (se3) | ATE / path | tracked | tracking ms/frame | filters ms/frame | added vs none | rejected/frame |")
+order = ["none", "epipolar", "reprojection", "appearance", "semantic", "epipolar+semantic_union",
+         "epipolar+semantic_intersection", "epipolar+semantic_prior", "reprojection+semantic_intersection",
+         "all_four,_union"]
+scenes = sorted({d.split("__")[0] for d in runs if not d.startswith("rgbd_")})
+print("| scene | view covered (mean, max) | filters | ATE (se3) | ATE / path | tracked, of all frames | tracking ms/frame | filters ms/frame | filters / unfiltered tracking | rejected/frame |")
 print("|---|---|---|---|---|---|---|---|---|---|")
-for d in runs:
-    if d.startswith("rgbd_"): continue
-    m = load(d)
-    scene, fn = d.split("__")
-    base = load(scene + "__none")
-    if not m or "ate.ate_rmse_m" not in m:
-        why = "never initialised" if m and m.get("slam.initializations", 1) == 0 else "failed"
-        print(f"| {scene} | | {fn.replace('_', ' ')} | {why} | | 0 % | | | | |"); continue
-    rej = sum(v for k, v in m.items() if k.startswith("slam.rejected.")) / max(1, m.get("slam.frames", 1))
-    t, t0 = m["slam.track_ms_median"], base["slam.track_ms_median"] if base else None
-    added = f"{100 * (t - t0) / t0:+.0f} %" if t0 and fn != "none" else ""
-    fms = f"{m['slam.filter_ms_median']:.2f}" if "slam.filter_ms_median" in m else ""
-    print(f"| {scene} | {100*m.get('scene.instrument_fraction_mean',0):.1f} %, {100*m.get('scene.instrument_fraction_max',0):.1f} % | "
-          f"{fn.replace('_', ' ')} | {1000*m['ate.ate_rmse_m']:.3f} mm | {m['ate.ate_percent_of_length']:.2f} % | "
-          f"{100*m.get('slam.tracked_fraction',0):.1f} % | {t:.2f} | {fms} | {added} | {rej:.1f} |")
+for scene in scenes:
+    base = [load(d) for d in runs if d == scene + "__none" or d.startswith(scene + "__none_run")]
+    base_ms = sorted(m["slam.track_ms_median"] for m in base if m)
+    t0 = base_ms[len(base_ms) // 2] if base_ms else None
+    for fn in order:
+        d = scene + "__" + fn
+        if d not in runs: continue
+        m = load(d)
+        if not m or "ate.ate_rmse_m" not in m:
+            why = "never initialised" if m and m.get("slam.initializations", 1) == 0 else "failed"
+            print(f"| {scene} | | {fn.replace('_', ' ')} | {why} | | 0 % | | | | |"); continue
+        rej = sum(v for k, v in m.items() if k.startswith("slam.rejected.")) / max(1, m.get("slam.frames", 1))
+        if fn == "none":
+            t = f"{t0:.2f} (median of {', '.join(f'{x:.2f}' for x in base_ms)})"
+        else:
+            t = f"{m['slam.track_ms_median']:.2f}"
+        fms = m.get("slam.filter_ms_median")
+        share = f"{100 * fms / t0:.0f} %" if fms is not None and t0 else ""
+        fms = f"{fms:.2f}" if fms is not None else ""
+        print(f"| {scene} | {100*m.get('scene.instrument_fraction_mean',0):.1f} %, {100*m.get('scene.instrument_fraction_max',0):.1f} % | "
+              f"{fn.replace('_', ' ')} | {1000*m['ate.ate_rmse_m']:.3f} mm | {m['ate.ate_percent_of_length']:.2f} % | "
+              f"{100*m.get('slam.tracked_fraction_all',0):.1f} % | {t} | {fms} | {share} | {rej:.1f} |")
 print()
 print("| scene (RGB-D) | filters | breathing model | ATE (se3) | ATE / path | tracked | tracking ms/frame | rate found /min | residual mm | treated as static mm |")
 print("|---|---|---|---|---|---|---|---|---|---|")
@@ -101,5 +120,5 @@ for d in runs:
     stat = None if stat is None else 1000 * stat
     f = lambda v, p: "" if v is None else f"{v:.{p}f}"
     print(f"| {scene} | {fl} | {model.replace('model_', '')} | {1000*m['ate.ate_rmse_m']:.3f} mm | {m['ate.ate_percent_of_length']:.2f} % | "
-          f"{100*m.get('slam.tracked_fraction',0):.1f} % | {m['slam.track_ms_median']:.2f} | {f(rate, 2)} | {f(res, 2)} | {f(stat, 2)} |")
+          f"{100*m.get('slam.tracked_fraction_all',0):.1f} % | {m['slam.track_ms_median']:.2f} | {f(rate, 2)} | {f(res, 2)} | {f(stat, 2)} |")
 PY

@@ -341,7 +341,7 @@ class OrbSlamStage : public Stage {
 
     // Metrics.
     std::vector<double> times, filter_times;
-    std::size_t after_init = 0, tracked_after_init = 0, lost = 0;
+    std::size_t after_init = 0, tracked_after_init = 0, tracked = 0, lost = 0;
     bool initialized = false;
     int rejected_mask = 0;
     for (const FrameResult& r : rows_) {
@@ -352,6 +352,7 @@ class OrbSlamStage : public Stage {
         ++after_init;
         if (r.valid) ++tracked_after_init;
       }
+      if (r.valid) ++tracked;
       if (r.state == TrackingState::kLost) ++lost;
       rejected_mask += r.rejected_mask;
       for (std::size_t k = 0; k < r.rejected_by_filter.size() && k < rejected_totals_.size(); ++k)
@@ -367,6 +368,10 @@ class OrbSlamStage : public Stage {
     ctx.metric("lost_frames", static_cast<double>(lost));
     ctx.metric("tracked_fraction",
                after_init > 0 ? static_cast<double>(tracked_after_init) / static_cast<double>(after_init) : 0.0);
+    // A late initialisation is invisible in tracked_fraction: these count it.
+    ctx.metric("frames_before_initialization", static_cast<double>(rows_.size() - after_init));
+    ctx.metric("tracked_fraction_all",
+               rows_.empty() ? 0.0 : static_cast<double>(tracked) / static_cast<double>(rows_.size()));
     ctx.metric("keyframes", static_cast<double>(system_->num_keyframes()));
     ctx.metric("map_points", static_cast<double>(system_->num_points()));
     ctx.metric("scale", system_->scale());

@@ -65,6 +65,7 @@ struct Tracker::InitialView {
   std::vector<cv::Point2f> prev_matched;
   std::vector<int> matches;  // init feature -> current feature
   std::optional<Eigen::Isometry3d> kinematics;
+  SlamFrame previous;  // the frame before the current one: what the filters match against
 };
 
 Tracker::Tracker(Map& map, const BowVocabulary& vocabulary, LocalMapper& mapper, FeatureFilterStack* filters,
@@ -209,6 +210,7 @@ void Tracker::monocular_initialization(const std::optional<Eigen::Isometry3d>& k
       for (const cv::KeyPoint& k : current_.features.keys_un) init_->prev_matched.push_back(k.pt);
       init_->matches.assign(current_.size(), -1);
       init_->kinematics = kinematics;
+      init_->previous = current_;
     }
     return;
   }
@@ -224,17 +226,21 @@ void Tracker::monocular_initialization(const std::optional<Eigen::Isometry3d>& k
     init_.reset();  // the next frame becomes the first view
     return;
   }
-  run_filters(&init_->frame, &init_->matches, info);
+  // The filters judge this frame against the one before it, as in tracking:
+  // on the pair (first view, current) a geometric filter's F or H reads the
+  // parallax this pair must build up as motion (measured: 15-25 % of the
+  // static matches rejected, initialisation delayed by up to 180 frames).
+  // The two-view initialiser, itself a robust F/H test, sees every match;
+  // rejected features are kept out of the initial map, hence out of the
+  // bundle adjustment that refines the initial pose.
+  run_filters(&init_->previous, info);
+  init_->previous = current_;
 
   std::vector<cv::Point2f> x1, x2;
   std::vector<int> which;  // init feature index per pair
   for (std::size_t i = 0; i < init_->matches.size(); ++i) {
     const int j = init_->matches[i];
     if (j < 0) continue;
-    if (current_.features.rejected[static_cast<std::size_t>(j)] || init_->frame.features.rejected[i]) {
-      init_->matches[i] = -1;
-      continue;
-    }
     x1.push_back(init_->frame.features.keys_un[i].pt);
     x2.push_back(current_.features.keys_un[static_cast<std::size_t>(j)].pt);
     which.push_back(static_cast<int>(i));
@@ -254,6 +260,8 @@ void Tracker::monocular_initialization(const std::optional<Eigen::Isometry3d>& k
   for (std::size_t k = 0; k < which.size(); ++k) {
     if (!result.triangulated[k]) continue;
     const auto i = static_cast<std::size_t>(which[k]);
+    if (current_.features.rejected[static_cast<std::size_t>(init_->matches[i])] || init_->frame.features.rejected[i])
+      continue;
     matches[i] = init_->matches[i];
     points[i] = result.points[k];
   }
@@ -373,7 +381,7 @@ void Tracker::stereo_initialization(const std::optional<Eigen::Isometry3d>& kine
   for (float z : current_.features.depth)
     if (z > 0) ++with_depth;
   if (with_depth < options_.stereo_init_min_points) return;
-  run_filters(nullptr, nullptr, info);
+  run_filters(nullptr, info);
   current_.set_pose(kinematics ? kinematics->inverse() : Eigen::Isometry3d::Identity());
   auto kf = std::make_shared<KeyFrame>(map_.new_keyframe_id(), current_);
   kf->origin = true;
@@ -459,7 +467,7 @@ bool Tracker::track_reference_keyframe(FrameTrackingInfo& info) {
   if (n >= 15) {
     current_.points = matches;
     current_.set_pose(last_.T_cw());
-    run_filters(&last_, nullptr, info);
+    run_filters(&last_, info);
     optimize_current_pose();
     if (discard_outliers() >= 10) return true;
   }
@@ -491,7 +499,7 @@ bool Tracker::track_reference_keyframe_by_pnp(FrameTrackingInfo& info) {
     std::fill(current_.points.begin(), current_.points.end(), nullptr);
     return false;
   }
-  run_filters(&last_, nullptr, info);
+  run_filters(&last_, info);
   // With this pose the keyframes' other points can be found where it puts them.
   const OrbMatcher projection_matcher(0.9, true);
   for (const KeyFramePtr& k : keyframes) {
@@ -518,7 +526,7 @@ bool Tracker::track_with_motion_model(FrameTrackingInfo& info) {
   }
   if (n < 20) return false;
   info.matches = n;
-  run_filters(&last_, nullptr, info);
+  run_filters(&last_, info);
   optimize_current_pose();
   return discard_outliers() >= 10;
 }
@@ -751,7 +759,7 @@ void Tracker::match_unassigned_to_previous(const SlamFrame& previous, std::vecto
   }
 }
 
-void Tracker::run_filters(const SlamFrame* previous, const std::vector<int>* previous_match, FrameTrackingInfo& info) {
+void Tracker::run_filters(const SlamFrame* previous, FrameTrackingInfo& info) {
   if (!filters_ || filters_->empty() || filters_ran_) return;
   filters_ran_ = true;
   const auto t0 = std::chrono::steady_clock::now();
@@ -774,27 +782,18 @@ void Tracker::run_filters(const SlamFrame* previous, const std::vector<int>* pre
   in.map_point_id.assign(n, 0);
   if (previous && filters_->reads_previous()) {
     in.previous_grey = previous->features.grey;
-    if (previous_match) {  // initialisation: previous feature -> current feature
-      for (std::size_t i = 0; i < previous_match->size(); ++i) {
-        const int j = (*previous_match)[i];
-        if (j < 0) continue;
-        in.has_previous[static_cast<std::size_t>(j)] = true;
-        const cv::Point2f& p = previous->features.keys_un[i].pt;
-        in.previous_pixel[static_cast<std::size_t>(j)] = Eigen::Vector2d(p.x, p.y);
-      }
-    } else {  // the same map point in the previous frame
-      std::unordered_map<std::uint64_t, std::size_t> index_of;
-      for (std::size_t j = 0; j < previous->points.size(); ++j)
-        if (previous->points[j]) index_of[previous->points[j]->id] = j;
-      for (std::size_t i = 0; i < n; ++i) {
-        const MapPointPtr& p = current_.points[i];
-        if (!p) continue;
-        const auto it = index_of.find(p->id);
-        if (it == index_of.end()) continue;
-        in.has_previous[i] = true;
-        const cv::Point2f& q = previous->features.keys_un[it->second].pt;
-        in.previous_pixel[i] = Eigen::Vector2d(q.x, q.y);
-      }
+    // The same map point in the previous frame; then descriptor matches for the rest.
+    std::unordered_map<std::uint64_t, std::size_t> index_of;
+    for (std::size_t j = 0; j < previous->points.size(); ++j)
+      if (previous->points[j]) index_of[previous->points[j]->id] = j;
+    for (std::size_t i = 0; i < n; ++i) {
+      const MapPointPtr& p = current_.points[i];
+      if (!p) continue;
+      const auto it = index_of.find(p->id);
+      if (it == index_of.end()) continue;
+      in.has_previous[i] = true;
+      const cv::Point2f& q = previous->features.keys_un[it->second].pt;
+      in.previous_pixel[i] = Eigen::Vector2d(q.x, q.y);
     }
     match_unassigned_to_previous(*previous, in.has_previous, in.previous_pixel);
   }

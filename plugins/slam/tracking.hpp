@@ -177,7 +177,9 @@ class Tracker {
   KeyFramePtr create_new_keyframe(const std::optional<Eigen::Isometry3d>& kinematics);
   void update_last_frame();
   void replace_in_last_frame();
-  void run_filters(const SlamFrame* previous, const std::vector<int>* previous_match, FrameTrackingInfo& info);
+  /// Runs the dynamic-feature filters on the current frame; `previous` (may be
+  /// null) is the frame whose features they match against.
+  void run_filters(const SlamFrame* previous, FrameTrackingInfo& info);
   void refine_kinematic_alignment_locked();
   void apply_world_transform(const Sim3& S);
   void reset();

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs a canned pipeline end to end with the built mspipe and checks that
-# metrics.json has the given keys; with --needs-data it skips (exit 77) when
-# ../shared/data is absent.
+# metrics.json has the given keys (KEY>=VALUE: and that it is at least VALUE);
+# with --needs-data it skips (exit 77) when ../shared/data is absent.
 #   run.sh [--needs-data] MSPIPE PIPELINE OUT_DIR KEY... [-- MSPIPE_ARGS...]
 set -euo pipefail
 needs_data=0
@@ -16,6 +16,13 @@ if [ $needs_data = 1 ] && [ ! -d "$data" ]; then echo "skipped: $data is missing
 rm -rf "$out"
 "$mspipe" run "$pipeline" --out "$out" --quiet "$@"
 for k in "${keys[@]}"; do
+  bound=
+  case $k in *'>='*) bound=${k#*>=}; k=${k%%>=*} ;; esac
   grep -q "\"$k\"" "$out/metrics.json" || { echo "metrics.json lacks $k"; cat "$out/metrics.json"; exit 1; }
+  if [ -n "$bound" ]; then
+    value=$(sed -n "s/^ *\"$k\": *\([-0-9.eE+]*\).*/\1/p" "$out/metrics.json" | head -1)
+    awk -v v="$value" -v b="$bound" 'BEGIN { exit !(v + 0 >= b + 0) }' ||
+      { echo "$k = $value is below $bound"; exit 1; }
+  fi
 done
 echo "ok: $pipeline"

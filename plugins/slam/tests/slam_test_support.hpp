@@ -56,15 +56,17 @@ struct RunResult {
   int initializations = 0;
 };
 
-/// Runs the SLAM (inline mapping: deterministic) on frames [0, n) of the scene.
+/// Runs the SLAM (inline mapping: deterministic) on frames [0, n) of the scene;
+/// with `drop_mask` the SLAM is not told where the instruments are.
 inline RunResult run_on_scene(const synthetic::SyntheticEndoscope& scene, SlamOptions options, int n,
-                              bool with_kinematics) {
+                              bool with_kinematics, bool drop_mask = false) {
   options.mapping_thread = false;
   SlamSystem slam(options, committed_vocabulary());
   RunResult r;
   for (int k = 0; k < n; ++k) {
     synthetic::SyntheticSample s = scene.render(static_cast<std::uint64_t>(k));
     if (options.mode != SensorMode::kRgbd) s.frame.depth = cv::Mat();
+    if (drop_mask) s.frame.mask = cv::Mat();
     r.frames.push_back(slam.process(s.frame, with_kinematics ? &s.kinematics : nullptr));
     r.groundtruth.push_back(s.groundtruth.T_world_camera);
   }

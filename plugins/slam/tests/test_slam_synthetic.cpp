@@ -1,6 +1,7 @@
-// The whole SLAM on the synthetic endoscope (rigid scene, no instruments),
-// against the generator's ground truth. The 300-frame figures of docs/slam.md
-// come from the canned pipelines; these runs are shorter to stay fast.
+// The whole SLAM on the synthetic endoscope (rigid scene; instruments only
+// where a test says so), against the generator's ground truth. The 300-frame
+// figures of docs/slam.md come from the canned pipelines; these runs are
+// shorter to stay fast.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -53,6 +54,30 @@ TEST_F(SlamSynthetic, MonocularWithKinematicsIsMetricAndAccurate) {
   EXPECT_LT(testing::unaligned_rmse(r.estimate, r.groundtruth), 0.03 * distance + 0.001);
   EXPECT_GT(r.keyframes, 3u);
   EXPECT_GT(r.points, 500u);
+}
+
+// During the initialisation too the filters judge each frame against the one
+// before it: on the pair (first view, current) the epipolar filter's F or H
+// took the parallax being built up for motion and starved the initialiser
+// (this scene: frame 186 instead of 8 in the 300-frame pipeline).
+TEST_F(SlamSynthetic, EpipolarFilterDoesNotDelayMonocularInitialisation) {
+  synthetic::SyntheticEndoscopeOptions so = testing::static_scene_options(false);
+  so.seed = 4;
+  so.instruments = 3;
+  so.instrument_spread = -1;  // shafts across the view: ~20 % of it
+  const synthetic::SyntheticEndoscope scene(so);
+  SlamOptions o;
+  o.mode = SensorMode::kMonocular;
+  const std::size_t unfiltered = first_initialized(run_on_scene(scene, o, 40, true, true).frames);
+  o.filters.filters = {"epipolar"};
+  const testing::RunResult r = run_on_scene(scene, o, 40, true, true);
+  const std::size_t filtered = first_initialized(r.frames);
+  ASSERT_LT(unfiltered, 30u);
+  EXPECT_LE(filtered, unfiltered + 5) << "unfiltered initialises at frame " << unfiltered;
+  int rejected = 0;
+  for (std::size_t i = filtered; i < r.frames.size(); ++i)
+    for (int n : r.frames[i].rejected_by_filter) rejected += n;
+  EXPECT_GT(rejected, 0) << "the filter runs once tracking";
 }
 
 TEST_F(SlamSynthetic, MonocularWithoutKinematicsHasUnitMedianDepth) {
