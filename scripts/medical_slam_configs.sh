@@ -6,12 +6,12 @@
 # filters' part of it (input included) and that part against the scene's unfiltered tracking time (the median of
 # three unfiltered runs: single runs' tracking medians vary by up to 30 % on a shared machine, the filters' own
 # time much less).
-#   scripts/medical_slam_configs.sh [SEED] [OUT]     e.g. scripts/medical_slam_configs.sh 3 runs/ms_configs
+#   scripts/medical_slam_configs.sh [SEED] [OUT]     e.g. scripts/medical_slam_configs.sh 3 runs/ms_configs_s3
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 mspipe=${MSPIPE:-$root/build/bin/mspipe}
 seed=${1:-3}
-out=${2:-$root/runs/medical_slam_configs}
+out=${2:-$root/runs/medical_slam_configs_s$seed}  # run folders do not name the seed: one OUT per seed
 mkdir -p "$out"
 # name|arguments
 scenes=(
@@ -72,6 +72,7 @@ done
 python3 - "$out" <<'PY'
 import json, os, sys
 out = sys.argv[1]
+pct = lambda v: "" if v is None else f"{100 * v:.1f} %"  # runs from before the metric existed: blank
 def load(d):
     p = os.path.join(out, d, "metrics.json")
     return json.load(open(p)) if os.path.exists(p) else None
@@ -103,7 +104,7 @@ for scene in scenes:
         fms = f"{fms:.2f}" if fms is not None else ""
         print(f"| {scene} | {100*m.get('scene.instrument_fraction_mean',0):.1f} %, {100*m.get('scene.instrument_fraction_max',0):.1f} % | "
               f"{fn.replace('_', ' ')} | {1000*m['ate.ate_rmse_m']:.3f} mm | {m['ate.ate_percent_of_length']:.2f} % | "
-              f"{100*m.get('slam.tracked_fraction_all',0):.1f} % | {t} | {fms} | {share} | {rej:.1f} |")
+              f"{pct(m.get('slam.tracked_fraction_all'))} | {t} | {fms} | {share} | {rej:.1f} |")
 print()
 print("| scene (RGB-D) | filters | breathing model | ATE (se3) | ATE / path | tracked | tracking ms/frame | rate found /min | residual mm | treated as static mm |")
 print("|---|---|---|---|---|---|---|---|---|---|")
@@ -120,5 +121,5 @@ for d in runs:
     stat = None if stat is None else 1000 * stat
     f = lambda v, p: "" if v is None else f"{v:.{p}f}"
     print(f"| {scene} | {fl} | {model.replace('model_', '')} | {1000*m['ate.ate_rmse_m']:.3f} mm | {m['ate.ate_percent_of_length']:.2f} % | "
-          f"{100*m.get('slam.tracked_fraction_all',0):.1f} % | {m['slam.track_ms_median']:.2f} | {f(rate, 2)} | {f(res, 2)} | {f(stat, 2)} |")
+          f"{pct(m.get('slam.tracked_fraction_all'))} | {m['slam.track_ms_median']:.2f} | {f(rate, 2)} | {f(res, 2)} | {f(stat, 2)} |")
 PY

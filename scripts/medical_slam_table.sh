@@ -41,7 +41,8 @@ for c in configs:
         m = json.load(open(p))
         if "ate.ate_rmse_m" not in m: continue
         ates.append(m["ate.ate_rmse_m"] * 1000); pct.append(m["ate.ate_percent_of_length"])
-        frac.append(m.get("slam.tracked_fraction_all", 0)); late.append(m.get("slam.frames_before_initialization", 0)); fm.append(m.get("scene.instrument_fraction_mean", 0)); fx.append(m.get("scene.instrument_fraction_max", 0))
+        if "slam.tracked_fraction_all" not in m: sys.exit(f"{p} predates slam.tracked_fraction_all: run it again")
+        frac.append(m["slam.tracked_fraction_all"]); late.append(m["slam.frames_before_initialization"]); fm.append(m.get("scene.instrument_fraction_mean", 0)); fx.append(m.get("scene.instrument_fraction_max", 0))
     if not ates: print(f"| {label} | | {f} | no run | | | | |"); continue
     mean = lambda v: sum(v) / len(v)
     print(f"| {label} | {100*mean(fm):.1f} %, {100*max(fx):.1f} % | {f} | {mean(ates):.3f} ({max(ates):.3f}) mm, {len(ates)} seeds | {', '.join(f'{a:.3f}' for a in ates)} | {mean(pct):.2f} % | {100*mean(frac):.1f} % ({100*min(frac):.1f} %) | {max(late):.0f} |")

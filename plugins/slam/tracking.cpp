@@ -229,7 +229,7 @@ void Tracker::monocular_initialization(const std::optional<Eigen::Isometry3d>& k
   // The filters judge this frame against the one before it, as in tracking:
   // on the pair (first view, current) a geometric filter's F or H reads the
   // parallax this pair must build up as motion (measured: 15-25 % of the
-  // static matches rejected, initialisation delayed by up to 180 frames).
+  // static matches rejected, initialisation delayed by up to 230 frames).
   // The two-view initialiser, itself a robust F/H test, sees every match;
   // rejected features are kept out of the initial map, hence out of the
   // bundle adjustment that refines the initial pose.
@@ -257,17 +257,20 @@ void Tracker::monocular_initialization(const std::optional<Eigen::Isometry3d>& k
 
   std::vector<int> matches(init_->matches.size(), -1);
   std::vector<Eigen::Vector3d> points(init_->matches.size(), Eigen::Vector3d::Zero());
+  int kept = 0;
   for (std::size_t k = 0; k < which.size(); ++k) {
     if (!result.triangulated[k]) continue;
     const auto i = static_cast<std::size_t>(which[k]);
-    if (current_.features.rejected[static_cast<std::size_t>(init_->matches[i])] || init_->frame.features.rejected[i])
-      continue;
+    // The first view is never filtered (it has no previous frame); its
+    // matches are judged on the current side, where the motion shows.
+    if (current_.features.rejected[static_cast<std::size_t>(init_->matches[i])]) continue;
     matches[i] = init_->matches[i];
     points[i] = result.points[k];
+    ++kept;
   }
   if (create_initial_monocular_map(matches, points, result.T_2_1, kinematics, sigma, new_keyframes)) {
     info.initialized_here = true;
-    info.matches = result.num_triangulated;
+    info.matches = kept;
   }
 }
 
