@@ -11,13 +11,12 @@ keys=()
 while [ $# -gt 0 ] && [ "$1" != "--" ]; do keys+=("$1"); shift; done
 [ "${1:-}" = "--" ] && shift
 run_sh="$(dirname "$0")/run.sh"
+. "$(dirname "$0")/metrics.sh"
 values=()
 for s in $seeds; do
   bash "$run_sh" "$mspipe" "$pipeline" "$out/seed_$s" "$metric" "${keys[@]}" -- "$@" --set seed="$s"
-  v=$(sed -n "/^ *\"$metric\":/{s/^ *\"$metric\": *\([^,]*\),\{0,1\} *\$/\1/p;q;}" "$out/seed_$s/metrics.json")
+  v=$(metric_value "$out/seed_$s/metrics.json" "$metric")
   echo "seed $s: $metric = $v"
-  # A non-finite metric is written as null: never averaged as 0.
-  [[ $v =~ ^-?[0-9]+(\.[0-9]*)?([eE][-+]?[0-9]+)?$ ]] || { echo "$metric = '$v' is not a number"; exit 1; }
   values+=("$v")
 done
 mean=$(printf '%s\n' "${values[@]}" | awk '{ s += $1 } END { printf "%.9g", s / NR }')

@@ -15,15 +15,13 @@ data="$(cd "$(dirname "$pipeline")/.." && pwd)/../shared/data"
 if [ $needs_data = 1 ] && [ ! -d "$data" ]; then echo "skipped: $data is missing"; exit 77; fi
 rm -rf "$out"
 "$mspipe" run "$pipeline" --out "$out" --quiet "$@"
-number='^-?[0-9]+(\.[0-9]*)?([eE][-+]?[0-9]+)?$'
+. "$(dirname "$0")/metrics.sh"
 for k in "${keys[@]}"; do
-  bound= has_bound=0
-  case $k in *'>='*) bound=${k#*>=}; k=${k%%>=*}; has_bound=1 ;; esac
+  bound=
+  case $k in *'>='*) bound=${k#*>=}; k=${k%%>=*}; [ -n "$bound" ] || { echo "$k>= has no bound"; exit 1; } ;; esac
   grep -q "\"$k\"" "$out/metrics.json" || { echo "metrics.json lacks $k"; cat "$out/metrics.json"; exit 1; }
-  if [ $has_bound = 1 ]; then
-    [[ $bound =~ $number ]] || { echo "the bound of $k is '$bound', not a number"; exit 1; }
-    value=$(sed -n "/^ *\"$k\":/{s/^ *\"$k\": *\([^,]*\),\{0,1\} *\$/\1/p;q;}" "$out/metrics.json")
-    [[ $value =~ $number ]] || { echo "$k = '$value' in $out/metrics.json is not a number"; exit 1; }
+  if [ -n "$bound" ]; then
+    value=$(metric_value "$out/metrics.json" "$k")
     awk -v v="$value" -v b="$bound" 'BEGIN { exit !(v + 0 >= b + 0) }' ||
       { echo "$k = $value is below $bound"; exit 1; }
   fi
