@@ -14,6 +14,7 @@
 #include <ctime>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <opencv2/core/utility.hpp>
@@ -125,9 +126,10 @@ int main(int argc, char** argv) {
       for (int r = 0; r < repeats; ++r)
         for (const auto& pair : pairs) {
           std::vector<std::uint8_t> dynamic;
+          FeatureFilterInput input = pair->input;  // given up to the stack, as the tracker does
           const auto t0 = std::chrono::steady_clock::now();
           const double c0 = cpu_ms();
-          stack.classify(pair->input, dynamic);
+          stack.classify(std::move(input), dynamic);
           cpu.push_back(cpu_ms() - c0);
           times.push_back(ms_since(t0));
           if (r + 1 < repeats) continue;

@@ -38,6 +38,8 @@ std::string FeatureFilterInput::check() const {
   if (has_map_point.size() != n) return wrong("has_map_point", has_map_point.size());
   if (map_point_world.size() != n) return wrong("map_point_world", map_point_world.size());
   if (map_point_id.size() != n) return wrong("map_point_id", map_point_id.size());
+  if (!suspected_dynamic.empty() && suspected_dynamic.size() != n)
+    return wrong("suspected_dynamic", suspected_dynamic.size());
   if (!camera.valid()) return "the camera model is not valid (size and focal lengths must be positive)";
   return {};
 }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <future>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -130,42 +131,56 @@ void FeatureGrid::build(const std::vector<cv::KeyPoint>& keys, const SlamCamera&
   min_y_ = camera.min_y;
   inv_w_ = static_cast<float>(kCols) / (camera.max_x - camera.min_x);
   inv_h_ = static_cast<float>(kRows) / (camera.max_y - camera.min_y);
-  cells_.assign(static_cast<std::size_t>(kCols * kRows), {});
+  constexpr int kCells = kCols * kRows;
+  std::vector<int> cell_of(keys.size(), -1);
+  cell_begin_.assign(static_cast<std::size_t>(kCells) + 1, 0);
   for (std::size_t i = 0; i < keys.size(); ++i) {
-    const int cx = static_cast<int>(std::lround((keys[i].pt.x - min_x_) * inv_w_));
-    const int cy = static_cast<int>(std::lround((keys[i].pt.y - min_y_) * inv_h_));
-    if (cx < 0 || cx >= kCols || cy < 0 || cy >= kRows) continue;  // outside the undistorted bounds
-    cells_[static_cast<std::size_t>(cx * kRows + cy)].push_back(static_cast<int>(i));
+    // floor, not ORB-SLAM's round: rounding drops the keypoints of the last half cell.
+    const float fx = std::floor((keys[i].pt.x - min_x_) * inv_w_), fy = std::floor((keys[i].pt.y - min_y_) * inv_h_);
+    if (!(fx >= 0 && fx < kCols && fy >= 0 && fy < kRows)) continue;  // outside the undistorted bounds (or NaN)
+    const int cx = static_cast<int>(fx), cy = static_cast<int>(fy);
+    cell_of[i] = cx * kRows + cy;
+    ++cell_begin_[static_cast<std::size_t>(cell_of[i]) + 1];
+  }
+  for (std::size_t c = 0; c < static_cast<std::size_t>(kCells); ++c) cell_begin_[c + 1] += cell_begin_[c];
+  entries_.resize(static_cast<std::size_t>(cell_begin_.back()));
+  std::vector<int> next(cell_begin_.begin(), cell_begin_.end() - 1);
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    if (cell_of[i] < 0) continue;
+    entries_[static_cast<std::size_t>(next[static_cast<std::size_t>(cell_of[i])]++)] = {
+        keys[i].pt.x, keys[i].pt.y, keys[i].octave, static_cast<int>(i)};
   }
 }
 
-std::vector<int> FeatureGrid::in_area(const std::vector<cv::KeyPoint>& keys, float x, float y, float radius,
-                                      int min_level, int max_level) const {
+std::vector<int> FeatureGrid::in_area(float x, float y, float radius, int min_level, int max_level) const {
   std::vector<int> out;
-  in_area(keys, x, y, radius, min_level, max_level, out);
+  in_area(x, y, radius, min_level, max_level, out);
   return out;
 }
 
-void FeatureGrid::in_area(const std::vector<cv::KeyPoint>& keys, float x, float y, float radius, int min_level,
-                          int max_level, std::vector<int>& out) const {
+void FeatureGrid::in_area(float x, float y, float radius, int min_level, int max_level, std::vector<int>& out) const {
   out.clear();
-  if (cells_.empty()) return;
-  const int min_cx = std::max(0, static_cast<int>(std::floor((x - min_x_ - radius) * inv_w_)));
-  const int max_cx = std::min(kCols - 1, static_cast<int>(std::ceil((x - min_x_ + radius) * inv_w_)));
-  const int min_cy = std::max(0, static_cast<int>(std::floor((y - min_y_ - radius) * inv_h_)));
-  const int max_cy = std::min(kRows - 1, static_cast<int>(std::ceil((y - min_y_ + radius) * inv_h_)));
-  if (min_cx >= kCols || max_cx < 0 || min_cy >= kRows || max_cy < 0) return;
-  const bool check_levels = min_level > 0 || max_level >= 0;
+  if (cell_begin_.empty() || !(radius > 0) || !std::isfinite(x) || !std::isfinite(y)) return;
+  // Cell coordinates clamped in float before the cast (a huge x would overflow int).
+  const auto cell = [](float v, int n) {
+    v = std::floor(v);
+    return v < 0 ? -1 : v >= static_cast<float>(n) ? n : static_cast<int>(v);
+  };
+  const int min_cx = std::max(0, cell((x - min_x_ - radius) * inv_w_, kCols));
+  const int max_cx = std::min(kCols - 1, cell((x - min_x_ + radius) * inv_w_, kCols));
+  const int min_cy = std::max(0, cell((y - min_y_ - radius) * inv_h_, kRows));
+  const int max_cy = std::min(kRows - 1, cell((y - min_y_ + radius) * inv_h_, kRows));
+  if (min_cx > max_cx || min_cy > max_cy) return;
+  // Unbounded levels as an all-accepting range, so the loop tests two integers.
+  const int lo = min_level > 0 ? min_level : std::numeric_limits<int>::min();
+  const int hi = max_level >= 0 ? max_level : std::numeric_limits<int>::max();
   for (int cx = min_cx; cx <= max_cx; ++cx) {
-    for (int cy = min_cy; cy <= max_cy; ++cy) {
-      for (int i : cells_[static_cast<std::size_t>(cx * kRows + cy)]) {
-        const cv::KeyPoint& k = keys[static_cast<std::size_t>(i)];
-        if (check_levels) {
-          if (k.octave < min_level) continue;
-          if (max_level >= 0 && k.octave > max_level) continue;
-        }
-        if (std::fabs(k.pt.x - x) < radius && std::fabs(k.pt.y - y) < radius) out.push_back(i);
-      }
+    // A column's rows are adjacent cells: one contiguous run of entries.
+    const Entry* e = entries_.data() + cell_begin_[static_cast<std::size_t>(cx * kRows + min_cy)];
+    const Entry* end = entries_.data() + cell_begin_[static_cast<std::size_t>(cx * kRows + max_cy) + 1];
+    for (; e != end; ++e) {
+      if (e->octave < lo || e->octave > hi) continue;
+      if (std::fabs(e->x - x) < radius && std::fabs(e->y - y) < radius) out.push_back(e->index);
     }
   }
   std::sort(out.begin(), out.end());
@@ -174,7 +189,7 @@ void FeatureGrid::in_area(const std::vector<cv::KeyPoint>& keys, float x, float 
 // --- FeatureSet --------------------------------------------------------------------
 
 std::vector<int> FeatureSet::in_area(float x, float y, float radius, int min_level, int max_level) const {
-  std::vector<int> out = grid.in_area(keys_un, x, y, radius, min_level, max_level);
+  std::vector<int> out = grid.in_area(x, y, radius, min_level, max_level);
   if (!rejected.empty())
     out.erase(
         std::remove_if(out.begin(), out.end(), [this](int i) { return rejected[static_cast<std::size_t>(i)] != 0; }),

@@ -68,24 +68,32 @@ struct SlamCamera {
 SlamCamera make_slam_camera(const CameraModel& model, double baseline_m, double close_baselines);
 
 /// Buckets of keypoint indexes over the undistorted image (ORB-SLAM's 64 x 48
-/// cells), for searches in a circle around a predicted position.
+/// cells), for searches in a circle around a predicted position. Each cell's
+/// keypoints are stored contiguously with their position and octave (one
+/// array for all cells, offsets per cell): a search reads only the cells it
+/// covers, never the KeyPoint array.
 class FeatureGrid {
  public:
   static constexpr int kCols = 64;
   static constexpr int kRows = 48;
 
   void build(const std::vector<cv::KeyPoint>& keys, const SlamCamera& camera);
-  /// Indexes of keypoints within `radius` (box test, as ORB-SLAM) of (x, y),
-  /// in octaves [min_level, max_level] (-1: unbounded), ascending.
-  std::vector<int> in_area(const std::vector<cv::KeyPoint>& keys, float x, float y, float radius, int min_level = -1,
-                           int max_level = -1) const;
+  /// Indexes of the built keypoints within `radius` (box test, as ORB-SLAM)
+  /// of (x, y), in octaves [min_level, max_level] (-1: unbounded), ascending.
+  std::vector<int> in_area(float x, float y, float radius, int min_level = -1, int max_level = -1) const;
   /// The same into `out` (cleared first), for loops that reuse one buffer.
-  void in_area(const std::vector<cv::KeyPoint>& keys, float x, float y, float radius, int min_level, int max_level,
-               std::vector<int>& out) const;
+  void in_area(float x, float y, float radius, int min_level, int max_level, std::vector<int>& out) const;
 
  private:
+  struct Entry {
+    float x, y;
+    int octave;
+    int index;
+  };
   float min_x_ = 0, min_y_ = 0, inv_w_ = 0, inv_h_ = 0;
-  std::vector<std::vector<int>> cells_;  // kCols * kRows, row-major by column first (col * kRows + row)
+  /// Cell c (col * kRows + row) holds entries_[cell_begin_[c] .. cell_begin_[c + 1]), ascending index.
+  std::vector<int> cell_begin_;
+  std::vector<Entry> entries_;
 };
 
 /// Everything extracted from one image; immutable once the frame is built,

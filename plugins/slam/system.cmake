@@ -16,6 +16,7 @@ list(APPEND SLAM_LIBRARY_SOURCES
 list(APPEND SLAM_STAGE_SOURCES
   orb_slam_stage.cpp)
 list(APPEND SLAM_TEST_SOURCES
+  tests/test_feature_grid.cpp
   tests/test_stereo_matching.cpp
   tests/test_map.cpp
   tests/test_breathing_compensation.cpp

@@ -738,7 +738,7 @@ void Tracker::match_unassigned_to_previous(const SlamFrame& previous, std::vecto
     if (has[i]) continue;
     const cv::KeyPoint& k = cur.keys_un[i];
     const float radius = 15.0f * pyr.scale[static_cast<std::size_t>(k.octave)];
-    prev.grid.in_area(prev.keys_un, k.pt.x, k.pt.y, radius, k.octave - 1, k.octave + 1, candidates);
+    prev.grid.in_area(k.pt.x, k.pt.y, radius, k.octave - 1, k.octave + 1, candidates);
     const std::uint8_t* di = cur.descriptors.ptr<std::uint8_t>(static_cast<int>(i));
     int best = std::numeric_limits<int>::max(), best2 = best, best_idx = -1;
     for (int j : candidates) {
@@ -819,7 +819,7 @@ void Tracker::run_filters(const SlamFrame* previous, FrameTrackingInfo& info) {
       in.references.push_back({k->features.grey, k->T_cw(), k->timestamp});
     }
   }
-  filters_->classify(in, current_.features.rejected);
+  filters_->classify(std::move(in), current_.features.rejected);
   for (std::size_t k = 0; k < filters_->counts().size() && k < info.rejected_by_filter.size(); ++k)
     info.rejected_by_filter[k] = static_cast<int>(filters_->counts()[k].frame);
   for (std::size_t i = 0; i < n; ++i)

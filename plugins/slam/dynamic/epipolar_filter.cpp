@@ -40,15 +40,11 @@ double line_distance(const Eigen::Matrix3d& F, const Eigen::Vector2d& previous, 
   return std::abs(current.homogeneous().dot(l)) / norm;
 }
 
-}  // namespace
-
-EpipolarResult epipolar_distances(const std::vector<Eigen::Vector2d>& previous,
-                                  const std::vector<Eigen::Vector2d>& current, const EpipolarOptions& options,
-                                  const EpipolarPrior& prior) {
-  if (previous.size() != current.size())
-    throw std::invalid_argument("epipolar_distances: " + std::to_string(previous.size()) + " previous and " +
-                                std::to_string(current.size()) + " current pixels");
+// F, H and the model choice from these matches, and their distances.
+EpipolarResult estimate_from(const std::vector<Eigen::Vector2d>& previous, const std::vector<Eigen::Vector2d>& current,
+                             const EpipolarOptions& options, const EpipolarPrior& prior) {
   EpipolarResult result;
+  result.estimation_matches = static_cast<int>(previous.size());
   const std::size_t n = previous.size();
   if (static_cast<int>(n) < options.min_matches || n < 8) return result;
   std::vector<cv::Point2d> p0(n), p1(n);
@@ -149,6 +145,43 @@ EpipolarResult epipolar_distances(const std::vector<Eigen::Vector2d>& previous,
   return result;
 }
 
+}  // namespace
+
+EpipolarResult epipolar_distances(const std::vector<Eigen::Vector2d>& previous,
+                                  const std::vector<Eigen::Vector2d>& current, const EpipolarOptions& options,
+                                  const EpipolarPrior& prior, const std::vector<std::uint8_t>& suspected) {
+  if (previous.size() != current.size())
+    throw std::invalid_argument("epipolar_distances: " + std::to_string(previous.size()) + " previous and " +
+                                std::to_string(current.size()) + " current pixels");
+  if (!suspected.empty() && suspected.size() != previous.size())
+    throw std::invalid_argument("epipolar_distances: " + std::to_string(suspected.size()) + " suspected flags for " +
+                                std::to_string(previous.size()) + " matches");
+  const std::size_t n = previous.size();
+  std::vector<Eigen::Vector2d> p0, p1;
+  for (std::size_t i = 0; i < suspected.size(); ++i)
+    if (!suspected[i]) {
+      p0.push_back(previous[i]);
+      p1.push_back(current[i]);
+    }
+  // Nothing suspected, or too little left to estimate from: every match.
+  if (p0.size() == n || static_cast<int>(p0.size()) < std::max(options.min_matches, 8))
+    return estimate_from(previous, current, options, prior);
+  EpipolarResult result = estimate_from(p0, p1, options, prior);
+  if (result.distance_px.empty()) return result;  // no F at all
+  // Every match's distance under the chosen model.
+  result.distance_px.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (result.homography) {
+      const Eigen::Vector3d q = result.H * previous[i].homogeneous();
+      result.distance_px[i] =
+          std::abs(q.z()) > 1e-12 ? (q.hnormalized() - current[i]).norm() : std::numeric_limits<double>::infinity();
+    } else {
+      result.distance_px[i] = line_distance(result.F, previous[i], current[i]);
+    }
+  }
+  return result;
+}
+
 EpipolarFilter::EpipolarFilter(const EpipolarOptions& options) : options_(options) {
   if (std::string e = options_.validate(); !e.empty()) throw std::invalid_argument("epipolar filter: " + e);
 }
@@ -224,11 +257,13 @@ void EpipolarFilter::evaluate(const FeatureFilterInput& input, FeatureFilterVerd
   verdict.reset(n);
   std::vector<Eigen::Vector2d> previous, current;
   std::vector<std::size_t> index;
+  std::vector<std::uint8_t> suspected;  // per match; F and H are estimated without these
   for (std::size_t i = 0; i < n; ++i) {
     if (!input.has_previous[i]) continue;
     previous.push_back(input.previous_pixel[i]);
     current.emplace_back(input.keypoints[i].pt.x, input.keypoints[i].pt.y);
     index.push_back(i);
+    suspected.push_back(input.suspected(i) ? 1 : 0);
   }
   // The camera moves smoothly: the last frame pair's F is reused while it
   // explains this pair about as well as its own (a RANSAC for F at least every
@@ -236,11 +271,11 @@ void EpipolarFilter::evaluate(const FeatureFilterInput& input, FeatureFilterVerd
   EpipolarPrior prior;
   if (last_.estimated) {
     prior.F = last_.F;
-    prior.inlier_ratio = static_cast<double>(last_.inliers) / static_cast<double>(last_.distance_px.size());
+    prior.inlier_ratio = static_cast<double>(last_.inliers) / static_cast<double>(last_.estimation_matches);
     prior.may_reuse_f = frames_since_search_ + 1 < options_.full_search_every;
     prior.H = last_.H;
   }
-  last_ = epipolar_distances(previous, current, options_, prior);
+  last_ = epipolar_distances(previous, current, options_, prior, suspected);
   frames_since_search_ = last_.reused_f ? frames_since_search_ + 1 : 0;
   if (!last_.estimated) return;
   for (std::size_t j = 0; j < index.size(); ++j) {

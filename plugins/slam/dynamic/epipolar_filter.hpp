@@ -13,6 +13,7 @@
 // test, which also sees motion along the epipolar lines).
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -52,10 +53,11 @@ struct EpipolarResult {
   bool estimated = false;  ///< false: too few matches or no consensus; nothing is judged
   /// x_current^T F x_previous = 0 for static points (pixels).
   Eigen::Matrix3d F = Eigen::Matrix3d::Zero();
-  int inliers = 0;        ///< matches within ransac_threshold_px of their epipolar line under the final F
-  bool reused_f = false;  ///< F is the prior's, refined, not a new RANSAC's
+  int estimation_matches = 0;  ///< the matches F and H were estimated from (all but the suspected ones)
+  int inliers = 0;             ///< of those, within ransac_threshold_px of their epipolar line under the final F
+  bool reused_f = false;       ///< F is the prior's, refined, not a new RANSAC's
   Eigen::Matrix3d H = Eigen::Matrix3d::Zero();  ///< x_current ~ H x_previous (zero when not estimated)
-  int homography_inliers = 0;                   ///< matches within 1.25 ransac_threshold_px of their transfer under H
+  int homography_inliers = 0;                   ///< estimation matches within 1.25 ransac_threshold_px under H
   bool homography = false;                      ///< the test uses H (F was degenerate)
   double sigma_px = 0.0;                        ///< robust noise estimate (1.4826 median epipolar distance)
   double gric_f = 0.0, gric_h = 0.0;            ///< the criteria (lower wins); 0 when not computed
@@ -78,10 +80,13 @@ struct EpipolarPrior {
 /// homography_ransac() after scoring the prior's H; the model choice (GRIC
 /// with d = 3, k = 7 for F and d = 2, k = 8 for H, r = 4, lambda3 = 2); and
 /// every match's distance. `previous[i]` and `current[i]` are one match.
-/// Deterministic.
+/// `suspected` (empty, or one flag per match): matches left out of the
+/// estimation (F, H, the model choice and its noise), still measured; when
+/// fewer than min_matches are not suspected, every match is used.
+/// Deterministic. Throws std::invalid_argument on mismatched sizes.
 EpipolarResult epipolar_distances(const std::vector<Eigen::Vector2d>& previous,
                                   const std::vector<Eigen::Vector2d>& current, const EpipolarOptions& options,
-                                  const EpipolarPrior& prior = {});
+                                  const EpipolarPrior& prior = {}, const std::vector<std::uint8_t>& suspected = {});
 
 class EpipolarFilter : public VerdictFilter {
  public:

@@ -87,10 +87,15 @@ FeatureFilterStack::FeatureFilterStack(const FilterStackOptions& options) : opti
     item->verdict.want_objects = combination_ != FilterCombination::kUnion;
     (item->semantic ? semantic : geometric).push_back(s.name);
     if (item->semantic) semantic_ = static_cast<int>(filters_.size());
+    semantic_count_ += item->semantic ? 1 : 0;
     filters_.push_back(std::move(item));
     names_.push_back(s.name);
     counts_.push_back({s.name, 0, 0, 0});
   }
+  for (int pass = 0; pass < 2; ++pass)  // semantic filters first, each group in its configured order
+    for (std::size_t f = 0; f < filters_.size(); ++f)
+      if (filters_[f]->semantic == (pass == 0)) run_order_.push_back(f);
+  adds_suspicion_ = semantic_count_ > 0 && semantic_count_ < static_cast<int>(filters_.size());
   if (combination_ != FilterCombination::kUnion && (semantic.size() != 1 || geometric.empty())) {
     auto list = [](const std::vector<std::string>& v) {
       std::string out;
@@ -104,13 +109,37 @@ FeatureFilterStack::FeatureFilterStack(const FilterStackOptions& options) : opti
 }
 
 void FeatureFilterStack::classify(const FeatureFilterInput& input, std::vector<std::uint8_t>& dynamic) {
+  if (!adds_suspicion_) return run(input, nullptr, dynamic);
+  FeatureFilterInput copy = input;
+  run(copy, &copy, dynamic);
+}
+
+void FeatureFilterStack::classify(FeatureFilterInput&& input, std::vector<std::uint8_t>& dynamic) {
+  run(input, adds_suspicion_ ? &input : nullptr, dynamic);
+}
+
+void FeatureFilterStack::run(const FeatureFilterInput& input, FeatureFilterInput* writable,
+                             std::vector<std::uint8_t>& dynamic) {
   const std::size_t n = input.keypoints.size();
   if (dynamic.size() != n) dynamic.assign(n, 0);
   ++frames_;
   last_rejected_ = 0;
   if (filters_.empty()) return;
-  for (std::size_t f = 0; f < filters_.size(); ++f) {
+  bool geometric_started = false;
+  for (std::size_t f : run_order_) {
     Item& item = *filters_[f];
+    if (!item.semantic && !geometric_started && writable) {
+      geometric_started = true;
+      // What the semantic filters found is the geometric filters' suspicion
+      // (added to the caller's; a mis-sized one is left for check() to report).
+      std::vector<std::uint8_t>& suspected = writable->suspected_dynamic;
+      if (suspected.empty()) suspected.assign(n, 0);
+      if (suspected.size() == n)
+        for (const auto& other : filters_)
+          if (other->semantic)
+            for (std::size_t i = 0; i < n; ++i)
+              if (other->verdict.dynamic[i]) suspected[i] = 1;
+    }
     const auto t0 = std::chrono::steady_clock::now();
     item.filter->evaluate(input, item.verdict);
     counts_[f].ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

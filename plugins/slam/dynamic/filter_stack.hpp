@@ -70,7 +70,13 @@ class FeatureFilterStack {
   bool empty() const { return filters_.empty(); }
   /// Sets dynamic[i] = 1 for each feature the combination rejects (existing
   /// entries are kept); `dynamic` is resized to the keypoints when its size differs.
+  /// The semantic filters run first; the geometric ones then see their
+  /// dynamic features added to suspected_dynamic, so they estimate the static
+  /// scene's motion without them (they still judge them, whatever the
+  /// combination). This overload copies the input when it needs to add them.
   void classify(const FeatureFilterInput& input, std::vector<std::uint8_t>& dynamic);
+  /// The same on an input the caller gives up: the suspicion is added in place.
+  void classify(FeatureFilterInput&& input, std::vector<std::uint8_t>& dynamic);
 
   /// Per filter, in the configured order, what it rejected on its own.
   const std::vector<FilterCount>& counts() const { return counts_; }
@@ -91,6 +97,12 @@ class FeatureFilterStack {
   FilterStackOptions options_;
   bool reads_previous_ = false;
   int semantic_ = -1;  // index of the semantic filter in per-object modes
+  int semantic_count_ = 0;
+  std::vector<std::size_t> run_order_;  // indexes into filters_: semantic ones first
+  bool adds_suspicion_ = false;         // semantic and geometric filters both present
+  /// Runs the filters on `input`; `writable`, when not null, is `input` itself,
+  /// given up by the caller, where the semantic verdicts are added as suspicion.
+  void run(const FeatureFilterInput& input, FeatureFilterInput* writable, std::vector<std::uint8_t>& dynamic);
   std::uint64_t last_rejected_ = 0, total_rejected_ = 0, frames_ = 0;
 };
 

@@ -1,6 +1,7 @@
 // The reprojection dynamic-feature test (Zou and Tan; thesis section 7.2.1):
 // a static map point reprojects onto its matched feature up to the feature's
-// localisation noise, under a pose estimated robustly from all matches. A
+// localisation noise, under a pose estimated robustly from the matches (not
+// those suspected dynamic by a semantic filter of the same stack). A
 // squared error beyond a chi-square bound of that noise marks the point as
 // having moved.
 #pragma once

@@ -32,6 +32,11 @@ std::string RobustPoseOptions::validate() const {
 
 namespace {
 
+// The map-point matches the pose is estimated from: suspected dynamic ones are left out.
+bool estimates_from(const FeatureFilterInput& input, std::size_t i) {
+  return input.has_map_point[i] && !input.suspected(i);
+}
+
 Eigen::Isometry3d to_isometry(const cv::Mat& rvec, const cv::Mat& tvec) {
   cv::Mat R;
   cv::Rodrigues(rvec, R);
@@ -82,7 +87,7 @@ bool solve_pnp(const FeatureFilterInput& input, const RobustPoseOptions& options
   std::vector<cv::Point2d> image;
   std::vector<double> scale;  // per match: the octave's threshold factor
   for (std::size_t i = 0; i < input.keypoints.size(); ++i) {
-    if (!input.has_map_point[i]) continue;
+    if (!estimates_from(input, i)) continue;
     const Eigen::Vector3d& p = input.map_point_world[i];
     object.emplace_back(p.x(), p.y(), p.z());
     image.emplace_back(input.keypoints[i].pt.x, input.keypoints[i].pt.y);
@@ -133,7 +138,7 @@ bool solve_pnp(const FeatureFilterInput& input, const RobustPoseOptions& options
 double median_error(const FeatureFilterInput& input, const Eigen::Isometry3d& T_cw) {
   std::vector<double> e;
   for (std::size_t i = 0; i < input.keypoints.size(); ++i) {
-    if (!input.has_map_point[i]) continue;
+    if (!estimates_from(input, i)) continue;
     const Eigen::Vector3d pc = T_cw * input.map_point_world[i];
     if (pc.z() <= 0) continue;
     e.push_back((input.camera.project(pc) - Eigen::Vector2d(input.keypoints[i].pt.x, input.keypoints[i].pt.y)).norm());
@@ -187,7 +192,7 @@ struct PoseQuery {
     index.clear();
     points.clear();
     for (std::size_t i = 0; i < input.keypoints.size(); ++i) {
-      if (!input.has_map_point[i]) continue;
+      if (!estimates_from(input, i)) continue;
       const cv::KeyPoint& k = input.keypoints[i];
       pixels.emplace_back(k.pt.x, k.pt.y, static_cast<float>(k.octave));
       index.push_back(static_cast<std::uint32_t>(i));
@@ -209,7 +214,7 @@ struct PoseQuery {
     if (has_predicted && input.T_camera_world_predicted.matrix() != predicted) return false;
     std::size_t j = 0;
     for (std::size_t i = 0; i < input.keypoints.size(); ++i) {
-      if (!input.has_map_point[i]) continue;
+      if (!estimates_from(input, i)) continue;
       if (j >= index.size() || index[j] != i) return false;
       const cv::KeyPoint& k = input.keypoints[i];
       if (pixels[j] != Eigen::Vector3f(k.pt.x, k.pt.y, static_cast<float>(k.octave)) ||
@@ -226,6 +231,15 @@ struct PoseQuery {
 RobustPose robust_pose(const FeatureFilterInput& input, const RobustPoseOptions& options) {
   if (input.has_map_point.size() != input.keypoints.size() || input.map_point_world.size() != input.keypoints.size())
     return compute_robust_pose(input, options);  // let the solver report the inconsistency as before
+  if (!input.suspected_dynamic.empty()) {
+    int usable = 0;
+    for (std::size_t i = 0; i < input.keypoints.size(); ++i) usable += estimates_from(input, i) ? 1 : 0;
+    if (usable < options.min_matches) {  // the suspicion leaves too little: every match (rare, so a copy)
+      FeatureFilterInput all = input;
+      all.suspected_dynamic.clear();
+      return robust_pose(all, options);
+    }
+  }
   thread_local PoseQuery last_query;
   thread_local RobustPose last_pose;
   thread_local bool cached = false;

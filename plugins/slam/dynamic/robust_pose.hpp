@@ -54,7 +54,9 @@ struct RobustPose {
 
 /// The pose for `input` by `options.source`. Not valid when PnP is asked for
 /// and fails (too few matches, no consensus) and, for kAuto, no predicted pose
-/// is available either. Deterministic.
+/// is available either. PnP and the median errors use the map-point matches
+/// not in input.suspected_dynamic, or all of them when fewer than min_matches
+/// remain. Deterministic.
 RobustPose robust_pose(const FeatureFilterInput& input, const RobustPoseOptions& options);
 
 }  // namespace mspipe::slam

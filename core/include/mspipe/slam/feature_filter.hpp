@@ -71,11 +71,20 @@ struct FeatureFilterInput {
   bool has_predicted_pose = false;
   Eigen::Isometry3d T_camera_world_predicted = Eigen::Isometry3d::Identity();
   std::vector<FeatureFilterReference> references;  ///< covisible keyframes, best first
+  /// Per keypoint, or empty for none: 1 when earlier evidence says it is
+  /// probably dynamic (the SLAM's filter stack runs its semantic filters
+  /// first and sets this from their verdicts). A geometric filter leaves these
+  /// features out when it estimates the static scene's motion (F, H, a pose),
+  /// where moving features are outliers that cost RANSAC iterations and can
+  /// pull the estimate, and still judges them.
+  std::vector<std::uint8_t> suspected_dynamic;
+  bool suspected(std::size_t i) const { return i < suspected_dynamic.size() && suspected_dynamic[i] != 0; }
 
   /// Sizes every per-keypoint vector to keypoints.size() (no previous match,
   /// no map point), keeping what is already set. Call after filling keypoints.
   MSPIPE_API void resize_to_keypoints();
-  /// An empty string when the per-keypoint vectors match `keypoints` and the
+  /// An empty string when the per-keypoint vectors match `keypoints` (an
+  /// empty suspected_dynamic is none) and the
   /// camera is valid, else what is wrong (e.g. "has_previous has 3 entries for 5 keypoints").
   MSPIPE_API std::string check() const;
 };

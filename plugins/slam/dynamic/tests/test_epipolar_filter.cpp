@@ -1,6 +1,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
+#include <stdexcept>
+#include <vector>
 
 #include "dynamic/builtin_filters.hpp"
 #include "dynamic/epipolar_filter.hpp"
@@ -47,6 +50,69 @@ TEST(EpipolarFilter, FlagsPointsMovedAcrossTheirEpipolarLine) {
   EXPECT_EQ(dynamic[0], 1);
   EXPECT_EQ(dynamic[1], 1);
   EXPECT_EQ(dynamic[2], 0);
+}
+
+// A moving object carrying most of the matches (a large instrument close to
+// the lens) has its own consistent epipolar geometry, which RANSAC prefers.
+// Suspected by earlier evidence (a semantic filter), it is left out of the
+// estimate: F is the static scene's, and the object's matches are still measured.
+TEST(EpipolarFilter, SuspectedMatchesAreMeasuredButNotEstimatedFrom) {
+  const auto scene = make_two_view(120, {0.12, 0.03, 0.05}, 4.0, 11);
+  const auto object = make_two_view(240, {-0.10, 0.08, 0.0}, -3.0, 12);
+  std::mt19937_64 rng(13);
+  std::normal_distribution<double> noise(0.0, 0.2);
+  std::vector<Eigen::Vector2d> previous, current;
+  std::vector<std::uint8_t> suspected;
+  for (const auto* v : {&scene, &object})
+    for (const Eigen::Vector3d& X : v->points) {
+      previous.push_back(v->camera.project(v->T_cw_previous * X) + Eigen::Vector2d(noise(rng), noise(rng)));
+      current.push_back(v->camera.project(v->T_cw_current * X) + Eigen::Vector2d(noise(rng), noise(rng)));
+      suspected.push_back(v == &object ? 1 : 0);
+    }
+  EpipolarOptions o;
+  o.model = EpipolarOptions::Model::kFundamental;
+  auto static_outliers = [&](const EpipolarResult& r) {
+    int n = 0;
+    for (std::size_t i = 0; i < scene.points.size(); ++i) n += r.distance_px[i] > o.threshold_px ? 1 : 0;
+    return n;
+  };
+  const EpipolarResult blind = epipolar_distances(previous, current, o);
+  ASSERT_TRUE(blind.estimated);
+  EXPECT_GT(static_outliers(blind), 60) << "without the suspicion the object's geometry wins";
+  const EpipolarResult informed = epipolar_distances(previous, current, o, {}, suspected);
+  ASSERT_TRUE(informed.estimated);
+  EXPECT_EQ(informed.estimation_matches, 120);
+  ASSERT_EQ(informed.distance_px.size(), previous.size());
+  EXPECT_LE(static_outliers(informed), 3);
+  int object_outliers = 0;
+  for (std::size_t i = scene.points.size(); i < previous.size(); ++i)
+    object_outliers += informed.distance_px[i] > o.threshold_px ? 1 : 0;
+  EXPECT_GT(object_outliers, 200);
+  // Too little left unsuspected: every match is used, as without suspicion.
+  std::vector<std::uint8_t> almost_all(previous.size(), 1);
+  for (std::size_t i = 0; i < 10; ++i) almost_all[i] = 0;
+  const EpipolarResult fallback = epipolar_distances(previous, current, o, {}, almost_all);
+  EXPECT_EQ(fallback.estimation_matches, static_cast<int>(previous.size()));
+  EXPECT_EQ(fallback.distance_px, blind.distance_px);
+  EXPECT_THROW(epipolar_distances(previous, current, o, {}, std::vector<std::uint8_t>(3, 0)), std::invalid_argument);
+  // Through the filter: the input's suspected_dynamic is what the estimate leaves out.
+  FeatureFilterInput in;
+  in.camera = scene.camera;
+  for (std::size_t i = 0; i < previous.size(); ++i)
+    in.keypoints.emplace_back(static_cast<float>(current[i].x()), static_cast<float>(current[i].y()), 8.f);
+  in.resize_to_keypoints();
+  for (std::size_t i = 0; i < previous.size(); ++i) {
+    in.has_previous[i] = true;
+    in.previous_pixel[i] = previous[i];
+  }
+  in.suspected_dynamic = suspected;
+  EpipolarFilter filter(o);
+  FeatureFilterVerdict verdict;
+  filter.evaluate(in, verdict);
+  int flagged_static = 0;
+  for (std::size_t i = 0; i < scene.points.size(); ++i) flagged_static += verdict.dynamic[i];
+  EXPECT_LE(flagged_static, 3);
+  EXPECT_EQ(filter.last_result().estimation_matches, 120);
 }
 
 // Motion along the epipolar line is invisible to F: the documented limit.

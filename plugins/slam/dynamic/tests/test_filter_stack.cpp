@@ -39,9 +39,13 @@ TEST(FeatureFilterStack, UnionIsAnyFilterAndCountsEach) {
     std::vector<std::uint8_t> dynamic;
     stack.classify(pair->input, dynamic);
     ASSERT_EQ(dynamic.size(), pair->input.keypoints.size());
+    EXPECT_TRUE(pair->input.suspected_dynamic.empty());  // the caller's input is not changed
     std::vector<std::uint8_t> epi(dynamic.size(), 0), sem(dynamic.size(), 0);
-    EpipolarFilter(EpipolarOptions{}).classify(pair->input, epi);
     SemanticFilter(SemanticOptions{}).classify(pair->input, sem);
+    // The semantic filter runs first: its features are the epipolar filter's suspicion.
+    FeatureFilterInput suspected = pair->input;
+    suspected.suspected_dynamic = sem;
+    EpipolarFilter(EpipolarOptions{}).classify(suspected, epi);
     for (std::size_t i = 0; i < dynamic.size(); ++i) EXPECT_EQ(dynamic[i], epi[i] | sem[i]) << i;
     EXPECT_EQ(stack.counts()[0].frame, static_cast<std::uint64_t>(count(epi)));
     EXPECT_EQ(stack.counts()[1].frame, static_cast<std::uint64_t>(count(sem)));

@@ -1,7 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
+#include <vector>
 
 #include "dynamic/builtin_filters.hpp"
 #include "dynamic/reprojection_filter.hpp"
@@ -53,6 +55,47 @@ TEST(ReprojectionFilter, FlagsMovedMapPointsUnderThePnpPose) {
   }
   EXPECT_EQ(misses, 0);
   EXPECT_EQ(false_alarms, 0);
+}
+
+// A rigid object carrying most of the map-point matches moved: PnP's largest
+// consensus is the object's pose. Suspected by earlier evidence (a semantic
+// filter), it is left out of the pose: the pose is the camera's, and the
+// object's points are still judged, and flagged.
+TEST(ReprojectionFilter, SuspectedPointsAreJudgedButNotPosedFrom) {
+  const auto v = make_two_view(300, {0.1, 0.02, 0.04}, 3.0, 31);
+  FeatureFilterInput in = two_view_input(v, std::vector<Eigen::Vector2d>(300, Eigen::Vector2d::Zero()), 0.3, 32);
+  Eigen::Isometry3d moved = Eigen::Isometry3d::Identity();  // where the object was, relative to where it is
+  moved.linear() = Eigen::AngleAxisd(0.07, Eigen::Vector3d(0.3, 1.0, 0.2).normalized()).toRotationMatrix();
+  moved.translation() = Eigen::Vector3d(0.04, -0.03, 0.05);
+  std::vector<std::uint8_t> suspected(300, 0);
+  for (std::size_t i = 120; i < 300; ++i) {
+    in.map_point_world[i] = moved * v.points[i];
+    suspected[i] = 1;
+  }
+  ReprojectionOptions o;
+  o.pose.source = PoseSource::kPnp;
+  auto pose_error_m = [&](const RobustPose& p) {
+    return (p.T_camera_world * v.T_cw_current.inverse()).translation().norm();
+  };
+  const RobustPose blind = robust_pose(in, o.pose);
+  ASSERT_TRUE(blind.valid);
+  EXPECT_GT(pose_error_m(blind), 0.02) << "without the suspicion the object's pose wins";
+  in.suspected_dynamic = suspected;
+  ReprojectionFilter filter(o);
+  FeatureFilterVerdict verdict;
+  filter.evaluate(in, verdict);
+  ASSERT_TRUE(filter.last_result().pose.valid);
+  EXPECT_LT(pose_error_m(filter.last_result().pose), 0.003);
+  int static_flagged = 0, object_flagged = 0;
+  for (std::size_t i = 0; i < 300; ++i) {
+    EXPECT_EQ(verdict.tested[i], 1);
+    (i < 120 ? static_flagged : object_flagged) += verdict.dynamic[i];
+  }
+  EXPECT_EQ(static_flagged, 0);
+  EXPECT_GT(object_flagged, 170);
+  // Fewer than min_matches unsuspected: every match is used, as without suspicion.
+  std::fill(in.suspected_dynamic.begin(), in.suspected_dynamic.begin() + 115, 1);
+  EXPECT_LT((robust_pose(in, o.pose).T_camera_world * blind.T_camera_world.inverse()).translation().norm(), 1e-9);
 }
 
 TEST(ReprojectionFilter, UsesThePredictedPoseWhenPnpIsImpossible) {
