@@ -52,6 +52,9 @@ if(MSPIPE_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   include(GoogleTest)
+  # Helpers shared by the test targets (tests/support: scratch folders).
+  add_library(mspipe_test_support INTERFACE)
+  target_include_directories(mspipe_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/tests/support)
 endif()
 
 add_subdirectory(core)

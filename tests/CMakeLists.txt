@@ -14,7 +14,7 @@ mspipe_add_plugin(duplicate SOURCES stages/duplicate_type.cpp
   OUTPUT_DIRECTORY ${MSPIPE_TEST_PLUGIN_ROOT}/duplicate NO_INSTALL)
 
 add_executable(mspipe_cli_tests cli/test_cli.cpp)
-target_link_libraries(mspipe_cli_tests PRIVATE mspipe_core GTest::gtest_main)
+target_link_libraries(mspipe_cli_tests PRIVATE mspipe_core GTest::gtest_main mspipe_test_support)
 target_compile_options(mspipe_cli_tests PRIVATE ${MSPIPE_WARNINGS})
 target_compile_definitions(mspipe_cli_tests PRIVATE
   MSPIPE_BIN="$<TARGET_FILE:mspipe>"

@@ -6,12 +6,11 @@
 #include <filesystem>
 #include <string>
 
-#include <unistd.h>
-
 #include "mspipe/plugin.hpp"
 #include "mspipe/runtime/pipeline.hpp"
 #include "mspipe/runtime/registry.hpp"
 #include "mspipe/runtime/runner.hpp"
+#include "scratch_dir.hpp"
 
 namespace mspipe::testing {
 
@@ -41,12 +40,7 @@ inline Parsed parse(const std::string& yaml, const PipelineOverrides& overrides 
   return p;
 }
 
-inline std::filesystem::path temp_dir(const std::string& name) {
-  auto dir = std::filesystem::temp_directory_path() / ("mspipe-test-" + name + "-" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir;
-}
+inline std::filesystem::path temp_dir(const std::string& name) { return mspipe::testing::scratch_dir("test-" + name); }
 
 inline const MetricValue* find_metric(const RunResult& r, const std::string& key) {
   for (const auto& [k, v] : r.metrics)

@@ -73,7 +73,7 @@ if(MSPIPE_BUILD_TESTS)
 
   # The stages through the framework: the built plugins loaded as `mspipe run` loads them.
   add_executable(mspipe_registration_stage_tests tests/test_stages.cpp $<TARGET_OBJECTS:mspipe_registration_lib>)
-  target_link_libraries(mspipe_registration_stage_tests PRIVATE mspipe_registration_lib GTest::gtest_main)
+  target_link_libraries(mspipe_registration_stage_tests PRIVATE mspipe_registration_lib GTest::gtest_main mspipe_test_support)
   target_include_directories(mspipe_registration_stage_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
   target_compile_options(mspipe_registration_stage_tests PRIVATE ${MSPIPE_WARNINGS})
   target_compile_definitions(mspipe_registration_stage_tests PRIVATE

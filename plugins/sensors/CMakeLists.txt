@@ -38,7 +38,7 @@ if(MSPIPE_BUILD_TESTS)
     tests/test_recorder.cpp
     tests/test_tof_fusion.cpp
     $<TARGET_OBJECTS:mspipe_sensors_lib>)
-  target_link_libraries(mspipe_sensors_tests PRIVATE mspipe_sensors_lib GTest::gtest_main ${PCL_COMMON_LIBRARIES})
+  target_link_libraries(mspipe_sensors_tests PRIVATE mspipe_sensors_lib GTest::gtest_main ${PCL_COMMON_LIBRARIES} mspipe_test_support)
   target_compile_options(mspipe_sensors_tests PRIVATE ${MSPIPE_WARNINGS})
   target_compile_definitions(mspipe_sensors_tests PRIVATE MSPIPE_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data")
   gtest_discover_tests(mspipe_sensors_tests DISCOVERY_TIMEOUT 60)

@@ -32,7 +32,7 @@ endif()
 
 if(MSPIPE_BUILD_TESTS AND SLAM_TEST_SOURCES)
   add_executable(mspipe_slam_tests ${SLAM_TEST_SOURCES})
-  target_link_libraries(mspipe_slam_tests PRIVATE mspipe_slam_lib GTest::gtest_main)
+  target_link_libraries(mspipe_slam_tests PRIVATE mspipe_slam_lib GTest::gtest_main mspipe_test_support)
   target_compile_options(mspipe_slam_tests PRIVATE ${MSPIPE_WARNINGS})
   target_compile_definitions(mspipe_slam_tests PRIVATE MSPIPE_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data"
     MSPIPE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

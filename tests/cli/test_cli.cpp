@@ -12,6 +12,7 @@
 #include <functional>
 #include <sstream>
 #include <thread>
+#include "scratch_dir.hpp"
 
 namespace fs = std::filesystem;
 
@@ -31,7 +32,7 @@ std::string quote(const std::string& s) {
 }
 
 // Runs mspipe with the test plugins on the path (unless `plugin_path` says otherwise).
-Result mspipe(const std::string& args, const std::string& plugin_path = (kPlugins / "testing").string()) {
+Result run_mspipe(const std::string& args, const std::string& plugin_path = (kPlugins / "testing").string()) {
   const std::string cmd = "MSPIPE_PLUGIN_PATH=" + quote(plugin_path) + " " + quote(MSPIPE_BIN) + " " + args + " 2>&1";
   Result r;
   FILE* pipe = ::popen(cmd.c_str(), "r");
@@ -44,12 +45,7 @@ Result mspipe(const std::string& args, const std::string& plugin_path = (kPlugin
   return r;
 }
 
-fs::path temp_dir(const std::string& name) {
-  auto dir = fs::temp_directory_path() / ("mspipe-cli-" + name + "-" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+fs::path temp_dir(const std::string& name) { return mspipe::testing::scratch_dir("cli-" + name); }
 
 fs::path write(const fs::path& file, const std::string& text) {
   std::ofstream(file) << text;
@@ -118,7 +114,7 @@ nodes:
 edges:
   - source.out -> snk.in
 )");
-  const Result r = mspipe("validate " + file.string());
+  const Result r = run_mspipe("validate " + file.string());
   EXPECT_EQ(r.code, 78) << r.output;
   const std::string f = file.string();
   EXPECT_TRUE(contains(r.output, f + ":3:18: error: unknown stage type 'test.countr' (did you mean 'test.counter'?)"))
@@ -135,18 +131,18 @@ TEST(Cli, ValidAndGraph) {
   const fs::path file = write(dir / "ok.yaml",
                               "mspipe: 1\nnodes:\n  a: {type: test.counter}\n  b: {type: test.collect}\n"
                               "edges:\n  - a.out -> b.in\n");
-  Result r = mspipe("validate " + file.string());
+  Result r = run_mspipe("validate " + file.string());
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_TRUE(contains(r.output, "valid (2 nodes, 1 edges)")) << r.output;
-  r = mspipe("graph " + file.string() + " --format dot");
+  r = run_mspipe("graph " + file.string() + " --format dot");
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_TRUE(contains(r.output, "digraph \"ok\"")) << r.output;
   EXPECT_TRUE(contains(r.output, "\"a\" -> \"b\"")) << r.output;
-  EXPECT_EQ(mspipe("graph " + file.string() + " --format svg").code, 2);
+  EXPECT_EQ(run_mspipe("graph " + file.string() + " --format svg").code, 2);
 }
 
 TEST(Cli, AbiMismatchIsRefusedNamingFileAndVersions) {
-  const Result r = mspipe("plugins", (kPlugins / "abi_mismatch").string());
+  const Result r = run_mspipe("plugins", (kPlugins / "abi_mismatch").string());
   EXPECT_EQ(r.code, 69) << r.output;
   EXPECT_TRUE(contains(r.output, (kPlugins / "abi_mismatch" / "mspipe_abi_probe.so").string())) << r.output;
   EXPECT_TRUE(contains(r.output, "ABI version 999")) << r.output;
@@ -154,7 +150,7 @@ TEST(Cli, AbiMismatchIsRefusedNamingFileAndVersions) {
 }
 
 TEST(Cli, DuplicateStageTypeNamesBothFiles) {
-  const Result r = mspipe("plugins", (kPlugins / "duplicate").string());
+  const Result r = run_mspipe("plugins", (kPlugins / "duplicate").string());
   EXPECT_EQ(r.code, 69) << r.output;
   EXPECT_TRUE(contains(r.output, "stage type 'util.passthrough' is offered by two plugins")) << r.output;
   EXPECT_TRUE(contains(r.output, "mspipe_util.so")) << r.output;
@@ -162,18 +158,18 @@ TEST(Cli, DuplicateStageTypeNamesBothFiles) {
 }
 
 TEST(Cli, PluginsListsEveryStageType) {
-  Result r = mspipe("plugins");
+  Result r = run_mspipe("plugins");
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_TRUE(contains(r.output, "util.signal")) << r.output;
   EXPECT_TRUE(contains(r.output, "test.slow_writer")) << r.output;
-  r = mspipe("plugins --json");
+  r = run_mspipe("plugins --json");
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_TRUE(contains(r.output, "\"type\": \"util.passthrough\"")) << r.output;
   EXPECT_TRUE(contains(r.output, "\"abi\": 1")) << r.output;
 }
 
 TEST(Cli, InspectListsDeclaredParameters) {
-  Result r = mspipe("inspect test.params");
+  Result r = run_mspipe("inspect test.params");
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_TRUE(contains(r.output, "features (int) = 1000  [100, 20000]")) << r.output;
   EXPECT_TRUE(contains(r.output, "feature budget")) << r.output;
@@ -181,35 +177,35 @@ TEST(Cli, InspectListsDeclaredParameters) {
   EXPECT_TRUE(contains(r.output, "mode (string) = monocular  one of: monocular, stereo, rgbd")) << r.output;
   EXPECT_TRUE(contains(r.output, "dataset (path) = (required)")) << r.output;
   EXPECT_TRUE(contains(r.output, "origin (real[]) = [0, 0, 0]  3 elements  [m]")) << r.output;
-  r = mspipe("inspect test.params --json");
+  r = run_mspipe("inspect test.params --json");
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_TRUE(contains(r.output,
                        "{\"name\": \"ratio\", \"type\": \"real\", \"default\": \"0.45\", \"required\": false, "
                        "\"range\": \"[0, 1]\", \"unit\": \"\", \"help\": \"selection threshold\"}"))
       << r.output;
-  r = mspipe("inspect test.paramz");
+  r = run_mspipe("inspect test.paramz");
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_TRUE(contains(r.output, "did you mean 'test.params'?")) << r.output;
 }
 
 // The dynamic-feature filters a plugin registers are introspectable as stages are.
 TEST(Cli, InspectShowsFeatureFilters) {
-  Result r = mspipe("plugins");
+  Result r = run_mspipe("plugins");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_TRUE(contains(r.output, "dynamic-feature filters")) << r.output;
   for (const char* name : {"epipolar", "reprojection", "appearance", "semantic"})
     EXPECT_TRUE(contains(r.output, std::string("\n  ") + name + " ")) << name << "\n" << r.output;
-  r = mspipe("inspect epipolar");
+  r = run_mspipe("inspect epipolar");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_TRUE(contains(r.output, "dynamic-feature filter, from ")) << r.output;
   EXPECT_TRUE(contains(r.output, "slam.orb filter_params: epipolar.PARAM=VALUE")) << r.output;
   EXPECT_TRUE(contains(r.output, "threshold_px (real) = 1  > 0  [px]")) << r.output;
   EXPECT_TRUE(contains(r.output, "full_search_every (int) = 10  >= 1")) << r.output;
-  r = mspipe("inspect semantic --json");
+  r = run_mspipe("inspect semantic --json");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_TRUE(contains(r.output, "\"feature_filter\": \"semantic\"")) << r.output;
   EXPECT_TRUE(contains(r.output, "\"evidence\": \"semantic\", \"reads_previous\": false")) << r.output;
-  r = mspipe("inspect epipolr");
+  r = run_mspipe("inspect epipolr");
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_TRUE(contains(r.output, "did you mean 'epipolar'?")) << r.output;
 }
@@ -220,7 +216,7 @@ TEST(Cli, RunWritesOutputsAndSetOverrides) {
                               "mspipe: 1\nargs:\n  n: {default: 5}\nnodes:\n"
                               "  a: {type: test.counter, params: {count: \"${n}\"}}\n"
                               "  b: {type: test.collect, params: {file: values.txt}}\nedges:\n  - a.out -> b.in\n");
-  const Result r = mspipe("run " + file.string() + " --set n=12 --out " + (dir / "out").string() + " --quiet");
+  const Result r = run_mspipe("run " + file.string() + " --set n=12 --out " + (dir / "out").string() + " --quiet");
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_EQ(r.output, "");  // --quiet: nothing but warnings and errors
   const std::string metrics = read(dir / "out" / "metrics.json");
@@ -230,7 +226,7 @@ TEST(Cli, RunWritesOutputsAndSetOverrides) {
   EXPECT_TRUE(contains(metrics, "\"b.time_ms_p95\": ")) << metrics;
   EXPECT_TRUE(contains(read(dir / "out" / "pipeline.resolved.yaml"), "count: 12"));
   EXPECT_EQ(read(dir / "out" / "values.txt").substr(0, 4), "0\n1\n");
-  const Result bad = mspipe("run " + file.string() + " --set m=1 --out " + (dir / "out2").string());
+  const Result bad = run_mspipe("run " + file.string() + " --set m=1 --out " + (dir / "out2").string());
   EXPECT_EQ(bad.code, 78) << bad.output;
   EXPECT_TRUE(contains(bad.output, "no argument 'm' (did you mean 'n'?)")) << bad.output;
 }
@@ -241,7 +237,7 @@ TEST(Cli, ThrowingStageExits1NamingTheNode) {
                               "mspipe: 1\nnodes:\n  a: {type: test.counter, params: {count: 100}}\n"
                               "  exploder: {type: test.fail, params: {at: 4}}\nedges:\n  - a.out -> exploder.in\n");
   for (const char* mode : {"", " --sequential"}) {
-    const Result r = mspipe("run " + file.string() + mode + " --out " + (dir / "out").string());
+    const Result r = run_mspipe("run " + file.string() + mode + " --out " + (dir / "out").string());
     EXPECT_EQ(r.code, 1) << r.output;
     EXPECT_TRUE(contains(r.output, "node 'exploder' failed: process: deliberate failure at item 4")) << r.output;
     EXPECT_TRUE(contains(read(dir / "out" / "metrics.json"), "\"run.status\": \"stage_failed\""));
@@ -254,13 +250,13 @@ TEST(Cli, MalformedInputExits65AndGateExits3) {
       write(dir / "data.yaml",
             "mspipe: 1\nnodes:\n  a: {type: test.counter}\n"
             "  reader: {type: test.fail, params: {at: 1, kind: data}}\nedges:\n  - a.out -> reader.in\n");
-  Result r = mspipe("run " + data.string() + " --out " + (dir / "o1").string());
+  Result r = run_mspipe("run " + data.string() + " --out " + (dir / "o1").string());
   EXPECT_EQ(r.code, 65) << r.output;
   EXPECT_TRUE(contains(r.output, "input.txt:7: expected 8 columns, found 3")) << r.output;
   const fs::path gate = write(dir / "gate.yaml",
                               "mspipe: 1\nnodes:\n  a: {type: test.counter}\n"
                               "  b: {type: test.collect, params: {gate_max_sum: 1}}\nedges:\n  - a.out -> b.in\n");
-  r = mspipe("run " + gate.string() + " --out " + (dir / "o2").string());
+  r = run_mspipe("run " + gate.string() + " --out " + (dir / "o2").string());
   EXPECT_EQ(r.code, 3) << r.output;
 }
 
@@ -308,9 +304,9 @@ TEST(Cli, DemoPipelineRunsIdenticallyInBothModes) {
   // evaluation must be the same whether nodes run on one thread or many.
   const fs::path dir = temp_dir("demo");
   const std::string demo = std::string(MSPIPE_SOURCE_DIR) + "/pipelines/demo.yaml --set frames=12 --quiet";
-  Result r = mspipe("run " + demo + " --out " + (dir / "par").string(), "");
+  Result r = run_mspipe("run " + demo + " --out " + (dir / "par").string(), "");
   ASSERT_EQ(r.code, 0) << r.output;
-  r = mspipe("run " + demo + " --sequential --out " + (dir / "seq").string(), "");
+  r = run_mspipe("run " + demo + " --sequential --out " + (dir / "seq").string(), "");
   ASSERT_EQ(r.code, 0) << r.output;
   std::size_t compared = 0;
   for (const auto& e : fs::recursive_directory_iterator(dir / "par" / "synthetic")) {
@@ -326,19 +322,19 @@ TEST(Cli, DemoPipelineRunsIdenticallyInBothModes) {
 }
 
 TEST(Cli, UsageErrorsExit2AndHelpWorksEverywhere) {
-  EXPECT_EQ(mspipe("frobnicate").code, 2);
-  EXPECT_TRUE(contains(mspipe("valdate x.yaml").output, "did you mean 'validate'?"));
-  EXPECT_EQ(mspipe("run").code, 2);
-  EXPECT_EQ(mspipe("run /nonexistent.yaml").code, 2);
-  EXPECT_EQ(mspipe("plugins --bogus").code, 2);
-  EXPECT_EQ(mspipe("run x.yaml --set novalue").code, 2);
+  EXPECT_EQ(run_mspipe("frobnicate").code, 2);
+  EXPECT_TRUE(contains(run_mspipe("valdate x.yaml").output, "did you mean 'validate'?"));
+  EXPECT_EQ(run_mspipe("run").code, 2);
+  EXPECT_EQ(run_mspipe("run /nonexistent.yaml").code, 2);
+  EXPECT_EQ(run_mspipe("plugins --bogus").code, 2);
+  EXPECT_EQ(run_mspipe("run x.yaml --set novalue").code, 2);
   for (const char* cmd : {"run", "validate", "plugins", "inspect", "graph"}) {
-    const Result r = mspipe(std::string(cmd) + " --help");
+    const Result r = run_mspipe(std::string(cmd) + " --help");
     EXPECT_EQ(r.code, 0) << cmd;
     EXPECT_TRUE(contains(r.output, std::string("usage: mspipe ") + cmd)) << r.output;
   }
-  EXPECT_EQ(mspipe("--help").code, 0);
-  const Result v = mspipe("--version");
+  EXPECT_EQ(run_mspipe("--help").code, 0);
+  const Result v = run_mspipe("--version");
   EXPECT_EQ(v.code, 0);
   EXPECT_TRUE(contains(v.output, "mspipe 0.1.0 (plugin ABI 1")) << v.output;
 }

@@ -9,13 +9,12 @@
 #include <sstream>
 #include <variant>
 
-#include <unistd.h>
-
 #include "model_io.hpp"
 #include "mspipe/runtime/pipeline.hpp"
 #include "mspipe/runtime/registry.hpp"
 #include "mspipe/runtime/runner.hpp"
 #include "registration_metrics.hpp"
+#include "scratch_dir.hpp"
 #include "synthetic_surface.hpp"
 
 namespace mspipe::registration {
@@ -36,12 +35,7 @@ const Registry& plugins() {
   return *r;
 }
 
-fs::path temp_dir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("mspipe-reg-" + name + "-" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+fs::path temp_dir(const std::string& name) { return mspipe::testing::scratch_dir("reg-" + name); }
 
 struct PipelineRun {
   RunResult result;
@@ -140,14 +134,24 @@ std::string chain(const Files& f, const std::string& global_params, const std::s
   std::ostringstream camera;
   camera << "[" << f.camera.x() << ", " << f.camera.y() << ", " << f.camera.z() << "]";
   return "mspipe: 1\nnodes:\n"
-         "  model: {type: registration.load_model, params: {model: " + f.model.string() + "}}\n"
-         "  target: {type: registration.load_model, params: {model: " + f.target.string() + ", frame: camera}}\n"
+         "  model: {type: registration.load_model, params: {model: " +
+         f.model.string() +
+         "}}\n"
+         "  target: {type: registration.load_model, params: {model: " +
+         f.target.string() +
+         ", frame: camera}}\n"
          "  model_pre: {type: registration.preprocess, params: {voxel_mm: 2, viewpoint_mm: [0, 0, 500]}}\n"
-         "  target_pre: {type: registration.preprocess, params: {voxel_mm: 2, viewpoint_mm: " + camera.str() + "}}\n"
-         "  coarse: {type: registration.global, params: {voxel_mm: 2" + global_params + "}}\n"
+         "  target_pre: {type: registration.preprocess, params: {voxel_mm: 2, viewpoint_mm: " +
+         camera.str() +
+         "}}\n"
+         "  coarse: {type: registration.global, params: {voxel_mm: 2" +
+         global_params +
+         "}}\n"
          "  fine: {type: registration.icp, params: {max_correspondence_mm: 4}}\n"
          "  apply: {type: registration.apply, params: {points: [1, 2, 3], point_names: [tip]}}\n"
-         "  accuracy: {type: eval.registration, params: {" + eval_params + "}}\n"
+         "  accuracy: {type: eval.registration, params: {" +
+         eval_params +
+         "}}\n"
          "edges:\n"
          "  - model.cloud -> model_pre.cloud\n  - target.cloud -> target_pre.cloud\n"
          "  - model_pre.cloud -> coarse.source\n  - target_pre.cloud -> coarse.target\n"
@@ -159,7 +163,8 @@ std::string chain(const Files& f, const std::string& global_params, const std::s
 
 TEST(Stages, ChainRecoversAKnownTransformAndAppliesIt) {
   const Files f = write_files("known");
-  const PipelineRun r = run_text(chain(f, "", "groundtruth_file: " + f.truth.string() + ", fail_above: 1"), f.dir, "known");
+  const PipelineRun r =
+      run_text(chain(f, "", "groundtruth_file: " + f.truth.string() + ", fail_above: 1"), f.dir, "known");
   ASSERT_EQ(r.result.status, RunResult::Status::kOk) << r.result.message << "\n" << r.log;
   EXPECT_LT(r.metric("accuracy.tre_rmse_mm"), 0.5);
   EXPECT_LT(r.metric("accuracy.rot_err_deg"), 0.3);
@@ -188,8 +193,8 @@ TEST(Stages, EvalGatesOnTheErrorOfAGivenInitialGuess) {
   // init_file skips matching and ICP finds hardly a pair within 1 mm: the 40 mm offset shows in the errors and fails
   // the 1 mm gate (exit 3), without failing the run.
   const Files f = write_files("gate");
-  std::string yaml = chain(f, ", init_file: " + f.wrong.string(),
-                           "groundtruth_file: " + f.truth.string() + ", fail_above: 1");
+  std::string yaml =
+      chain(f, ", init_file: " + f.wrong.string(), "groundtruth_file: " + f.truth.string() + ", fail_above: 1");
   yaml.replace(yaml.find("max_correspondence_mm: 4"), 24, "max_correspondence_mm: 1");
   const PipelineRun r = run_text(yaml, f.dir, "gate");
   EXPECT_EQ(r.result.status, RunResult::Status::kQualityGateFailed) << r.result.message << "\n" << r.log;

@@ -1,8 +1,6 @@
 // Dataset readers on the real data in ../shared/data.
 #include <gtest/gtest.h>
 
-#include <unistd.h>
-
 #include <filesystem>
 #include <fstream>
 
@@ -14,6 +12,7 @@
 #include "mspipe/io/calibration_yaml.hpp"
 #include "mspipe/io/tum.hpp"
 #include "rectifier.hpp"
+#include "scratch_dir.hpp"
 #include "tum_rgbd_dataset.hpp"
 
 using namespace mspipe;
@@ -26,12 +25,7 @@ const fs::path kData = MSPIPE_SHARED_DATA;
   if (!fs::exists(kData / sub)) \
   GTEST_SKIP() << "shared data missing: " << (kData / sub) << " (tests on real data skip without ../shared/data)"
 
-fs::path temp_dir(const std::string& name) {
-  auto d = fs::temp_directory_path() / ("mspipe-sensors-" + name + "-" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path temp_dir(const std::string& name) { return mspipe::testing::scratch_dir("sensors-" + name); }
 }  // namespace
 
 TEST(Euroc, ReadsTheFortyStereoFramesWithTimestampsAndIntrinsics) {

@@ -1,6 +1,5 @@
 // sensors.record's folder replays exactly through the TUM RGB-D reader.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -8,6 +7,7 @@
 
 #include "frame_recorder.hpp"
 #include "mspipe/error.hpp"
+#include "scratch_dir.hpp"
 #include "tum_rgbd_dataset.hpp"
 
 using namespace mspipe;
@@ -41,12 +41,7 @@ Frame make_frame(std::size_t i, bool stereo) {
   return f;
 }
 
-fs::path temp_dir(const std::string& name) {
-  auto d = fs::temp_directory_path() / ("mspipe-rec-" + name + "-" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path temp_dir(const std::string& name) { return mspipe::testing::scratch_dir("rec-" + name); }
 
 bool same(const cv::Mat& a, const cv::Mat& b) {
   return a.size() == b.size() && a.type() == b.type() && cv::norm(a, b, cv::NORM_INF) == 0;

@@ -1,5 +1,4 @@
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -16,6 +15,7 @@
 
 #include "bow_vocabulary.hpp"
 #include "orb_extractor.hpp"
+#include "scratch_dir.hpp"
 #include "synthetic_endoscope.hpp"
 
 namespace mspipe::slam {
@@ -26,8 +26,7 @@ namespace fs = std::filesystem;
 const std::string kCommitted = std::string(MSPIPE_SOURCE_DIR) + "/plugins/slam/vocabulary/orb_k10_l4.msvoc";
 
 fs::path temp_file(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("mspipe_bow_test_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
+  static const fs::path dir = mspipe::testing::scratch_dir("bow");  // one folder for every file of the process
   return dir / name;
 }
 
