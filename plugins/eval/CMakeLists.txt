@@ -23,4 +23,10 @@ if(MSPIPE_BUILD_TESTS)
   target_compile_options(mspipe_eval_tests PRIVATE ${MSPIPE_WARNINGS})
   target_compile_definitions(mspipe_eval_tests PRIVATE MSPIPE_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data")
   gtest_discover_tests(mspipe_eval_tests DISCOVERY_TIMEOUT 60)
+  # An estimate too poorly tracked for an ATE (4 frames: the monocular SLAM never initialises) is a failed
+  # quality gate with the tracking metrics (exit 3), not a data error (exit 65).
+  add_test(NAME pipeline_eval_untracked_stream
+    COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/expect_exit.sh 3 $<TARGET_FILE:mspipe>
+      ${CMAKE_SOURCE_DIR}/pipelines/medical_slam_synthetic.yaml ${CMAKE_BINARY_DIR}/pipeline_runs/eval_untracked_stream
+      ate.estimate_poses=0 ate.tracked_fraction=0 slam.initializations=0 -- --set frames=4)
 endif()

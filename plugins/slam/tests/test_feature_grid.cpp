@@ -4,20 +4,11 @@
 #include <random>
 #include <vector>
 
+#include "pinhole_test_camera.hpp"
 #include "slam_frame.hpp"
 
 namespace mspipe::slam {
 namespace {
-
-SlamCamera test_camera() {
-  CameraModel m;
-  m.width = 640;
-  m.height = 480;
-  m.fx = m.fy = 500;
-  m.cx = 320;
-  m.cy = 240;
-  return make_slam_camera(m, 0.0, 40.0);
-}
 
 // The definition in_area implements: box test, octave range (-1 unbounded), ascending.
 std::vector<int> brute_force(const std::vector<cv::KeyPoint>& keys, const SlamCamera& cam, float x, float y, float r,
@@ -34,7 +25,7 @@ std::vector<int> brute_force(const std::vector<cv::KeyPoint>& keys, const SlamCa
 }
 
 TEST(FeatureGrid, InAreaEqualsTheBruteForceSearch) {
-  const SlamCamera cam = test_camera();
+  const SlamCamera cam = testing::pinhole_test_camera();
   std::mt19937 rng(7);
   std::uniform_real_distribution<float> ux(0.0f, 639.9f), uy(0.0f, 479.9f), ur(0.5f, 80.0f);
   std::uniform_int_distribution<int> octave(0, 7);

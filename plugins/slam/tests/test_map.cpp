@@ -9,18 +9,13 @@
 
 #include "map.hpp"
 #include "map_export.hpp"
+#include "pinhole_test_camera.hpp"
 
 namespace mspipe::slam {
 namespace {
 
 std::shared_ptr<const SlamCamera> test_camera() {
-  CameraModel m;
-  m.width = 640;
-  m.height = 480;
-  m.fx = m.fy = 500;
-  m.cx = 320;
-  m.cy = 240;
-  return std::make_shared<const SlamCamera>(make_slam_camera(m, 0.0, 40.0));
+  return std::make_shared<const SlamCamera>(testing::pinhole_test_camera());
 }
 
 std::shared_ptr<const ScalePyramid> test_pyramid() {
