@@ -25,8 +25,8 @@ if(MSPIPE_BUILD_TESTS)
   gtest_discover_tests(mspipe_eval_tests DISCOVERY_TIMEOUT 60)
   # An estimate too poorly tracked for an ATE (4 frames: the monocular SLAM never initialises) is a failed
   # quality gate with the tracking metrics (exit 3), not a data error (exit 65).
-  add_test(NAME pipeline_eval_untracked_stream
+  add_test(NAME pipeline_eval_untracked_estimate
     COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/expect_exit.sh 3 $<TARGET_FILE:mspipe>
-      ${CMAKE_SOURCE_DIR}/pipelines/medical_slam_synthetic.yaml ${CMAKE_BINARY_DIR}/pipeline_runs/eval_untracked_stream
+      ${CMAKE_SOURCE_DIR}/pipelines/medical_slam_synthetic.yaml ${CMAKE_BINARY_DIR}/pipeline_runs/eval_untracked_estimate
       ate.estimate_poses=0 ate.tracked_fraction=0 slam.initializations=0 -- --set frames=4)
 endif()

@@ -38,7 +38,7 @@ class TrajectoryStage : public Stage {
             "ground truth) and .ate_percent_of_length. Each trajectory comes from its input when "
             "connected, else from its file. Writes the aligned estimate (TUM) and a plot (PNG). Computed at end "
             "of stream. With fail_above set, an ATE RMSE above it fails the run's quality gate (exit 3). An "
-            "estimate from an input with too few poses for an ATE (a SLAM that never initialised) reports "
+            "estimate from an input with fewer than 3 poses (a SLAM that never initialised) reports "
             ".estimate_poses, .matched and .tracked_fraction (and .stream_poses, .untracked_poses for a pose "
             "stream) and fails the gate (a warning without fail_above); an estimate file that does not match the "
             "ground truth is a data error.")
@@ -136,10 +136,11 @@ class TrajectoryStage : public Stage {
     try {
       r = evaluate_trajectory(groundtruth, estimate, options_, span);
     } catch (const TooFewMatches& e) {
-      if (estimate_ || span) {
-        // An estimate from another node with (almost) nothing tracked: the
-        // estimator failed on this data (a SLAM that never initialised), a
-        // result, not malformed input: report it, and fail the gate if any.
+      if ((estimate_ || span) && estimate.poses.size() < kMinMatches) {
+        // An estimate from another node with almost no pose: the estimator
+        // failed on this data (a SLAM that never initialised), a result, not
+        // malformed input: report it, and fail the gate if any. Many poses
+        // matching none stay a data error (clocks or sequences that differ).
         report_untracked(estimate.poses.size(), groundtruth.poses.size(), e.matched());
         return;
       }
@@ -211,15 +212,15 @@ class TrajectoryStage : public Stage {
   void report_untracked(std::size_t valid, std::size_t groundtruth, std::size_t matched) {
     auto& ctx = context();
     // What "tracked" is a fraction of: the streamed frames, else the ground-truth poses.
-    const std::size_t frames = stream_poses_ > 0 ? stream_poses_ : groundtruth;
-    if (stream_poses_ > 0) {
+    const std::size_t frames = stream_poses_ > 0 && !estimate_ ? stream_poses_ : groundtruth;
+    if (stream_poses_ > 0 && !estimate_) {  // the estimate is the stream's valid poses
       ctx.metric("stream_poses", static_cast<double>(stream_poses_));
       ctx.metric("untracked_poses", static_cast<double>(stream_poses_ - valid));
     }
     ctx.metric("estimate_poses", static_cast<double>(valid));
     ctx.metric("matched", static_cast<double>(matched));
     ctx.metric("tracked_fraction", frames > 0 ? static_cast<double>(matched) / static_cast<double>(frames) : 0.0);
-    const std::string against = stream_poses_ > 0 ? " streamed frames, " : " ground-truth poses, ";
+    const std::string against = stream_poses_ > 0 && !estimate_ ? " streamed frames, " : " ground-truth poses, ";
     const std::string why = "no ATE: the estimate has " + std::to_string(valid) + " poses for " +
                             std::to_string(frames) + against + std::to_string(matched) +
                             " matching ground truth (at least " + std::to_string(kMinMatches) + " needed)";

@@ -122,7 +122,8 @@ class GlobalStage : public Stage {
             "points. With init_file set, matching is skipped and that 4x4 T_target_source is passed on. Reports "
             "<node>.fitness (of the partial cloud), .inlier_rmse_mm, .converged, .inliers; fewer than "
             "min_inliers or a fitness below min_fitness warns (and fails the quality gate with "
-            "require_convergence).")
+            "require_convergence). An empty cloud (a SLAM map that never initialised) gives the same: not "
+            "converged, fitness 0, the initial guess (or identity) passed on.")
         .input<PointCloud>("source", "model with normals (registration.preprocess)", kPortLatched)
         .input<PointCloud>("target", "intra-operative cloud with normals, same unit")
         .output<Transform>("transform", "T_target_source")
@@ -177,7 +178,9 @@ class GlobalStage : public Stage {
     const auto target = in.get<PointCloud>("target");
     const double mm = mm_per_unit(target->unit);
     RegistrationResult r;
-    if (init_) {
+    if (auto empty = empty_cloud_result(*source, *target, init_.value_or(Eigen::Isometry3d::Identity()))) {
+      r = *empty;
+    } else if (init_) {
       r.transform = *init_;
       r.converged = true;
       r.message = "initial guess from init_file";
@@ -214,7 +217,8 @@ class IcpStage : public Stage {
             "and rotates less than rotation_tolerance_deg, when the relative MSE change falls below "
             "relative_mse_tolerance or when the iteration alternates between two states, with fitness >= "
             "min_fitness; the iteration limit is not convergence. Reports <node>.fitness (of the moving cloud "
-            "within max_correspondence_mm), .inlier_rmse_mm, .iterations, .converged.")
+            "within max_correspondence_mm), .inlier_rmse_mm, .iterations, .converged. An empty cloud is not "
+            "converged (fitness 0) and passes the initial transform on.")
         .input<PointCloud>("source", "model (normals optional)", kPortLatched)
         .input<PointCloud>("target", "intra-operative cloud (normals needed for point-to-plane)")
         .input<Transform>("init", "initial T_target_source, zipped with target", kPortOptional)
@@ -254,7 +258,8 @@ class IcpStage : public Stage {
     IcpOptions o = o_;
     o.max_correspondence_distance = max_mm_ / mm;
     o.translation_tolerance = tol_mm_ / mm;
-    const RegistrationResult r = icp(*source, *target, init, o);
+    const auto empty = empty_cloud_result(*source, *target, init);
+    const RegistrationResult r = empty ? *empty : icp(*source, *target, init, o);
     report_result(context(), r, mm, require_);
     out.emit("transform", to_transform(r, *source, *target), in.timestamp("target"));
     return Flow::kContinue;

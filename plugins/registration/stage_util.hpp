@@ -1,6 +1,8 @@
 // Helpers shared by the registration stage adapters (header-only).
 #pragma once
 
+#include <limits>
+#include <optional>
 #include <string>
 
 #include "mspipe/payloads/point_cloud.hpp"
@@ -29,6 +31,22 @@ inline void report_result(StageContext& ctx, const RegistrationResult& r, double
   const std::string why = "registration did not converge: " + r.message + " (the transform is not to be trusted)";
   ctx.warn(why);
   if (require_convergence) ctx.fail_quality_gate(why);
+}
+
+/// The result for clouds that cannot be registered because one is empty (a
+/// SLAM map that never initialised): not converged, fitness 0, `init` passed
+/// on, so the run goes on and downstream checks (a registration observer's
+/// min_fitness) refuse it; nothing when both clouds have points.
+inline std::optional<RegistrationResult> empty_cloud_result(const PointCloud& source, const PointCloud& target,
+                                                            const Eigen::Isometry3d& init) {
+  const bool source_empty = !source.points || source.points->empty();
+  const bool target_empty = !target.points || target.points->empty();
+  if (!source_empty && !target_empty) return std::nullopt;
+  RegistrationResult r;
+  r.transform = init;
+  r.inlier_rmse = std::numeric_limits<double>::quiet_NaN();  // no inliers: no RMSE (0 would read as perfect)
+  r.message = std::string(source_empty ? "the source" : "the target") + " cloud is empty: nothing to register";
+  return r;
 }
 
 inline Transform to_transform(const RegistrationResult& r, const PointCloud& source, const PointCloud& target) {

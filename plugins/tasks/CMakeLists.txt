@@ -107,6 +107,15 @@ if(MSPIPE_BUILD_TESTS)
       -- --set seed=2 --set instruments=2 --set filters=[epipolar] --set expect_outcome=incomplete
          --set use_labels=false --set global_init_file=${CMAKE_SOURCE_DIR}/tests/pipelines/data/wrong_start_yaw90.txt)
   # The catheter grasp on the synthetic scene (11 s of frames, ~11 s wall); gated on success and the grasp error.
+  # A SLAM that never initialises (4 frames) leaves an empty map: the registrations report "nothing to register"
+  # (not converged, fitness 0) instead of stopping the run, the observer refuses it and the arm stays at its safe
+  # position (outcome incomplete, which this run expects: exit 0).
+  add_test(NAME pipeline_bladder_pushing_without_a_map
+    COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/expect_exit.sh 0 $<TARGET_FILE:mspipe>
+      ${CMAKE_SOURCE_DIR}/pipelines/bladder_pushing_synthetic.yaml
+      ${CMAKE_BINARY_DIR}/pipeline_runs/bladder_pushing_without_a_map
+      slam.initializations=0 coarse.converged=0 fine.converged=0 registered.fitness=0 task.outcome=incomplete
+      -- --set frames=4 --set expect_outcome=incomplete)
   add_test(NAME pipeline_catheter_grasp_synthetic
     COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh $<TARGET_FILE:mspipe>
       ${CMAKE_SOURCE_DIR}/pipelines/catheter_grasp_synthetic.yaml ${CMAKE_BINARY_DIR}/pipeline_runs/catheter_grasp_synthetic
