@@ -171,6 +171,42 @@ TEST(EpipolarFilter, PureRotationUsesTheHomography) {
   EXPECT_FALSE(homography);
 }
 
+// The same with the moved points suspected: H is estimated without them, the
+// model choice still finds F degenerate, and they are measured, and flagged,
+// under the transfer of that H.
+TEST(EpipolarFilter, SuspectedMatchesUnderTheHomography) {
+  const auto v = make_two_view(300, {0.0005, 0.0, 0.0}, 3.0, 5);
+  std::vector<Eigen::Vector2d> shift(v.points.size(), Eigen::Vector2d::Zero());
+  std::mt19937_64 rng(6);
+  std::uniform_real_distribution<double> angle(0, 2 * M_PI);
+  for (std::size_t i = 0; i < shift.size(); i += 8) {
+    const double a = angle(rng);
+    shift[i] = 4.0 * Eigen::Vector2d(std::cos(a), std::sin(a));
+  }
+  FeatureFilterInput in = two_view_input(v, shift, 0.2, 7);
+  in.suspected_dynamic.assign(in.keypoints.size(), 0);
+  int suspected = 0;
+  for (std::size_t i = 0; i < shift.size(); i += 8) {
+    in.suspected_dynamic[i] = 1;
+    ++suspected;
+  }
+  EpipolarFilter filter(EpipolarOptions{});
+  FeatureFilterVerdict verdict;
+  filter.evaluate(in, verdict);
+  const EpipolarResult& r = filter.last_result();
+  ASSERT_TRUE(r.estimated);
+  EXPECT_TRUE(r.homography);
+  EXPECT_EQ(r.estimation_matches, 300 - suspected);
+  ASSERT_EQ(r.distance_px.size(), 300u);
+  int hit = 0, false_alarms = 0;
+  for (std::size_t i = 0; i < shift.size(); ++i) {
+    EXPECT_EQ(verdict.tested[i], 1);
+    (i % 8 == 0 ? hit : false_alarms) += verdict.dynamic[i];
+  }
+  EXPECT_GE(hit, suspected - 1);
+  EXPECT_LE(false_alarms, 3);
+}
+
 TEST(EpipolarFilter, TooFewMatchesGiveNoVerdict) {
   const auto v = make_two_view(30, {0.1, 0, 0}, 2.0, 8);
   FeatureFilterInput in = two_view_input(v, std::vector<Eigen::Vector2d>(30, Eigen::Vector2d::Zero()), 0.2, 9);

@@ -61,6 +61,30 @@ TEST(FeatureFilterStack, UnionIsAnyFilterAndCountsEach) {
   EXPECT_GT(stack.counts()[1].tested, 0u);
 }
 
+// The tracker's overload (the input given up, the suspicion added in place)
+// judges as the copying one; a suspicion the caller brings is kept and used
+// by a stack without semantic filters.
+TEST(FeatureFilterStack, GivenUpInputAndCallerSuspicion) {
+  const auto& pair = *testing::shared_pairs(10)[1];
+  std::vector<std::uint8_t> copied, given_up;
+  FeatureFilterStack(stack_options({"epipolar,semantic"}, "union")).classify(pair.input, copied);
+  FeatureFilterInput moved = pair.input;
+  FeatureFilterStack(stack_options({"epipolar,semantic"}, "union")).classify(std::move(moved), given_up);
+  EXPECT_EQ(given_up, copied);
+  // Epipolar alone, the semantic verdict brought by the caller: as the filter on that input.
+  std::vector<std::uint8_t> sem(pair.input.keypoints.size(), 0), alone, expected(sem.size(), 0);
+  SemanticFilter(SemanticOptions{}).classify(pair.input, sem);
+  ASSERT_GT(count(sem), 0);
+  FeatureFilterInput with_suspicion = pair.input;
+  with_suspicion.suspected_dynamic = sem;
+  FeatureFilterStack(stack_options({"epipolar"}, "union")).classify(with_suspicion, alone);
+  EpipolarFilter(EpipolarOptions{}).classify(with_suspicion, expected);
+  EXPECT_EQ(alone, expected);
+  std::vector<std::uint8_t> blind(sem.size(), 0);
+  EpipolarFilter(EpipolarOptions{}).classify(pair.input, blind);
+  EXPECT_NE(expected, blind) << "the suspicion changed nothing: the test cannot tell";
+}
+
 // A frame with three kinds of evidence: the moving instruments (semantic and
 // geometric), tissue map points displaced by 2 cm (geometric only: a wrong
 // match, say), and a static tissue region added to the mask (semantic only).
