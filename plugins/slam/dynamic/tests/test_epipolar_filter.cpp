@@ -133,17 +133,29 @@ TEST(EpipolarFilter, MotionAlongTheEpipolarLineIsNotSeenByF) {
   EXPECT_LE(flagged, 2);
 }
 
+// A camera that only turns, every eighth point moved 4 px in a random direction.
+struct RotationScene {
+  testing::TwoView v;
+  std::vector<Eigen::Vector2d> shift;
+};
+RotationScene rotation_scene_with_moved_points() {
+  RotationScene r{make_two_view(300, {0.0005, 0.0, 0.0}, 3.0, 5), {}};
+  r.shift.assign(r.v.points.size(), Eigen::Vector2d::Zero());
+  std::mt19937_64 rng(6);
+  std::uniform_real_distribution<double> angle(0, 2 * M_PI);
+  for (std::size_t i = 0; i < r.shift.size(); i += 8) {
+    const double a = angle(rng);
+    r.shift[i] = 4.0 * Eigen::Vector2d(std::cos(a), std::sin(a));
+  }
+  return r;
+}
+
 // A camera that only turns (as about a trocar): F is degenerate and absorbs
 // moving points; GRIC picks the homography, whose 2-D test flags them.
 TEST(EpipolarFilter, PureRotationUsesTheHomography) {
-  const auto v = make_two_view(300, {0.0005, 0.0, 0.0}, 3.0, 5);
-  std::vector<Eigen::Vector2d> shift(v.points.size(), Eigen::Vector2d::Zero());
-  std::mt19937_64 rng(6);
-  std::uniform_real_distribution<double> angle(0, 2 * M_PI);
-  for (std::size_t i = 0; i < shift.size(); i += 8) {
-    const double a = angle(rng);
-    shift[i] = 4.0 * Eigen::Vector2d(std::cos(a), std::sin(a));
-  }
+  const RotationScene scene = rotation_scene_with_moved_points();
+  const auto& v = scene.v;
+  const auto& shift = scene.shift;
   const FeatureFilterInput in = two_view_input(v, shift, 0.2, 7);
   auto recall = [&](EpipolarOptions::Model model, bool& homography) {
     EpipolarOptions o;
@@ -175,14 +187,9 @@ TEST(EpipolarFilter, PureRotationUsesTheHomography) {
 // model choice still finds F degenerate, and they are measured, and flagged,
 // under the transfer of that H.
 TEST(EpipolarFilter, SuspectedMatchesUnderTheHomography) {
-  const auto v = make_two_view(300, {0.0005, 0.0, 0.0}, 3.0, 5);
-  std::vector<Eigen::Vector2d> shift(v.points.size(), Eigen::Vector2d::Zero());
-  std::mt19937_64 rng(6);
-  std::uniform_real_distribution<double> angle(0, 2 * M_PI);
-  for (std::size_t i = 0; i < shift.size(); i += 8) {
-    const double a = angle(rng);
-    shift[i] = 4.0 * Eigen::Vector2d(std::cos(a), std::sin(a));
-  }
+  const RotationScene scene = rotation_scene_with_moved_points();
+  const auto& v = scene.v;
+  const auto& shift = scene.shift;
   FeatureFilterInput in = two_view_input(v, shift, 0.2, 7);
   in.suspected_dynamic.assign(in.keypoints.size(), 0);
   int suspected = 0;
