@@ -20,7 +20,11 @@ std::string num(double v) {
 }
 
 // The footprint grid: angular cells of the view from the viewpoint.
-std::int64_t cell_key(std::int64_t iu, std::int64_t iv) { return (iu << 32) ^ (iv & 0xffffffffLL); }
+// (Shifted as unsigned: left-shifting a negative signed value is undefined in C++17.)
+std::int64_t cell_key(std::int64_t iu, std::int64_t iv) {
+  return static_cast<std::int64_t>((static_cast<std::uint64_t>(iu) << 32) ^
+                                   (static_cast<std::uint64_t>(iv) & 0xffffffffULL));
+}
 
 }  // namespace
 
