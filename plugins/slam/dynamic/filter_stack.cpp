@@ -87,7 +87,6 @@ FeatureFilterStack::FeatureFilterStack(const FilterStackOptions& options) : opti
     item->verdict.want_objects = combination_ != FilterCombination::kUnion;
     (item->semantic ? semantic : geometric).push_back(s.name);
     if (item->semantic) semantic_ = static_cast<int>(filters_.size());
-    semantic_count_ += item->semantic ? 1 : 0;
     filters_.push_back(std::move(item));
     names_.push_back(s.name);
     counts_.push_back({s.name, 0, 0, 0});
@@ -95,7 +94,7 @@ FeatureFilterStack::FeatureFilterStack(const FilterStackOptions& options) : opti
   for (int pass = 0; pass < 2; ++pass)  // semantic filters first, each group in its configured order
     for (std::size_t f = 0; f < filters_.size(); ++f)
       if (filters_[f]->semantic == (pass == 0)) run_order_.push_back(f);
-  adds_suspicion_ = semantic_count_ > 0 && semantic_count_ < static_cast<int>(filters_.size());
+  adds_suspicion_ = !semantic.empty() && !geometric.empty();
   if (combination_ != FilterCombination::kUnion && (semantic.size() != 1 || geometric.empty())) {
     auto list = [](const std::vector<std::string>& v) {
       std::string out;

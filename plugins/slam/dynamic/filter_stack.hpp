@@ -97,7 +97,6 @@ class FeatureFilterStack {
   FilterStackOptions options_;
   bool reads_previous_ = false;
   int semantic_ = -1;  // index of the semantic filter in per-object modes
-  int semantic_count_ = 0;
   std::vector<std::size_t> run_order_;  // indexes into filters_: semantic ones first
   bool adds_suspicion_ = false;         // semantic and geometric filters both present
   /// Runs the filters on `input`; `writable`, when not null, is `input` itself,

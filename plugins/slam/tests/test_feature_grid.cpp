@@ -25,7 +25,7 @@ std::vector<int> brute_force(const std::vector<cv::KeyPoint>& keys, const SlamCa
 }
 
 TEST(FeatureGrid, InAreaEqualsTheBruteForceSearch) {
-  const SlamCamera cam = testing::pinhole_test_camera();
+  const SlamCamera cam = make_slam_camera(testing::pinhole_test_model(), 0.0, 40.0);
   std::mt19937 rng(7);
   std::uniform_real_distribution<float> ux(0.0f, 639.9f), uy(0.0f, 479.9f), ur(0.5f, 80.0f);
   std::uniform_int_distribution<int> octave(0, 7);

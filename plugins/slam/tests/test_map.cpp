@@ -15,7 +15,7 @@ namespace mspipe::slam {
 namespace {
 
 std::shared_ptr<const SlamCamera> test_camera() {
-  return std::make_shared<const SlamCamera>(testing::pinhole_test_camera());
+  return std::make_shared<const SlamCamera>(make_slam_camera(testing::pinhole_test_model(), 0.0, 40.0));
 }
 
 std::shared_ptr<const ScalePyramid> test_pyramid() {

@@ -10,6 +10,7 @@
 #include <Eigen/Geometry>
 
 #include "mspipe/slam/feature_filter.hpp"
+#include "tests/pinhole_test_camera.hpp"
 
 namespace mspipe::slam::testing {
 
@@ -21,15 +22,7 @@ struct TwoView {
   Eigen::Matrix3d F = Eigen::Matrix3d::Zero();  ///< true: x_cur^T F x_prev = 0
 };
 
-inline CameraModel test_camera() {
-  CameraModel cam;
-  cam.width = 640;
-  cam.height = 480;
-  cam.fx = cam.fy = 500;
-  cam.cx = 320;
-  cam.cy = 240;
-  return cam;
-}
+inline CameraModel test_camera() { return pinhole_test_model(); }
 
 /// `n` points 1.5-3 m in front of the previous camera; the current camera
 /// moved by `translation` (previous camera frame) and turned by `rotation_deg` about y.
