@@ -41,6 +41,7 @@ ReprojectionOptions options_from(const Params& p) {
   o.pose.iterations = static_cast<int>(p.integer("ransac_iterations"));
   o.pose.ransac_threshold_px = p.real("ransac_threshold_px");
   o.pose.refine_threshold_px = p.real("refine_threshold_px");
+  o.pose.prediction_inlier_ratio = p.real("prediction_inlier_ratio");
   o.sigma_px = p.real("sigma_px");
   o.scale_factor = p.real("scale_factor");
   o.pose.scale_factor = o.scale_factor;
@@ -79,6 +80,11 @@ FeatureFilterInfo ReprojectionFilter::info() {
           .greater_than(0)
           .unit("px")
           .help("final inlier distance of the PnP refinement (at octave 0), at most ransac_threshold_px"),
+      ParamSpec::real("prediction_inlier_ratio", d.pose.prediction_inlier_ratio)
+          .greater_than(0.5)
+          .max(1)
+          .help("share of the matches within ransac_threshold_px of the predicted pose above which PnP refines "
+                "from the prediction instead of running RANSAC (1: always RANSAC unless every match agrees)"),
   };
   info.make = [](const Params& p) -> std::unique_ptr<FeatureFilter> { return std::make_unique<ReprojectionFilter>(p); };
   info.evidence = FeatureEvidence::kGeometric;

@@ -27,6 +27,8 @@ std::string RobustPoseOptions::validate() const {
            " is outside (0, ransac_threshold_px = " + format_option(ransac_threshold_px) + "]";
   if (!(scale_factor >= 1)) return "scale_factor = " + format_option(scale_factor) + " is below the minimum 1";
   if (!(confidence > 0 && confidence < 1)) return "confidence = " + format_option(confidence) + " must be in (0, 1)";
+  if (!(prediction_inlier_ratio > 0.5 && prediction_inlier_ratio <= 1))
+    return "prediction_inlier_ratio = " + format_option(prediction_inlier_ratio) + " is outside (0.5, 1]";
   return {};
 }
 
@@ -78,53 +80,72 @@ void refine_pose(const std::vector<Eigen::Vector3d>& X, const std::vector<Eigen:
     if (w.norm() > 0) step.linear() = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix();
     step.translation() = delta.tail<3>();
     T = step * T;
-    if (delta.norm() < 1e-10) return;
+    // Converged: 1e-8 rad (and m) moves a point by well under 1e-3 px at
+    // endoscopic focal lengths and depths; Gauss-Newton gets there in 2-3
+    // steps from a pose within a few px.
+    if (delta.norm() < 1e-8) return;
+  }
+}
+
+// The matches within `threshold` px (times their octave factor when `scaled`) under T.
+void select_inliers(const std::vector<Eigen::Vector3d>& X, const std::vector<Eigen::Vector2d>& x,
+                    const std::vector<double>& scale, const CameraModel& cam, const Eigen::Isometry3d& T,
+                    double threshold, bool scaled, std::vector<int>& inliers) {
+  inliers.clear();
+  for (std::size_t i = 0; i < X.size(); ++i) {
+    const Eigen::Vector3d pc = T * X[i];
+    const double t = scaled ? threshold * scale[i] : threshold;
+    if (pc.z() > 0 && (cam.project(pc) - x[i]).squaredNorm() <= t * t) inliers.push_back(static_cast<int>(i));
   }
 }
 
 bool solve_pnp(const FeatureFilterInput& input, const RobustPoseOptions& options, RobustPose& out) {
-  std::vector<cv::Point3d> object;
-  std::vector<cv::Point2d> image;
+  std::vector<Eigen::Vector3d> X;
+  std::vector<Eigen::Vector2d> x;
   std::vector<double> scale;  // per match: the octave's threshold factor
   for (std::size_t i = 0; i < input.keypoints.size(); ++i) {
     if (!estimates_from(input, i)) continue;
-    const Eigen::Vector3d& p = input.map_point_world[i];
-    object.emplace_back(p.x(), p.y(), p.z());
-    image.emplace_back(input.keypoints[i].pt.x, input.keypoints[i].pt.y);
+    X.push_back(input.map_point_world[i]);
+    x.emplace_back(input.keypoints[i].pt.x, input.keypoints[i].pt.y);
     scale.push_back(octave_scale(input.keypoints[i], options.scale_factor));
   }
-  out.matches = static_cast<int>(object.size());
+  out.matches = static_cast<int>(X.size());
   if (out.matches < options.min_matches) return false;
-  const Eigen::Matrix3d Ke = input.camera.K();
-  const cv::Matx33d K(Ke(0, 0), Ke(0, 1), Ke(0, 2), Ke(1, 0), Ke(1, 1), Ke(1, 2), Ke(2, 0), Ke(2, 1), Ke(2, 2));
-  cv::Mat rvec, tvec;
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   std::vector<int> inliers;
-  // EPnP on minimal sets (OpenCV's RANSAC is seeded: deterministic), then
-  // Gauss-Newton on the inliers.
-  if (!cv::solvePnPRansac(object, image, K, cv::noArray(), rvec, tvec, false, options.iterations,
-                          static_cast<float>(options.ransac_threshold_px), options.confidence, inliers,
-                          cv::SOLVEPNP_EPNP) ||
-      static_cast<int>(inliers.size()) < options.min_matches)
-    return false;
-  Eigen::Isometry3d T = to_isometry(rvec, tvec);
-  std::vector<Eigen::Vector3d> X(object.size());
-  std::vector<Eigen::Vector2d> x(object.size());
-  for (std::size_t i = 0; i < object.size(); ++i) {
-    X[i] = {object[i].x, object[i].y, object[i].z};
-    x[i] = {image[i].x, image[i].y};
+  // A prediction with a majority consensus at RANSAC's threshold: start there.
+  if (input.has_predicted_pose) {
+    select_inliers(X, x, scale, input.camera, input.T_camera_world_predicted, options.ransac_threshold_px, false,
+                   inliers);
+    const double needed = std::max<double>(options.min_matches, options.prediction_inlier_ratio * out.matches);
+    out.pnp_from_prediction = static_cast<double>(inliers.size()) >= needed;
+    if (out.pnp_from_prediction) T = input.T_camera_world_predicted;
+  }
+  if (!out.pnp_from_prediction) {
+    std::vector<cv::Point3d> object(X.size());
+    std::vector<cv::Point2d> image(X.size());
+    for (std::size_t i = 0; i < X.size(); ++i) {
+      object[i] = {X[i].x(), X[i].y(), X[i].z()};
+      image[i] = {x[i].x(), x[i].y()};
+    }
+    const Eigen::Matrix3d Ke = input.camera.K();
+    const cv::Matx33d K(Ke(0, 0), Ke(0, 1), Ke(0, 2), Ke(1, 0), Ke(1, 1), Ke(1, 2), Ke(2, 0), Ke(2, 1), Ke(2, 2));
+    cv::Mat rvec, tvec;
+    // EPnP on minimal sets (OpenCV's RANSAC is seeded: deterministic), then
+    // Gauss-Newton on the inliers.
+    if (!cv::solvePnPRansac(object, image, K, cv::noArray(), rvec, tvec, false, options.iterations,
+                            static_cast<float>(options.ransac_threshold_px), options.confidence, inliers,
+                            cv::SOLVEPNP_EPNP) ||
+        static_cast<int>(inliers.size()) < options.min_matches)
+      return false;
+    T = to_isometry(rvec, tvec);
   }
   // Refine, re-select the inliers with a falling threshold, and again.
   const double thresholds[] = {0.5 * (options.ransac_threshold_px + options.refine_threshold_px),
                                options.refine_threshold_px};
   refine_pose(X, x, inliers, input.camera, T);
   for (double threshold : thresholds) {
-    inliers.clear();
-    for (std::size_t i = 0; i < X.size(); ++i) {
-      const Eigen::Vector3d pc = T * X[i];
-      const double t = threshold * scale[i];
-      if (pc.z() > 0 && (input.camera.project(pc) - x[i]).squaredNorm() <= t * t)
-        inliers.push_back(static_cast<int>(i));
-    }
+    select_inliers(X, x, scale, input.camera, T, threshold, true, inliers);
     if (static_cast<int>(inliers.size()) < options.min_matches) return false;
     refine_pose(X, x, inliers, input.camera, T);
   }
@@ -205,7 +226,7 @@ struct PoseQuery {
     return o.source == options.source && o.min_matches == options.min_matches && o.iterations == options.iterations &&
            o.ransac_threshold_px == options.ransac_threshold_px &&
            o.refine_threshold_px == options.refine_threshold_px && o.scale_factor == options.scale_factor &&
-           o.confidence == options.confidence;
+           o.confidence == options.confidence && o.prediction_inlier_ratio == options.prediction_inlier_ratio;
   }
   bool matches(const FeatureFilterInput& input, const RobustPoseOptions& o) const {
     if (!same_options(o) || input.keypoints.size() != keypoints || input.camera.fx != fx || input.camera.fy != fy ||

@@ -12,7 +12,10 @@
 namespace mspipe::slam {
 
 enum class PoseSource {
-  kPnp,        ///< PnP RANSAC (EPnP) on the map-point matches, refined by Gauss-Newton on its inliers
+  /// PnP RANSAC (EPnP) on the map-point matches, refined by Gauss-Newton on
+  /// its inliers; started from the predicted pose instead of RANSAC when that
+  /// has a consensus (RobustPoseOptions::prediction_inlier_ratio).
+  kPnp,
   kPredicted,  ///< the input's predicted pose (motion model)
   /// The predicted pose when it explains the matches about as well as PnP
   /// (median reprojection error within 1.25 times PnP's + 0.1 px), else PnP;
@@ -39,6 +42,13 @@ struct RobustPoseOptions {
   double refine_threshold_px = 2.0;
   double scale_factor = 1.2;  ///< per-octave growth of the refinement threshold, >= 1
   double confidence = 0.99;   ///< (0, 1)
+  /// With a predicted pose under which at least this share of the matches lie
+  /// within ransac_threshold_px, PnP skips RANSAC and refines from the
+  /// prediction on those inliers (then the same falling thresholds): a pose
+  /// that already has a majority consensus is where RANSAC would end, and
+  /// RANSAC took most of the filter's time. (0.5, 1]; 1 asks for every match,
+  /// which in practice always runs RANSAC.
+  double prediction_inlier_ratio = 0.6;
   /// Empty when valid, else a message naming the field, its value and the bound.
   std::string validate() const;
 };
@@ -49,6 +59,7 @@ struct RobustPose {
   const char* source = "none";   ///< "pnp", "predicted" or "none"
   int matches = 0;               ///< map-point matches in front of the camera used by PnP
   int inliers = 0;               ///< PnP inliers (0 for the predicted pose)
+  bool pnp_from_prediction = false;  ///< PnP refined from the prediction, RANSAC skipped
   double median_error_px = 0.0;  ///< median reprojection error of the matches under the pose
 };
 

@@ -120,6 +120,45 @@ TEST(ReprojectionFilter, UsesThePredictedPoseWhenPnpIsImpossible) {
   EXPECT_EQ(verdict.tested[1], 0);
 }
 
+// A prediction close enough to have a consensus is where RANSAC would end:
+// PnP refines from it and reaches RANSAC's pose; a prediction far off falls
+// back to RANSAC, with the same answer.
+TEST(ReprojectionFilter, PnpStartsFromAPredictionWithAConsensus) {
+  const auto v = make_two_view(400, {0.1, 0.02, 0.04}, 3.0, 41);
+  const auto s = shifts(v.points.size(), 6, 5.0, 42);
+  FeatureFilterInput in = two_view_input(v, s, 0.3, 43);
+  RobustPoseOptions ransac_only;
+  ransac_only.source = PoseSource::kPnp;
+  ransac_only.prediction_inlier_ratio = 1;  // no prediction has every match within 3 px here
+  auto offset = [&](double angle, double shift) {
+    Eigen::Isometry3d d = Eigen::Isometry3d::Identity();
+    d.linear() = Eigen::AngleAxisd(angle, Eigen::Vector3d(0.2, 1.0, -0.4).normalized()).toRotationMatrix();
+    d.translation() = Eigen::Vector3d(shift, -shift, 0.5 * shift);
+    return d * v.T_cw_current;
+  };
+  in.has_predicted_pose = true;
+  in.T_camera_world_predicted = offset(0.0005, 0.002);
+  const RobustPose reference = robust_pose(in, ransac_only);
+  ASSERT_TRUE(reference.valid);
+  EXPECT_FALSE(reference.pnp_from_prediction);
+  RobustPoseOptions guided = ransac_only;
+  guided.prediction_inlier_ratio = RobustPoseOptions().prediction_inlier_ratio;
+  const RobustPose near = robust_pose(in, guided);
+  ASSERT_TRUE(near.valid);
+  EXPECT_TRUE(near.pnp_from_prediction);
+  EXPECT_EQ(near.inliers, reference.inliers);
+  const Eigen::Isometry3d d_near = near.T_camera_world * reference.T_camera_world.inverse();
+  EXPECT_LT(d_near.translation().norm(), 1e-7);
+  EXPECT_LT(Eigen::AngleAxisd(d_near.linear()).angle(), 1e-8);
+  in.T_camera_world_predicted = offset(0.05, 0.02);  // tens of pixels off
+  const RobustPose far = robust_pose(in, guided);
+  ASSERT_TRUE(far.valid);
+  EXPECT_FALSE(far.pnp_from_prediction);
+  EXPECT_LT((far.T_camera_world * reference.T_camera_world.inverse()).translation().norm(), 1e-9);
+  guided.prediction_inlier_ratio = 0.5;
+  EXPECT_EQ(guided.validate(), "prediction_inlier_ratio = 0.5 is outside (0.5, 1]");
+}
+
 // Higher pyramid octaves are located less precisely: the bound grows with them.
 TEST(ReprojectionFilter, TheBoundGrowsWithTheOctave) {
   const auto v = make_two_view(100, {0.1, 0.02, 0.04}, 3.0, 27);
