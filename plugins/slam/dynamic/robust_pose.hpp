@@ -56,11 +56,11 @@ struct RobustPoseOptions {
 struct RobustPose {
   bool valid = false;
   Eigen::Isometry3d T_camera_world = Eigen::Isometry3d::Identity();
-  const char* source = "none";   ///< "pnp", "predicted" or "none"
-  int matches = 0;               ///< map-point matches in front of the camera used by PnP
-  int inliers = 0;               ///< PnP inliers (0 for the predicted pose)
+  const char* source = "none";       ///< "pnp", "predicted" or "none"
+  int matches = 0;                   ///< map-point matches in front of the camera used by PnP
+  int inliers = 0;                   ///< PnP inliers (0 for the predicted pose)
   bool pnp_from_prediction = false;  ///< PnP refined from the prediction, RANSAC skipped
-  double median_error_px = 0.0;  ///< median reprojection error of the matches under the pose
+  double median_error_px = 0.0;      ///< median reprojection error of the matches under the pose
 };
 
 /// The pose for `input` by `options.source`. Not valid when PnP is asked for
