@@ -282,7 +282,7 @@ int OrbMatcher::search_by_projection(SlamFrame& frame, const KeyFrame& keyframe,
 
 int OrbMatcher::search_for_initialization(const SlamFrame& f1, const SlamFrame& f2,
                                           std::vector<cv::Point2f>& prev_matched, std::vector<int>& matches12,
-                                          int window) const {
+                                          int window, int max_octave) const {
   const FeatureSet& a = f1.features;
   const FeatureSet& b = f2.features;
   matches12.assign(a.size(), -1);
@@ -292,7 +292,7 @@ int OrbMatcher::search_for_initialization(const SlamFrame& f1, const SlamFrame& 
   int n = 0;
   for (std::size_t i1 = 0; i1 < a.size(); ++i1) {
     const cv::KeyPoint& k1 = a.keys_un[i1];
-    if (k1.octave > 0 || is_rejected(a, static_cast<int>(i1))) continue;
+    if (k1.octave > max_octave || is_rejected(a, static_cast<int>(i1))) continue;
     const std::vector<int> candidates =
         b.in_area(prev_matched[i1].x, prev_matched[i1].y, static_cast<float>(window), k1.octave, k1.octave);
     if (candidates.empty()) continue;

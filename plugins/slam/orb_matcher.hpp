@@ -61,11 +61,12 @@ class OrbMatcher {
   int search_by_projection(SlamFrame& frame, const KeyFrame& keyframe, const std::set<std::uint64_t>& already_found,
                            double th, int max_distance) const;
 
-  /// Monocular initialisation: for each feature of f1 at levels 0, the best
-  /// feature of f2 within `window` px of prev_matched[i] (updated to the new
-  /// positions). matches12[i] = index in f2 or -1. Returns the match count.
+  /// Monocular initialisation: for each feature of f1 at pyramid levels 0 to
+  /// `max_octave`, the best feature of f2 at the same level within `window` px
+  /// of prev_matched[i] (updated to the new positions). matches12[i] = index in
+  /// f2 or -1. Returns the match count.
   int search_for_initialization(const SlamFrame& f1, const SlamFrame& f2, std::vector<cv::Point2f>& prev_matched,
-                                std::vector<int>& matches12, int window) const;
+                                std::vector<int>& matches12, int window, int max_octave = 0) const;
 
   /// Tracking by the reference keyframe: features of the same vocabulary node
   /// matched to the keyframe's points. `matches` (one per frame feature) gets

@@ -39,6 +39,8 @@ std::string TrackingOptions::validate() const {
     why << "init_min_matches = " << init_min_matches << " must be >= 8";
   else if (init_window_px <= 0)
     why << "init_window_px = " << init_window_px << " must be > 0";
+  else if (init_max_octave < 0)
+    why << "init_max_octave = " << init_max_octave << " is below the minimum 0";
   else if (init_ransac_iterations < 1)
     why << "init_ransac_iterations = " << init_ransac_iterations << " must be >= 1";
   else if (!(init_min_parallax_deg >= 0))
@@ -220,7 +222,7 @@ void Tracker::monocular_initialization(const std::optional<Eigen::Isometry3d>& k
   }
   const OrbMatcher matcher(0.9, true);
   const int n = matcher.search_for_initialization(init_->frame, current_, init_->prev_matched, init_->matches,
-                                                  options_.init_window_px);
+                                                  options_.init_window_px, options_.init_max_octave);
   info.matches = n;
   if (n < options_.init_min_matches) {
     init_.reset();  // the next frame becomes the first view

@@ -43,6 +43,12 @@ struct TrackingOptions {
   int init_min_features = 100;         ///< features needed in both initialisation views, >= 8
   int init_min_matches = 100;          ///< matches needed to try, >= 8
   int init_window_px = 100;            ///< search window between the views, > 0
+  /// Pyramid levels matched between the views, 0 to this, >= 0. ORB-SLAM2
+  /// matches level 0 only; levels 0-1 (scale <= 1.2) about double the matches
+  /// (140 -> 280 per pair on the synthetic scene), which keeps the first view
+  /// past init_min_matches while instruments occlude it (crossing scene: two
+  /// of 12 seeds never initialised with level 0 alone).
+  int init_max_octave = 1;
   int init_ransac_iterations = 200;    ///< >= 1
   double init_min_parallax_deg = 1.0;  ///< >= 0
   int init_min_triangulated = 50;      ///< >= 8

@@ -180,6 +180,36 @@ TEST(OrbMatcher, InitializationMatchesAgreeWithGroundTruth) {
   EXPECT_GT(static_cast<double>(good) / counted, 0.93);  // RANSAC removes the rest
 }
 
+// Levels 0-1 (the tracker's default): more matches, each within its level,
+// as correct as level 0's.
+TEST(OrbMatcher, InitializationMatchesTheFinestLevelsAsked) {
+  const SyntheticFrames s;
+  const SyntheticFrames::View a = s.view(0), b = s.view(5);
+  std::vector<cv::Point2f> start;
+  for (const cv::KeyPoint& k : a.frame.features.keys_un) start.push_back(k.pt);
+  const OrbMatcher matcher(0.9, true);
+  std::vector<cv::Point2f> prev0 = start, prev1 = start;
+  std::vector<int> level0, levels01;
+  const int n0 = matcher.search_for_initialization(a.frame, b.frame, prev0, level0, 100, 0);
+  const int n1 = matcher.search_for_initialization(a.frame, b.frame, prev1, levels01, 100, 1);
+  EXPECT_GT(n1, n0 + n0 / 2);
+  int good = 0, counted = 0, at_level1 = 0;
+  for (std::size_t i = 0; i < levels01.size(); ++i) {
+    if (levels01[i] < 0) continue;
+    const cv::KeyPoint& k1 = a.frame.features.keys_un[i];
+    const cv::KeyPoint& k2 = b.frame.features.keys_un[static_cast<std::size_t>(levels01[i])];
+    EXPECT_LE(k1.octave, 1);
+    EXPECT_EQ(k1.octave, k2.octave);
+    at_level1 += k1.octave == 1;
+    const auto X = SyntheticFrames::point_of(a, i);
+    if (!X) continue;
+    ++counted;
+    if (SyntheticFrames::true_match(b.frame, *X, static_cast<std::size_t>(levels01[i]))) ++good;
+  }
+  EXPECT_GT(at_level1, n0 / 2);
+  EXPECT_GT(static_cast<double>(good) / counted, 0.93);
+}
+
 TEST(OrbMatcher, TriangulationSearchGivesPointsOnTheSurface) {
   const SyntheticFrames s;
   // About 7 mm of camera motion at 7 cm depth: 1 px of noise is about 1.5 % of depth.
