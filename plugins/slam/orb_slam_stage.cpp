@@ -115,6 +115,10 @@ class OrbSlamStage : public Stage {
                    .help("monocular initialisation: homography when S_H/(S_H+S_F) is above (thesis eq. 6.2)"))
         .param(ParamSpec::real("init_min_parallax_deg", 1.0).range(0, 30).unit("deg").help("monocular initialisation"))
         .param(ParamSpec::integer("init_min_matches", 100).range(8, 10000).help("monocular initialisation"))
+        .param(ParamSpec::integer("init_max_octave", 1)
+                   .range(0, 31)
+                   .help("monocular initialisation: pyramid levels 0 to this are matched between the views "
+                         "(ORB-SLAM2: 0)"))
         .param(ParamSpec::real("rgbd_baseline_m", 0.08)
                    .greater_than(0)
                    .max(10)
@@ -182,6 +186,7 @@ class OrbSlamStage : public Stage {
     o.tracking.homography_ratio = p.real("homography_ratio");
     o.tracking.init_min_parallax_deg = p.real("init_min_parallax_deg");
     o.tracking.init_min_matches = static_cast<int>(p.integer("init_min_matches"));
+    o.tracking.init_max_octave = static_cast<int>(p.integer("init_max_octave"));
     o.tracking.max_frames_between_keyframes = static_cast<int>(p.integer("max_frames_between_keyframes"));
     o.tracking.kinematic_refinement = p.flag("kinematic_refinement");
     o.tracking.seed = static_cast<std::uint64_t>(p.integer("seed"));

@@ -431,7 +431,8 @@ TwoViewResult initialize_two_view(const std::vector<cv::Point2f>& x1_in, const s
     // unless it reconstructs clearly fewer points (a failed refinement).
     const Motion refined = refine_motion(motion, r, x1, x2, K, sigma2);
     Reconstruction refined_r = reconstruct(refined, x1, x2, fit.score.inliers, K, sigma2);
-    if (refined_r.good >= r.good * 0.95 && refined_r.triangulated >= options.min_triangulated) {
+    if (refined_r.good >= r.good * 0.95 && refined_r.triangulated >= options.min_triangulated &&
+        refined_r.parallax_deg >= options.min_parallax_deg) {
       motion = refined;
       final_r = std::move(refined_r);
     }

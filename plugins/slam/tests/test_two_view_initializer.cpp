@@ -172,6 +172,29 @@ TEST(TwoViewInitializer, ParallaxThresholdIsHonoured) {
   EXPECT_NE(refused.reason.find("min_parallax_deg"), std::string::npos) << refused.reason;
 }
 
+// At the threshold the refined motion's parallax may fall below the
+// unrefined one's: an accepted result has at least min_parallax_deg under the
+// motion it returns, whichever it is (sideways motions of 0.9-1.2 degrees,
+// outliers, noise).
+TEST(TwoViewInitializer, AnAcceptedResultHasTheParallaxAskedFor) {
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<double> u(0, 1);
+  int accepted = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    const double lateral = 0.075 + 0.035 * u(rng);  // ~0.9-1.2 degrees at depth 3..8
+    const Eigen::Isometry3d T =
+        make_pose({u(rng) - 0.5, 1, u(rng) - 0.5}, 1.0 + u(rng), {-lateral, 0.2 * lateral * (u(rng) - 0.5), 0});
+    const auto scene = make_two_view_scene(rng, 250, false, T, 0.8, 0.25);
+    TwoViewOptions options;
+    options.seed = static_cast<std::uint64_t>(trial);
+    const TwoViewResult r = initialize_two_view(scene.x1, scene.x2, test_K(), options);
+    if (!r.success) continue;
+    ++accepted;
+    EXPECT_GE(r.parallax_deg, options.min_parallax_deg) << "trial " << trial;
+  }
+  EXPECT_GT(accepted, 5);
+}
+
 TEST(TwoViewInitializer, TooFewMatchesAndBadInput) {
   const std::vector<cv::Point2f> few(5, cv::Point2f(1, 2));
   const TwoViewResult r = initialize_two_view(few, few, test_K(), TwoViewOptions{});
