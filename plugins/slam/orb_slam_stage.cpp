@@ -117,8 +117,8 @@ class OrbSlamStage : public Stage {
         .param(ParamSpec::integer("init_min_matches", 100).range(8, 10000).help("monocular initialisation"))
         .param(ParamSpec::integer("init_max_octave", 1)
                    .range(0, 31)
-                   .help("monocular initialisation: pyramid levels 0 to this are matched between the views "
-                         "(ORB-SLAM2: 0)"))
+                   .help("monocular initialisation: when level 0 gives fewer than init_min_matches, pyramid "
+                         "levels 0 to this are matched between the views (0: level 0 only, as ORB-SLAM2)"))
         .param(ParamSpec::real("rgbd_baseline_m", 0.08)
                    .greater_than(0)
                    .max(10)

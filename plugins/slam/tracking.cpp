@@ -221,8 +221,18 @@ void Tracker::monocular_initialization(const std::optional<Eigen::Isometry3d>& k
     return;
   }
   const OrbMatcher matcher(0.9, true);
-  const int n = matcher.search_for_initialization(init_->frame, current_, init_->prev_matched, init_->matches,
-                                                  options_.init_window_px, options_.init_max_octave);
+  // Level 0 first, as ORB-SLAM2; the next levels only when level 0 alone is
+  // short of the matches needed (instruments occluding the first view): with
+  // more matches the initialisation succeeds at the first pair with enough
+  // parallax, which on breathing tissue came too early (see tracking.hpp).
+  const std::vector<cv::Point2f> search_centres = init_->prev_matched;
+  int n = matcher.search_for_initialization(init_->frame, current_, init_->prev_matched, init_->matches,
+                                            options_.init_window_px, 0);
+  if (n < options_.init_min_matches && options_.init_max_octave > 0) {
+    init_->prev_matched = search_centres;
+    n = matcher.search_for_initialization(init_->frame, current_, init_->prev_matched, init_->matches,
+                                          options_.init_window_px, options_.init_max_octave);
+  }
   info.matches = n;
   if (n < options_.init_min_matches) {
     init_.reset();  // the next frame becomes the first view

@@ -39,15 +39,18 @@ const char* to_string(TrackingState state);
 struct TrackingOptions {
   SensorMode mode = SensorMode::kMonocular;
   // Monocular initialisation.
-  double homography_ratio = 0.45;      ///< choose H when S_H/(S_H+S_F) above, in (0, 1) (thesis eq. 6.2)
-  int init_min_features = 100;         ///< features needed in both initialisation views, >= 8
-  int init_min_matches = 100;          ///< matches needed to try, >= 8
-  int init_window_px = 100;            ///< search window between the views, > 0
-  /// Pyramid levels matched between the views, 0 to this, >= 0. ORB-SLAM2
-  /// matches level 0 only; levels 0-1 (scale <= 1.2) about double the matches
-  /// (140 -> 280 per pair on the synthetic scene), which keeps the first view
-  /// past init_min_matches while instruments occlude it (crossing scene: two
-  /// of 12 seeds never initialised with level 0 alone).
+  double homography_ratio = 0.45;  ///< choose H when S_H/(S_H+S_F) above, in (0, 1) (thesis eq. 6.2)
+  int init_min_features = 100;     ///< features needed in both initialisation views, >= 8
+  int init_min_matches = 100;      ///< matches needed to try, >= 8
+  int init_window_px = 100;        ///< search window between the views, > 0
+  /// Pyramid levels matched between the views when level 0 alone (ORB-SLAM2)
+  /// gives fewer than init_min_matches: 0 to this, >= 0 (0: level 0 only).
+  /// Levels 0-1 (scale <= 1.2) about double the matches (140 -> 280 per pair
+  /// on the synthetic scene), which keeps the first view past
+  /// init_min_matches while instruments occlude it (crossing scene: two of 12
+  /// seeds never initialised with level 0 alone). Only as a fallback: always
+  /// matching both levels initialised earlier on breathing tissue, at the
+  /// first pair with enough parallax, with worse maps (2.2 -> 5.7 mm).
   int init_max_octave = 1;
   int init_ransac_iterations = 200;    ///< >= 1
   double init_min_parallax_deg = 1.0;  ///< >= 0

@@ -80,6 +80,28 @@ TEST_F(SlamSynthetic, EpipolarFilterDoesNotDelayMonocularInitialisation) {
   EXPECT_GT(rejected, 0) << "the filter runs once tracking";
 }
 
+// The next pyramid levels are a fallback for the initialisation: where level
+// 0 has the matches (the static scene) the run is the level-0 run.
+TEST_F(SlamSynthetic, InitialisationMatchesFinerLevelsOnlyWhenLevelZeroIsShort) {
+  const synthetic::SyntheticEndoscope scene(testing::static_scene_options(false));
+  SlamOptions o;
+  o.mode = SensorMode::kMonocular;
+  o.tracking.init_max_octave = 0;
+  const testing::RunResult level0 = run_on_scene(scene, o, 40, true, true);
+  o.tracking.init_max_octave = 1;
+  const testing::RunResult fallback = run_on_scene(scene, o, 40, true, true);
+  const std::size_t first = first_initialized(level0.frames);
+  ASSERT_LT(first, 30u);
+  EXPECT_EQ(first_initialized(fallback.frames), first);
+  ASSERT_EQ(fallback.estimate.size(), level0.estimate.size());
+  for (std::size_t i = 0; i < level0.estimate.size(); ++i) {
+    ASSERT_EQ(fallback.estimate[i].has_value(), level0.estimate[i].has_value()) << i;
+    if (level0.estimate[i]) {
+      EXPECT_TRUE(fallback.estimate[i]->matrix() == level0.estimate[i]->matrix()) << i;
+    }
+  }
+}
+
 TEST_F(SlamSynthetic, MonocularWithoutKinematicsHasUnitMedianDepth) {
   const synthetic::SyntheticEndoscope scene(testing::static_scene_options(false));
   SlamOptions o;
