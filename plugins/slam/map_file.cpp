@@ -22,10 +22,11 @@ namespace mspipe::slam {
 //   f64 baseline, f64 th_depth; u32 pyramid levels, f64 factor; u64 vocabulary fingerprint, u64 words
 //   u64 next keyframe id, u64 next point id; u32 keyframes, u32 points, u32 origins, u64 origin ids
 //   per keyframe: u64 id, u64 frame id, f64 timestamp, pose (f64 qx qy qz qw tx ty tz, T_cw),
-//     u8 flags (1 origin, 2 not_erase, 4 kinematics, 8 undistorted keypoints stored),
+//     u8 flags (1 origin, 2 not_erase, 4 kinematics, 8 undistorted keypoints stored, 16 labels stored),
 //     [pose of the kinematics, T_world_camera], u64 parent (max: none), u32 loop edges, u64 ids,
 //     i32 features rejected by the mask, u32 features, per feature: f32 x y size angle response,
-//     i32 octave, [f32 x y undistorted], f32 right_u, f32 depth, u8 rejected, 32 descriptor bytes
+//     i32 octave, [f32 x y undistorted], f32 right_u, f32 depth, u8 rejected, 32 descriptor bytes,
+//     [u16 class id per feature (segmentation labels at the features' pixels), version 2 on]
 //   per point: u64 id, u64 first keyframe id, u64 first frame id, u64 reference keyframe,
 //     f64 x y z, f64 normal x y z, f32 min_distance max_distance, 32 descriptor bytes, u8 b g r,
 //     i32 visible, i32 found, u32 observations, (u64 keyframe, u32 feature) each
@@ -36,7 +37,11 @@ constexpr char kMagic[8] = {'M', 'S', 'P', 'M', 'A', 'P', '\r', '\n'};
 constexpr std::size_t kPreambleBytes = 8 + 4 + 8;
 constexpr std::size_t kChecksumBytes = 8;
 constexpr int kDescriptorBytes = 32;
-constexpr std::uint8_t kFlagOrigin = 1, kFlagNotErase = 2, kFlagKinematics = 4, kFlagUndistorted = 8;
+constexpr std::uint8_t kFlagOrigin = 1, kFlagNotErase = 2, kFlagKinematics = 4, kFlagUndistorted = 8, kFlagLabels = 16;
+// The flags each format version knows (version 1 had no labels; its layout is version 2's without them).
+std::uint8_t known_keyframe_flags(std::uint32_t version) {
+  return kFlagOrigin | kFlagNotErase | kFlagKinematics | kFlagUndistorted | (version >= 2 ? kFlagLabels : 0);
+}
 
 std::uint64_t fnv1a(const std::uint8_t* data, std::size_t n, std::uint64_t h = 0xcbf29ce484222325ull) {
   for (std::size_t i = 0; i < n; ++i) {
@@ -49,6 +54,10 @@ std::uint64_t fnv1a(const std::uint8_t* data, std::size_t n, std::uint64_t h = 0
 class Writer {
  public:
   void u8(std::uint8_t v) { s_.push_back(static_cast<char>(v)); }
+  void u16(std::uint16_t v) {
+    u8(static_cast<std::uint8_t>(v));
+    u8(static_cast<std::uint8_t>(v >> 8));
+  }
   void u32(std::uint32_t v) {
     for (int i = 0; i < 4; ++i) u8(static_cast<std::uint8_t>(v >> (8 * i)));
   }
@@ -87,6 +96,10 @@ class Reader {
       : path_(path), data_(data), end_(end) {}
   void context(std::string what) { context_ = std::move(what); }
   std::uint8_t u8() { return *take(1); }
+  std::uint16_t u16() {
+    const std::uint8_t* p = take(2);
+    return static_cast<std::uint16_t>(p[0] | (p[1] << 8));
+  }
   std::uint32_t u32() {
     const std::uint8_t* p = take(4);
     std::uint32_t v = 0;
@@ -189,8 +202,8 @@ std::string camera_text(const CameraModel& c) {
 bool close(double a, double b) { return std::fabs(a - b) <= 1e-6 * std::max(1.0, std::fabs(a)); }
 
 bool same_camera(const CameraModel& a, const CameraModel& b) {
-  if (a.width != b.width || a.height != b.height || !close(a.fx, b.fx) || !close(a.fy, b.fy) ||
-      !close(a.cx, b.cx) || !close(a.cy, b.cy) || a.distortion.size() != b.distortion.size())
+  if (a.width != b.width || a.height != b.height || !close(a.fx, b.fx) || !close(a.fy, b.fy) || !close(a.cx, b.cx) ||
+      !close(a.cy, b.cy) || a.distortion.size() != b.distortion.size())
     return false;
   const auto nonzero = [](const CameraModel& m) {
     for (double d : m.distortion)
@@ -228,9 +241,9 @@ std::uint64_t check_preamble(const std::string& path, const std::vector<std::uin
   r.bytes(sizeof(kMagic));
   const std::uint32_t version = r.u32();
   const std::uint64_t size = r.u64();
-  if (version != kMapFileVersion)
-    throw DataError(path, "map file format version " + std::to_string(version) + ", this build reads version " +
-                              std::to_string(kMapFileVersion));
+  if (version < kOldestMapFileVersion || version > kMapFileVersion)
+    throw DataError(path, "map file format version " + std::to_string(version) + ", this build reads versions " +
+                              std::to_string(kOldestMapFileVersion) + "-" + std::to_string(kMapFileVersion));
   if (bytes.size() < size)
     throw DataError(path, "truncated map file: " + std::to_string(bytes.size()) + " bytes, its header says " +
                               std::to_string(size));
@@ -285,13 +298,13 @@ void check_expectations(const std::string& path, const MapFileHeader& h, const M
   if (fingerprint != h.vocabulary_fingerprint || vocabulary.size() != h.vocabulary_words) {
     std::ostringstream why;
     why << "the map was saved with another vocabulary (" << h.vocabulary_words << " words, fingerprint " << std::hex
-        << h.vocabulary_fingerprint << std::dec << "); this run's has " << vocabulary.size()
-        << " words, fingerprint " << std::hex << fingerprint;
+        << h.vocabulary_fingerprint << std::dec << "); this run's has " << vocabulary.size() << " words, fingerprint "
+        << std::hex << fingerprint;
     throw DataError(path, why.str());
   }
   if (e.mode && *e.mode != h.mode)
-    throw DataError(path, std::string("the map was saved in ") + mode_name(h.mode) + " mode; this run is " +
-                              mode_name(*e.mode));
+    throw DataError(
+        path, std::string("the map was saved in ") + mode_name(h.mode) + " mode; this run is " + mode_name(*e.mode));
   if (e.camera && !same_camera(*e.camera, h.camera))
     throw DataError(path, "the map was saved with camera " + camera_text(h.camera) + "; this run's camera is " +
                               camera_text(*e.camera));
@@ -371,14 +384,19 @@ MapFileHeader save_map(const std::string& path, const Map& map, SensorMode mode,
     for (const KeyFramePtr& k : keyframes) {
       const FeatureSet& f = k->features;
       bool undistorted = false;
-      for (std::size_t i = 0; i < f.size() && !undistorted; ++i)
-        undistorted = f.keys[i].pt != f.keys_un[i].pt;
+      for (std::size_t i = 0; i < f.size() && !undistorted; ++i) undistorted = f.keys[i].pt != f.keys_un[i].pt;
+      const bool labelled = !f.labels.empty();
+      if (labelled && f.labels.size() != f.size())
+        throw std::invalid_argument("save_map " + path + ": keyframe " + std::to_string(k->id) + " has " +
+                                    std::to_string(f.labels.size()) + " labels for " + std::to_string(f.size()) +
+                                    " features");
       w.u64(k->id);
       w.u64(k->frame_id);
       w.f64(k->timestamp);
       w.pose(k->T_cw());
       w.u8(static_cast<std::uint8_t>((k->origin ? kFlagOrigin : 0) | (k->not_erase ? kFlagNotErase : 0) |
-                                     (k->has_kinematics ? kFlagKinematics : 0) | (undistorted ? kFlagUndistorted : 0)));
+                                     (k->has_kinematics ? kFlagKinematics : 0) | (undistorted ? kFlagUndistorted : 0) |
+                                     (labelled ? kFlagLabels : 0)));
       if (k->has_kinematics) w.pose(k->kinematic_T_world_camera);
       w.u64(live(k->parent()) ? k->parent()->id : kNoId);
       std::vector<std::uint64_t> loops;
@@ -405,6 +423,8 @@ MapFileHeader save_map(const std::string& path, const Map& map, SensorMode mode,
         w.u8(f.rejected.empty() ? 0 : f.rejected[i]);
         w.bytes(f.descriptors.ptr<std::uint8_t>(static_cast<int>(i)), kDescriptorBytes);
       }
+      if (labelled)
+        for (std::uint16_t label : f.labels) w.u16(label);
     }
     for (const MapPointPtr& p : points) {
       w.u64(p->id);
@@ -418,8 +438,7 @@ MapFileHeader save_map(const std::string& path, const Map& map, SensorMode mode,
       if (p->descriptor.rows == 1 && p->descriptor.cols == kDescriptorBytes && p->descriptor.type() == CV_8U) {
         w.bytes(p->descriptor.ptr<std::uint8_t>(0), kDescriptorBytes);
       } else {
-        throw std::invalid_argument("save_map " + path + ": map point " + std::to_string(p->id) +
-                                    " has no descriptor");
+        throw std::invalid_argument("save_map " + path + ": map point " + std::to_string(p->id) + " has no descriptor");
       }
       w.u8(p->colour[0]);
       w.u8(p->colour[1]);
@@ -505,6 +524,8 @@ LoadedMap load_map(const std::string& path, Map& map, const BowVocabulary& vocab
     const double timestamp = r.f64();
     const Eigen::Isometry3d T_cw = r.pose();
     const std::uint8_t flags = r.u8();
+    if ((flags & ~known_keyframe_flags(h.version)) != 0)
+      r.fail("unknown flags " + std::to_string(flags) + " for format version " + std::to_string(h.version));
     Eigen::Isometry3d kinematics = Eigen::Isometry3d::Identity();
     if (flags & kFlagKinematics) kinematics = r.pose();
     parents[id] = r.u64();
@@ -528,8 +549,8 @@ LoadedMap load_map(const std::string& path, Map& map, const BowVocabulary& vocab
       kp.angle = r.f32();
       kp.response = r.f32();
       kp.octave = r.i32();
-      if (kp.octave < 0 || kp.octave >= levels) r.fail("feature " + std::to_string(i) + " at pyramid level " +
-                                                       std::to_string(kp.octave));
+      if (kp.octave < 0 || kp.octave >= levels)
+        r.fail("feature " + std::to_string(i) + " at pyramid level " + std::to_string(kp.octave));
       if (undistorted) {
         un[i].x = r.f32();
         un[i].y = r.f32();
@@ -538,6 +559,10 @@ LoadedMap load_map(const std::string& path, Map& map, const BowVocabulary& vocab
       f.depth[i] = r.f32();
       f.rejected[i] = r.u8();
       std::memcpy(f.descriptors.ptr<std::uint8_t>(static_cast<int>(i)), r.bytes(kDescriptorBytes), kDescriptorBytes);
+    }
+    if (flags & kFlagLabels) {
+      f.labels.resize(n);
+      for (std::uint32_t i = 0; i < n; ++i) f.labels[i] = r.u16();
     }
     f.keys_un = f.keys;
     for (std::uint32_t i = 0; i < un.size(); ++i) f.keys_un[i].pt = un[i];
@@ -609,8 +634,8 @@ LoadedMap load_map(const std::string& path, Map& map, const BowVocabulary& vocab
   if (r.position() != size - kChecksumBytes) r.fail("corrupt map file: unread bytes before the checksum");
   for (const auto& [id, parent] : parents)
     if (parent != kNoId && !keyframe(parent))
-      throw DataError(path, "corrupt map file: keyframe " + std::to_string(id) + " has unknown parent " +
-                                std::to_string(parent));
+      throw DataError(
+          path, "corrupt map file: keyframe " + std::to_string(id) + " has unknown parent " + std::to_string(parent));
   for (const auto& [id, ids] : loops)
     for (std::uint64_t l : ids)
       if (!keyframe(l))

@@ -4,8 +4,8 @@
 // A compact, versioned, little-endian binary file (".msmap"): the camera
 // model and sensor mode, the pyramid constants, a fingerprint of the
 // vocabulary, then every live keyframe (pose, keypoints, descriptors,
-// per-feature depth / right-image u, spanning-tree parent, loop edges,
-// kinematics) and every live map point (position, descriptor, normal and
+// per-feature depth / right-image u and class label, spanning-tree parent,
+// loop edges, kinematics) and every live map point (position, descriptor, normal and
 // scale range, colour, observations), and a 64-bit FNV-1a checksum. Bag-of-words
 // vectors are recomputed from the vocabulary at load, the covisibility graph
 // from the observations; the database, the origins and the id counters are
@@ -33,7 +33,10 @@
 
 namespace mspipe::slam {
 
-inline constexpr std::uint32_t kMapFileVersion = 1;
+/// The version written. Version 2 added the keyframes' per-feature class labels
+/// (so a loaded map keeps its semantic labels); version 1 files still load, without labels.
+inline constexpr std::uint32_t kMapFileVersion = 2;
+inline constexpr std::uint32_t kOldestMapFileVersion = 1;
 
 /// What a map file says about itself (read_map_header reads only this).
 struct MapFileHeader {

@@ -48,9 +48,22 @@ std::string data_error(F f) {
   return "";
 }
 
+// A file with its format version replaced and its checksum recomputed: what
+// another build would have written, when the layouts are the same.
+std::string with_version(std::string bytes, std::uint32_t version) {
+  for (int i = 0; i < 4; ++i) bytes[8 + static_cast<std::size_t>(i)] = static_cast<char>(version >> (8 * i));
+  std::uint64_t h = 0xcbf29ce484222325ull;  // FNV-1a 64 of everything before the checksum
+  for (std::size_t i = 0; i + 8 < bytes.size(); ++i) {
+    h ^= static_cast<std::uint8_t>(bytes[i]);
+    h *= 0x100000001b3ull;
+  }
+  for (int i = 0; i < 8; ++i) bytes[bytes.size() - 8 + static_cast<std::size_t>(i)] = static_cast<char>(h >> (8 * i));
+  return bytes;
+}
+
 // A map with everything a file must carry: culled keyframes (re-parented
 // spanning tree, points whose first keyframe is gone), a loop edge,
-// kinematics, rejected features.
+// kinematics, rejected features, segmentation labels (on all keyframes but one).
 class MapFileTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -68,6 +81,13 @@ class MapFileTest : public ::testing::Test {
     kfs[5]->has_kinematics = true;
     kfs[5]->kinematic_T_world_camera = mapper_->truth().at(kfs[5]->id);
     kfs[6]->features.rejected[7] = 1;
+    for (const KeyFramePtr& k : map_->keyframes()) {
+      if (k == kfs[1]) continue;
+      std::vector<std::uint16_t>& labels = k->features.labels;
+      labels.resize(k->features.size());
+      for (std::size_t i = 0; i < labels.size(); ++i) labels[i] = static_cast<std::uint16_t>((i / 40) % 9);
+      labels.front() = 1000;  // beyond one byte
+    }
     // Connections as the loader rebuilds them (from the observations).
     for (const KeyFramePtr& k : map_->keyframes()) k->update_connections();
   }
@@ -135,6 +155,7 @@ TEST_F(MapFileTest, RoundTripKeepsTheContent) {
         EXPECT_EQ(pb->id, pa->id);
       }
     }
+    EXPECT_EQ(b->features.labels, a->features.labels) << "keyframe " << a->id;
     expect_same_matrix(b->features.descriptors, a->features.descriptors);
     EXPECT_EQ(b->features.bow, a->features.bow);
     EXPECT_EQ(b->features.feature_vector, a->features.feature_vector);
@@ -163,6 +184,7 @@ TEST_F(MapFileTest, RoundTripKeepsTheContent) {
     EXPECT_EQ(b.num_observations(), a->num_observations());
     EXPECT_EQ(b.reference->id, a->reference->id);
     EXPECT_EQ(b.first_frame_id, a->first_frame_id);
+    EXPECT_EQ(b.label(), a->label());
     expect_same_matrix(b.descriptor, a->descriptor);
     ASSERT_EQ(b.observations().size(), a->observations().size());
     for (const auto& [id, obs] : a->observations()) EXPECT_EQ(b.index_in(id), obs.index);
@@ -177,6 +199,34 @@ TEST_F(MapFileTest, RoundTripKeepsTheContent) {
   EXPECT_GT(loaded.new_point_id(), max_point);
   std::printf("map file: %zu keyframes, %zu points, %.1f KiB; load %.1f ms\n", loaded.num_keyframes(),
               loaded.num_points(), static_cast<double>(saved.bytes) / 1024.0, info.load_ms);
+  fs::remove_all(dir);
+}
+
+// Files of format version 1 (before labels) still load, without labels.
+TEST_F(MapFileTest, VersionOneFilesLoadWithoutLabels) {
+  const fs::path dir = temp_dir("version1");
+  std::map<std::uint64_t, std::vector<std::uint16_t>> labels;
+  {
+    std::lock_guard<std::mutex> lock(map_->mutex());
+    for (const KeyFramePtr& k : map_->keyframes()) labels[k->id].swap(k->features.labels);
+  }
+  const std::string path = (dir / "map.msmap").string();
+  save_map(path, *map_, SensorMode::kRgbd, testing::test_vocabulary());
+  {
+    std::lock_guard<std::mutex> lock(map_->mutex());
+    for (const KeyFramePtr& k : map_->keyframes()) labels[k->id].swap(k->features.labels);
+  }
+  const std::string v1 = (dir / "v1.msmap").string();
+  write_bytes(v1, with_version(read_bytes(path), 1));
+  EXPECT_EQ(read_map_header(v1).version, 1u);
+  Map loaded;
+  const LoadedMap info = load_map(v1, loaded, testing::test_vocabulary());
+  EXPECT_EQ(info.header.version, 1u);
+  std::lock_guard<std::mutex> lock(loaded.mutex());
+  EXPECT_EQ(loaded.num_keyframes(), map_->num_keyframes());
+  EXPECT_EQ(loaded.num_points(), map_->num_points());
+  for (const KeyFramePtr& k : loaded.keyframes()) EXPECT_TRUE(k->features.labels.empty());
+  for (const MapPointPtr& p : loaded.points()) EXPECT_EQ(p->label(), -1);
   fs::remove_all(dir);
 }
 
@@ -255,7 +305,15 @@ TEST_F(MapFileTest, BadFilesGiveClearErrors) {
   other_version[8] = 99;
   write_bytes(future, other_version);
   m = load(future);
-  EXPECT_TRUE(contains(m, "format version 99") && contains(m, "reads version 1")) << m;
+  EXPECT_TRUE(contains(m, "format version 99") && contains(m, "reads versions 1-2")) << m;
+
+  // Version 1 had no labels: a labelled keyframe in a file that says version 1 is corrupt.
+  const std::string labelled_v1 = (dir / "labelled_v1.msmap").string();
+  write_bytes(labelled_v1, with_version(bytes, 1));
+  m = load(labelled_v1);
+  EXPECT_TRUE(contains(m, labelled_v1) && contains(m, "unknown flags") && contains(m, "format version 1") &&
+              contains(m, "keyframe 0 of"))
+      << m;
 
   MapLoadExpectations camera;
   CameraModel other = testing::test_renderer().camera();
