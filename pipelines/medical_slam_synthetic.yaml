@@ -4,7 +4,9 @@ description: >-
   moving instruments and optionally breathing, with dynamic-feature filters chosen by name. The frames' labels
   come from the shipped segmentation network (segmentation.semantic), never from the generator, and the
   generator's instrument mask is not given to the SLAM (use_frame_mask: false), so 'none' is an honest
-  unfiltered baseline. Ends in eval.trajectory nodes 'ate' (se3, metric) and 'ate_sim3'.
+  unfiltered baseline. Ends in eval.trajectory nodes 'ate' (se3, metric) and 'ate_sim3' on the final
+  trajectory, and 'ate_online' (se3) on the poses as they were tracked, frame by frame (what a robot acting
+  during the run gets: before the end-of-run corrections).
 args:
   frames: {default: 300, help: number of frames (30 per second)}
   seed: {default: 3, help: scene seed}
@@ -35,6 +37,7 @@ nodes:
              filter_combination: "${combination}", filter_params: "${filter_params}"}
   ate: {type: eval.trajectory, params: {alignment: se3, fail_above: "${max_ate_m}"}}
   ate_sim3: {type: eval.trajectory, params: {alignment: sim3, aligned_file: aligned_sim3.tum, plot_file: trajectory_sim3.png}}
+  ate_online: {type: eval.trajectory, params: {alignment: se3, aligned_file: aligned_online.tum, plot_file: trajectory_online.png}}
 edges:
   - scene.frames -> segment.frames
   - segment.frames -> slam.frames
@@ -43,3 +46,5 @@ edges:
   - scene.groundtruth -> ate.groundtruth_poses
   - slam.trajectory -> ate_sim3.estimate
   - scene.groundtruth -> ate_sim3.groundtruth_poses
+  - slam.poses -> ate_online.poses
+  - scene.groundtruth -> ate_online.groundtruth_poses

@@ -106,14 +106,16 @@ for scene in scenes:
               f"{fn.replace('_', ' ')} | {1000*m['ate.ate_rmse_m']:.3f} mm | {m['ate.ate_percent_of_length']:.2f} % | "
               f"{pct(m.get('slam.tracked_fraction_all'))} | {t} | {fms} | {share} | {rej:.1f} |")
 print()
-print("| scene (RGB-D) | filters | breathing model | ATE (se3) | ATE / path | tracked | tracking ms/frame | rate found /min | residual mm | treated as static mm |")
-print("|---|---|---|---|---|---|---|---|---|---|")
+print("| scene (RGB-D) | filters | breathing model | ATE (se3) | ATE / path | ATE as tracked (se3) | tracked | tracking ms/frame | rate found /min | residual mm | treated as static mm |")
+print("|---|---|---|---|---|---|---|---|---|---|---|")
 for d in runs:
     if not d.startswith("rgbd_"): continue
     m = load(d)
     _, rest = d.split("_", 1)
     scene, fl, model = rest.split("__")
-    if not m or "ate.ate_rmse_m" not in m: print(f"| {scene} | {fl} | {model} | failed | | | | | | |"); continue
+    if not m or "ate.ate_rmse_m" not in m: print(f"| {scene} | {fl} | {model} | failed | | | | | | | |"); continue
+    online = m.get("ate_online.ate_rmse_m")  # the poses as tracked (runs from before the node existed: blank)
+    online = "" if online is None else f"{1000 * online:.3f} mm"
     rate = m.get("slam.breathing_rate_per_minute")
     res = m.get("slam.breathing_residual_rms_m")
     stat = m.get("slam.breathing_static_rms_m")
@@ -121,5 +123,5 @@ for d in runs:
     stat = None if stat is None else 1000 * stat
     f = lambda v, p: "" if v is None else f"{v:.{p}f}"
     print(f"| {scene} | {fl} | {model.replace('model_', '')} | {1000*m['ate.ate_rmse_m']:.3f} mm | {m['ate.ate_percent_of_length']:.2f} % | "
-          f"{pct(m.get('slam.tracked_fraction_all'))} | {m['slam.track_ms_median']:.2f} | {f(rate, 2)} | {f(res, 2)} | {f(stat, 2)} |")
+          f"{online} | {pct(m.get('slam.tracked_fraction_all'))} | {m['slam.track_ms_median']:.2f} | {f(rate, 2)} | {f(res, 2)} | {f(stat, 2)} |")
 PY
