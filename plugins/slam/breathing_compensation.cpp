@@ -118,27 +118,75 @@ void BreathingCompensator::forget_before(double t) {
   }
 }
 
-bool BreathingCompensator::fit(Map& map, double t, double scale) {
+namespace {
+
+// The rigid transform A with centre ~ A * position over the pairs, by least
+// squares twice: on all pairs, then on those within 3 median residuals (points
+// the SLAM has mislocated, or whose fit is poor, do not pull it).
+Sim3 rigid_alignment(const std::vector<Eigen::Vector3d>& position, const std::vector<Eigen::Vector3d>& centre) {
+  Sim3 A = estimate_sim3(centre, position, true);
+  std::vector<double> residual(position.size());
+  for (std::size_t i = 0; i < position.size(); ++i) residual[i] = (A * position[i] - centre[i]).norm();
+  std::vector<double> sorted = residual;
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
+  const double bound = 3.0 * sorted[sorted.size() / 2];
+  std::vector<Eigen::Vector3d> p, c;
+  for (std::size_t i = 0; i < position.size(); ++i)
+    if (residual[i] <= bound) p.push_back(position[i]), c.push_back(centre[i]);
+  if (p.size() >= 3) A = estimate_sim3(c, p, true);
+  return A;
+}
+
+}  // namespace
+
+std::optional<Sim3> BreathingCompensator::fit(const Map& map, double t, double scale) {
   last_fit_t_ = t;
+  pending_t_ = -1.0;
   ++report_.attempts;
   forget_before(t - options_.history_s);
   const auto t0 = std::chrono::steady_clock::now();
-  const BreathingTracks recorded = tracks(scale);
+  BreathingTracks recorded = tracks(scale);
   BreathingModel m = fit_breathing_model(recorded, options_.model);
   report_.fit_ms_total += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  char line[200];
+  char line[240];
   if (!m.valid) {
     std::snprintf(line, sizeof line, "t = %.2f s: no model (%s)", t, m.reason.c_str());
     report_.log.emplace_back(line);
-    return false;
+    return std::nullopt;
   }
+  std::vector<Eigen::Vector3d> position, centre;
+  std::unordered_map<std::uint64_t, Eigen::Vector3d> in_map;
+  for (const MapPointPtr& p : map.points()) in_map.emplace(p->id, p->position);
+  for (const BreathingPoint& bp : m.points) {
+    if (!bp.breathing) continue;
+    const auto it = in_map.find(bp.id);
+    if (it == in_map.end()) continue;
+    position.push_back(it->second);
+    centre.push_back(bp.centre);
+  }
+  Sim3 A;
+  if (position.size() >= 20) A = rigid_alignment(position, centre);
+  report_.world_shift_m = A.t.norm();
+  if (report_.first_world_shift_m < 0) report_.first_world_shift_m = report_.world_shift_m;
   std::snprintf(line, sizeof line,
                 "t = %.2f s: %.2f breaths/min, %d breathing of %zu points, residual %.2f mm "
-                "(static %.2f mm)",
+                "(static %.2f mm), map moved %.2f mm onto the measured poses' world",
                 t, m.rate_per_minute(), m.breathing_points, m.points.size(), m.residual_rms_3d * 1000,
-                m.static_rms_3d * 1000);
+                m.static_rms_3d * 1000, report_.world_shift_m * 1000);
   report_.log.emplace_back(line);
+  pending_ = std::move(m);
+  pending_tracks_ = std::move(recorded);
+  pending_t_ = t;
+  return A;
+}
 
+void BreathingCompensator::install(Map& map) {
+  if (pending_t_ < 0) throw std::logic_error("BreathingCompensator::install: no fitted model to install");
+  const double t = pending_t_;
+  pending_t_ = -1.0;
+  BreathingModel m = std::move(pending_);
+  const BreathingTracks recorded = std::move(pending_tracks_);
+  pending_tracks_.clear();
   std::unordered_map<std::uint64_t, MapPointPtr> by_id;
   for (const MapPointPtr& p : map.points()) by_id.emplace(p->id, p);
   const double omega = 2.0 * M_PI * m.frequency_hz;
@@ -172,8 +220,13 @@ bool BreathingCompensator::fit(Map& map, double t, double scale) {
   auto field = std::make_shared<const MotionField>(omega, std::move(field_samples), options_.field_neighbours);
   for (const auto& [id, p] : by_id) {
     if (modelled.count(id) > 0) continue;
-    rest.emplace_back(p, p->position);
-    motions.push_back(field->interpolate(p->position));
+    PointMotionPtr motion = field->interpolate(p->position);
+    // A point without a motion yet (made before the first model) is where its
+    // keyframe saw it, displaced; one with a motion already rests at its position.
+    Eigen::Vector3d at = p->position;
+    if (motion && !p->motion && p->reference) at -= motion->offset(p->reference->timestamp);
+    rest.emplace_back(p, at);
+    motions.push_back(std::move(motion));
   }
   report_.compensated_points = 0;
   for (const PointMotionPtr& motion : motions)
@@ -182,7 +235,6 @@ bool BreathingCompensator::fit(Map& map, double t, double scale) {
   model_ = std::move(m);
   ++report_.fits;
   if (report_.first_fit_time_s < 0) report_.first_fit_time_s = t;
-  return true;
 }
 
 }  // namespace mspipe::slam

@@ -20,6 +20,7 @@
 
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,7 @@
 
 #include "breathing_model.hpp"
 #include "map.hpp"
+#include "sim3.hpp"
 
 namespace mspipe::slam {
 
@@ -59,11 +61,13 @@ struct BreathingCompensationOptions {
 
 /// The state of the compensation after a fit (for metrics and the output files).
 struct BreathingCompensationReport {
-  int fits = 0;                  ///< fits that produced a valid model
-  int attempts = 0;              ///< fits tried
-  double fit_ms_total = 0.0;     ///< time spent fitting
-  double first_fit_time_s = -1;  ///< frame time of the first valid model; -1: none yet
-  int compensated_points = 0;    ///< map points given a motion by the last fit (modelled or interpolated)
+  int fits = 0;                       ///< fits that produced a valid model
+  int attempts = 0;                   ///< fits tried
+  double fit_ms_total = 0.0;          ///< time spent fitting
+  double first_fit_time_s = -1;       ///< frame time of the first valid model; -1: none yet
+  int compensated_points = 0;         ///< map points given a motion by the last fit (modelled or interpolated)
+  double world_shift_m = 0.0;         ///< how far the last valid fit's world alignment moved the map's origin
+  double first_world_shift_m = -1.0;  ///< the same for the first valid fit; -1: none yet
   /// One line per fit: its time, and the model's rate and points or why it was not valid.
   std::vector<std::string> log;
 };
@@ -84,9 +88,22 @@ class BreathingCompensator {
   void record(const SlamFrame& frame, const Eigen::Isometry3d& T_world_camera_measured, double scale);
   /// Whether a (re)fit is due at time t.
   bool due(double t) const;
-  /// Fits the model to the recorded tracks and, when valid, installs it in
-  /// `map` (Map::set_motion). Hold the map lock. Returns whether it installed one.
-  bool fit(Map& map, double t, double scale);
+  /// Fits the model to the recorded tracks. When it is valid, returns the
+  /// rigid transform that takes the map's world onto the measured poses'
+  /// world, estimated from the breathing points' positions in the map against
+  /// their fitted centres (identity with fewer than 20 of them); the caller
+  /// moves the map and its frames by it (Tracker::apply_world_transform) and
+  /// then calls install(). Why: the map's world is the first measured pose,
+  /// with its noise and the tissue's phase at that time, so it is millimetres
+  /// off the world in which the centres are fitted; installing the centres
+  /// beside the other points' map positions would put two worlds in one map
+  /// (measured: a common 2 mm shift of the modelled points at every fit, and
+  /// the tracking error rising again between fits). nullopt: no valid model
+  /// (the previous one stays installed). Hold the map lock.
+  std::optional<Sim3> fit(const Map& map, double t, double scale);
+  /// Installs the model of the last fit() in `map` (Map::set_motion). Hold
+  /// the map lock. Throws std::logic_error without a fit() that returned a transform.
+  void install(Map& map);
 
   /// The last valid model (valid = false before the first).
   const BreathingModel& model() const { return model_; }
@@ -114,6 +131,9 @@ class BreathingCompensator {
   std::size_t first_frame_ = 0;  // frames before it are forgotten
   std::map<std::uint64_t, std::vector<PointSample>> samples_;
   double last_fit_t_ = -1.0;
+  double pending_t_ = -1.0;         // time of the fit waiting for install(); -1: none
+  BreathingModel pending_;          // its model
+  BreathingTracks pending_tracks_;  // and the tracks it was fitted to
   BreathingModel model_;
   BreathingCompensationReport report_;
 };

@@ -480,6 +480,8 @@ class OrbSlamStage : public Stage {
     ctx.metric("breathing_fit_ms_total", r.fit_ms_total);
     ctx.metric("breathing_first_fit_s", r.first_fit_time_s);
     ctx.metric("breathing_compensated_points", static_cast<double>(r.compensated_points));
+    ctx.metric("breathing_world_shift_first_m", r.first_world_shift_m);
+    ctx.metric("breathing_world_shift_last_m", r.world_shift_m);
     ctx.metric("breathing_refined_frames", static_cast<double>(system_->tracker().breathing_refined_frames()));
     for (const std::string& line : r.log) ctx.info("breathing model fit at " + line);
     if (!m.valid) {

@@ -154,7 +154,12 @@ FrameTrackingInfo Tracker::track(SlamFrame frame, const std::optional<Eigen::Iso
     // The breathing model learns from the tracked points with a measured camera pose.
     if (breathing_ && kinematics && state_ == TrackingState::kOk && current_.has_pose() && scale_ > 0) {
       breathing_->record(current_, *kinematics, scale_);
-      if (breathing_->due(current_.timestamp)) breathing_->fit(map_, current_.timestamp, scale_);
+      if (breathing_->due(current_.timestamp)) {
+        if (const std::optional<Sim3> world = breathing_->fit(map_, current_.timestamp, scale_)) {
+          apply_world_transform(*world);  // into the world of the fitted centres (see fit())
+          breathing_->install(map_);
+        }
+      }
     }
 
     TrajectoryRecord r;
@@ -709,13 +714,20 @@ KeyFramePtr Tracker::create_new_keyframe(const std::optional<Eigen::Isometry3d>&
       if (z > 0 && !current_.features.rejected[i]) by_depth.emplace_back(z, i);
     }
     std::sort(by_depth.begin(), by_depth.end());
+    // With a breathing model a new point takes its neighbourhood's motion, and
+    // the depth measures it where it is now: its rest position is that minus
+    // its displacement now (as local mapping's triangulation does).
+    const MotionFieldPtr field = map_.motion_field();
     int n = 0;
     for (const auto& [z, i] : by_depth) {
       const MapPointPtr& existing = kf->points[i];
       if (!existing || existing->num_observations() < 1) {
         Eigen::Vector3d X;
         if (!current_.unproject(static_cast<int>(i), &X)) continue;
+        const PointMotionPtr motion = field ? field->interpolate(X) : nullptr;
+        if (motion) X -= motion->offset(current_.timestamp);
         auto p = std::make_shared<MapPoint>(map_.new_point_id(), X, kf, current_.id);
+        p->motion = motion;
         p->colour = kf->features.colour_at(static_cast<int>(i));
         kf->points[i] = nullptr;
         map_.add_observation(p, kf, static_cast<int>(i));

@@ -95,6 +95,10 @@ TEST(BreathingCompensationOptions, ValidationNamesTheField) {
 
 struct BreathingRun {
   testing::TrajectoryError ate;
+  testing::TrajectoryError online;  ///< the poses as tracked, before the end-of-run re-estimation
+  std::vector<std::optional<Eigen::Isometry3d>> online_poses;
+  std::vector<Eigen::Isometry3d> groundtruth;
+  double first_fit_s = -1.0;
   BreathingModel model;
   std::vector<std::pair<Eigen::Vector3d, double>> amplitudes;  // rest position, fitted amplitude
 };
@@ -106,19 +110,25 @@ BreathingRun run_breathing(const synthetic::SyntheticEndoscope& scene, bool with
   o.tracking.breathing.enabled = with_model;
   SlamSystem slam(o, testing::committed_vocabulary());
   std::vector<Eigen::Isometry3d> groundtruth;
+  std::vector<std::optional<Eigen::Isometry3d>> online;
   for (int k = 0; k < frames; ++k) {
     const synthetic::SyntheticSample s = scene.render(static_cast<std::uint64_t>(k));
-    slam.process(s.frame, &s.kinematics);
+    const FrameResult f = slam.process(s.frame, &s.kinematics);
     groundtruth.push_back(s.groundtruth.T_world_camera);
+    online.push_back(f.valid ? std::optional<Eigen::Isometry3d>(f.T_world_camera) : std::nullopt);
   }
   slam.finish();
   std::vector<std::optional<Eigen::Isometry3d>> estimate;
   for (const auto& [t, pose] : slam.frame_poses()) estimate.push_back(pose);
   BreathingRun r;
   r.ate = testing::trajectory_error(estimate, groundtruth, false);
+  r.online = testing::trajectory_error(online, groundtruth, false);
+  r.online_poses = online;
+  r.groundtruth = groundtruth;
   std::lock_guard<std::mutex> lock(slam.map().mutex());
   if (const BreathingCompensator* b = slam.tracker().breathing()) {
     r.model = b->model();
+    r.first_fit_s = b->report().first_fit_time_s;
     for (const BreathingPoint& p : r.model.points)
       if (p.breathing) r.amplitudes.emplace_back(p.centre, p.amplitude);
   }
@@ -150,12 +160,23 @@ TEST(BreathingCompensation, RgbdSlamRecoversTheScenesBreathingAndTracksBetter) {
   EXPECT_LT(median_relative, 0.10);
   // The model explains the tissue's motion: residuals far below treating it as static.
   EXPECT_LT(on.model.residual_rms_3d, 0.3 * on.model.static_rms_3d);
+  // As tracked, frame by frame (what a robot acting during the run gets), from the first fit on.
+  ASSERT_GT(on.first_fit_s, 0.0);
+  const auto from_first_fit = [&](const BreathingRun& r) {
+    const auto k = static_cast<std::ptrdiff_t>(std::ceil(on.first_fit_s * so.rate_hz));
+    return testing::trajectory_error({r.online_poses.begin() + k, r.online_poses.end()},
+                                     {r.groundtruth.begin() + k, r.groundtruth.end()}, false);
+  };
+  const testing::TrajectoryError online_on = from_first_fit(on), online_off = from_first_fit(off);
   std::printf(
       "breathing: rate %.2f/min, median amplitude error %.1f %% over %zu points, residual %.2f mm "
-      "(static %.2f mm); ATE %.2f mm with the model, %.2f mm without\n",
+      "(static %.2f mm); ATE %.2f mm with the model, %.2f mm without; as tracked %.2f / %.2f mm, from the "
+      "first fit (%.1f s) on %.2f / %.2f mm\n",
       on.model.rate_per_minute(), 100 * median_relative, relative.size(), on.model.residual_rms_3d * 1000,
-      on.model.static_rms_3d * 1000, on.ate.ate_rmse * 1000, off.ate.ate_rmse * 1000);
+      on.model.static_rms_3d * 1000, on.ate.ate_rmse * 1000, off.ate.ate_rmse * 1000, on.online.ate_rmse * 1000,
+      off.online.ate_rmse * 1000, on.first_fit_s, online_on.ate_rmse * 1000, online_off.ate_rmse * 1000);
   EXPECT_LT(on.ate.ate_rmse, off.ate.ate_rmse) << "the model must lower the ATE against treating tissue as static";
+  EXPECT_LT(online_on.ate_rmse, 0.5 * online_off.ate_rmse) << "and as tracked, once fitted";
 }
 
 }  // namespace
