@@ -13,7 +13,9 @@ args:
   instruments: {default: 2, help: moving instruments in the view}
   instrument_spread: {default: 1.0, help: "scales the tips' distance from the view's midline (below 1: nearer its centre)"}
   instrument_clearance_m: {default: 0.008, help: "lowest mean height of the instrument tips above the tissue (m): higher covers more of the view"}
-  breathing: {default: false, help: "breathing deformation (eq. 7.1, 4 mm at 0.25 Hz)"}
+  breathing: {default: false, help: "breathing deformation (eq. 7.1, breathing_amplitude_m at breathing_rate_hz)"}
+  breathing_rate_hz: {default: 0.25, help: "breathing rate (Hz): 0.25 is 15 breaths per minute"}
+  breathing_amplitude_m: {default: 0.004, help: "breathing amplitude a (m), in the abdomen (less towards the walls)"}
   breathing_model: {default: false, help: "fit the breathing-motion model while tracking and track/map with it (needs mode rgbd or stereo)"}
   mode: {default: monocular, help: "slam.orb mode: monocular (kinematic scale) or rgbd (the scene's rendered depth)"}
   filters: {default: "epipolar,semantic", help: "dynamic-feature filters: a comma-separated list (epipolar, reprojection, appearance, semantic), or none"}
@@ -25,6 +27,7 @@ nodes:
     type: sensors.synthetic_endoscope
     params: {frames: "${frames}", seed: "${seed}", instruments: "${instruments}",
              instrument_clearance_m: "${instrument_clearance_m}", instrument_spread: "${instrument_spread}", breathing: "${breathing}",
+             breathing_rate_hz: "${breathing_rate_hz}", breathing_amplitude_m: "${breathing_amplitude_m}",
              tof: false, gt_points: 0}
   segment:
     type: segmentation.semantic
