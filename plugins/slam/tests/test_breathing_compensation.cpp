@@ -96,7 +96,7 @@ TEST(BreathingCompensationOptions, ValidationNamesTheField) {
 struct BreathingRun {
   testing::TrajectoryError ate;
   testing::TrajectoryError online;  ///< the poses as tracked, before the end-of-run re-estimation
-  std::vector<std::optional<Eigen::Isometry3d>> online_poses;
+  std::vector<std::optional<Eigen::Isometry3d>> online_poses, final_poses;
   std::vector<Eigen::Isometry3d> groundtruth;
   double first_fit_s = -1.0;
   BreathingModel model;
@@ -124,6 +124,7 @@ BreathingRun run_breathing(const synthetic::SyntheticEndoscope& scene, bool with
   r.ate = testing::trajectory_error(estimate, groundtruth, false);
   r.online = testing::trajectory_error(online, groundtruth, false);
   r.online_poses = online;
+  r.final_poses = estimate;
   r.groundtruth = groundtruth;
   std::lock_guard<std::mutex> lock(slam.map().mutex());
   if (const BreathingCompensator* b = slam.tracker().breathing()) {
@@ -168,15 +169,22 @@ TEST(BreathingCompensation, RgbdSlamRecoversTheScenesBreathingAndTracksBetter) {
                                      {r.groundtruth.begin() + k, r.groundtruth.end()}, false);
   };
   const testing::TrajectoryError online_on = from_first_fit(on), online_off = from_first_fit(off);
+  // In the robot's world, unaligned (where an arm acting on the map would go): the fit moves the map
+  // onto the measured poses' world, which the first measured pose alone placed millimetres off.
+  const auto k_fit = static_cast<std::ptrdiff_t>(std::ceil(on.first_fit_s * so.rate_hz));
+  const double unaligned_on = testing::unaligned_rmse({on.final_poses.begin() + k_fit, on.final_poses.end()},
+                                                      {on.groundtruth.begin() + k_fit, on.groundtruth.end()});
   std::printf(
       "breathing: rate %.2f/min, median amplitude error %.1f %% over %zu points, residual %.2f mm "
       "(static %.2f mm); ATE %.2f mm with the model, %.2f mm without; as tracked %.2f / %.2f mm, from the "
-      "first fit (%.1f s) on %.2f / %.2f mm\n",
+      "first fit (%.1f s) on %.2f / %.2f mm; final, unaligned, from the first fit on %.2f mm\n",
       on.model.rate_per_minute(), 100 * median_relative, relative.size(), on.model.residual_rms_3d * 1000,
       on.model.static_rms_3d * 1000, on.ate.ate_rmse * 1000, off.ate.ate_rmse * 1000, on.online.ate_rmse * 1000,
-      off.online.ate_rmse * 1000, on.first_fit_s, online_on.ate_rmse * 1000, online_off.ate_rmse * 1000);
+      off.online.ate_rmse * 1000, on.first_fit_s, online_on.ate_rmse * 1000, online_off.ate_rmse * 1000,
+      unaligned_on * 1000);
   EXPECT_LT(on.ate.ate_rmse, off.ate.ate_rmse) << "the model must lower the ATE against treating tissue as static";
   EXPECT_LT(online_on.ate_rmse, 0.5 * online_off.ate_rmse) << "and as tracked, once fitted";
+  EXPECT_LT(unaligned_on, 0.001) << "the map must be in the measured poses' world after a fit";
 }
 
 }  // namespace
