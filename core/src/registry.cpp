@@ -4,6 +4,8 @@
 #include <cstdlib>
 #include <sstream>
 
+#include <dlfcn.h>
+
 #include <boost/dll/runtime_symbol_info.hpp>
 #include <boost/dll/shared_library.hpp>
 
@@ -75,7 +77,15 @@ void Registry::load_file(const fs::path& file) {
 
   auto loaded = std::make_shared<LoadedPlugin>();
   try {
-    loaded->library.load(canonical.string(), boost::dll::load_mode::rtld_local | boost::dll::load_mode::rtld_now);
+    // RTLD_NODELETE: a plugin stays mapped until the process exits, as
+    // GStreamer keeps its plugins. The libraries a plugin pulls in (OpenCV,
+    // ONNX Runtime, protobuf) keep process-lifetime singletons reachable only
+    // from their own globals; unmapping them mid-process would strand those
+    // (LeakSanitizer reports them as leaks) and leak them anew on every reload.
+    // Boost.DLL passes the native flag through to dlopen.
+    const auto mode = boost::dll::load_mode::rtld_local | boost::dll::load_mode::rtld_now |
+                      static_cast<boost::dll::load_mode::type>(RTLD_NODELETE);
+    loaded->library.load(canonical.string(), mode);
   } catch (const std::exception& e) {
     throw PluginError("cannot load plugin " + canonical.string() + ": " + e.what() +
                       " (a plugin built against another mspipe version? rebuild it against this one)");

@@ -1,7 +1,8 @@
 // The stage registry: the stage types of every loaded plugin, and the only
-// place that loads shared objects. Libraries are never unloaded while the
-// registry lives, and each stage instance keeps its library alive as well, so
-// nothing a plugin made can outlive its code.
+// place that loads shared objects. Plugins are loaded with RTLD_NODELETE:
+// their code stays mapped until the process exits, so nothing a plugin made
+// (a stage, a packet, a static singleton of a library it uses) can outlive it.
+// Each stage instance still holds its library, so the handles stay counted.
 #pragma once
 
 #include <filesystem>
