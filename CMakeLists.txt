@@ -24,6 +24,13 @@ endif()
 if(MSPIPE_SANITIZE)
   add_compile_options(-fsanitize=${MSPIPE_SANITIZE} -fno-omit-frame-pointer)
   add_link_options(-fsanitize=${MSPIPE_SANITIZE})
+  # Under AddressSanitizer Eigen stops trusting malloc's 16-byte alignment and
+  # stores its own offset before each block (handmade_aligned_malloc), while
+  # Debian's PCL and Ceres, built without it, allocate with plain malloc: a
+  # block allocated there and freed here reads that offset out of bounds. Both
+  # sides must agree, and glibc's (and ASan's) malloc is 16-byte aligned on
+  # 64-bit Linux, which is all Eigen's SSE alignment needs.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 include(GNUInstallDirs)
@@ -58,6 +65,13 @@ if(MSPIPE_BUILD_TESTS)
 endif()
 
 add_subdirectory(core)
+if(MSPIPE_SANITIZE MATCHES "address")
+  # The runtime's default options and the suppressions of third-party leaks,
+  # linked into every target made after this line (cmake/sanitizer_defaults.cpp
+  # says why); after the core, whose exported target must not carry it.
+  add_library(mspipe_sanitizer_defaults OBJECT cmake/sanitizer_defaults.cpp)
+  link_libraries(mspipe_sanitizer_defaults)
+endif()
 add_subdirectory(cli)
 add_subdirectory(plugins)
 if(MSPIPE_BUILD_TESTS)

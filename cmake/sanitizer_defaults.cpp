@@ -1,0 +1,26 @@
+// Default sanitizer options of a sanitizer build (-DMSPIPE_SANITIZE=address,...),
+// linked into every target so that `mspipe run` and every test get them
+// without ASAN_OPTIONS or LSAN_OPTIONS (those still override them). The
+// runtime calls these hooks from the executable, which defines them first.
+
+extern "C" const char* __asan_default_options();
+extern "C" const char* __lsan_default_suppressions();
+
+extern "C" const char* __asan_default_options() {
+  // GCC 12's LeakSanitizer misreads the dynamic TLS of dlopen'ed libraries
+  // under glibc 2.36 and its tracer dies scanning an address that is not
+  // mapped ("Tracer caught signal 11" at exit, in ScanRangeForPointers;
+  // google/sanitizers#1322). Plugins are dlopen'ed and stay loaded, so the
+  // leak check would fail at random on exit. Without the interception,
+  // memory reachable only from a plugin's dynamic TLS may be reported as a
+  // leak, never missed.
+  return "intercept_tls_get_addr=0";
+}
+
+extern "C" const char* __lsan_default_suppressions() {
+  // Only leaks inside the Debian libraries we link belong here, each with its
+  // reason; a leak in our code is a bug to fix, never to list.
+  // PCL 1.13's Poisson reconstruction never frees BSplineData's dot tables
+  // (about 260 KB per reconstruction; fixed upstream in PCL 1.14, PR #5832).
+  return "leak:pcl::poisson::BSplineData\n";
+}
