@@ -7,11 +7,11 @@ extern "C" const char* __asan_default_options();
 extern "C" const char* __lsan_default_suppressions();
 
 extern "C" const char* __asan_default_options() {
-  // GCC 12's LeakSanitizer misreads the dynamic TLS of dlopen'ed libraries
-  // under glibc 2.36 and its tracer dies scanning an address that is not
-  // mapped ("Tracer caught signal 11" at exit, in ScanRangeForPointers;
-  // google/sanitizers#1322). Plugins are dlopen'ed and stay loaded, so the
-  // leak check would fail at random on exit. Without the interception,
+  // With GCC 12 and glibc 2.36, LeakSanitizer's tracer dies at exit scanning
+  // an unmapped range ("Tracer caught signal 11", in ScanRangeForPointers)
+  // once plugins are dlopen'ed and kept; not intercepting __tls_get_addr
+  // stops it, as for the misread dynamic TLS of google/sanitizers#1322.
+  // Without the interception,
   // memory reachable only from a plugin's dynamic TLS may be reported as a
   // leak, never missed.
   return "intercept_tls_get_addr=0";

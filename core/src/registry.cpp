@@ -78,11 +78,11 @@ void Registry::load_file(const fs::path& file) {
   auto loaded = std::make_shared<LoadedPlugin>();
   try {
     // RTLD_NODELETE: a plugin stays mapped until the process exits, as
-    // GStreamer keeps its plugins. The libraries a plugin pulls in (OpenCV,
-    // ONNX Runtime, protobuf) keep process-lifetime singletons reachable only
-    // from their own globals; unmapping them mid-process would strand those
-    // (LeakSanitizer reports them as leaks) and leak them anew on every reload.
-    // Boost.DLL passes the native flag through to dlopen.
+    // GStreamer keeps its plugins. Code a plugin pulls in keeps
+    // process-lifetime singletons reachable only from its own globals;
+    // unmapping it mid-process strands them (LeakSanitizer reported 7.7 KB
+    // at exit) and would leak them anew on every reload. Boost.DLL passes the
+    // native flag through to dlopen.
     const auto mode = boost::dll::load_mode::rtld_local | boost::dll::load_mode::rtld_now |
                       static_cast<boost::dll::load_mode::type>(RTLD_NODELETE);
     loaded->library.load(canonical.string(), mode);

@@ -24,8 +24,9 @@
 // The registry lives in the core library, so a filter registered by one
 // plugin is seen by the SLAM in another. Registration happens when the plugin
 // is loaded and is undone when it is unloaded (the core's registry never
-// unloads a plugin before exit; a library opened by hand may). A name registered by two
-// libraries is an error naming both files, raised when the name is looked up.
+// unloads a plugin before exit; a library opened by hand may). A name
+// registered by two libraries is an error naming both files, raised when the
+// name is looked up.
 #pragma once
 
 #include <cstdint>
