@@ -11,9 +11,8 @@ extern "C" const char* __asan_default_options() {
   // an unmapped range ("Tracer caught signal 11", in ScanRangeForPointers)
   // once plugins are dlopen'ed and kept; not intercepting __tls_get_addr
   // stops it, as for the misread dynamic TLS of google/sanitizers#1322.
-  // Without the interception,
-  // memory reachable only from a plugin's dynamic TLS may be reported as a
-  // leak, never missed.
+  // Without the interception, memory reachable only from a plugin's dynamic
+  // TLS may be reported as a leak, never missed.
   return "intercept_tls_get_addr=0";
 }
 

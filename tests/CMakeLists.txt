@@ -23,6 +23,14 @@ target_compile_definitions(mspipe_cli_tests PRIVATE
 add_dependencies(mspipe_cli_tests mspipe mspipe_util mspipe_testing mspipe_abi_probe mspipe_duplicate)
 gtest_discover_tests(mspipe_cli_tests DISCOVERY_TIMEOUT 30)
 
+# The core's registry loading the test plugin in-process.
+add_executable(mspipe_plugin_lifetime_tests registry/test_plugin_lifetime.cpp)
+target_link_libraries(mspipe_plugin_lifetime_tests PRIVATE mspipe_core GTest::gtest_main ${CMAKE_DL_LIBS})
+target_compile_options(mspipe_plugin_lifetime_tests PRIVATE ${MSPIPE_WARNINGS})
+target_compile_definitions(mspipe_plugin_lifetime_tests PRIVATE MSPIPE_TEST_PLUGIN_ROOT="${MSPIPE_TEST_PLUGIN_ROOT}")
+add_dependencies(mspipe_plugin_lifetime_tests mspipe_testing)
+gtest_discover_tests(mspipe_plugin_lifetime_tests DISCOVERY_TIMEOUT 30)
+
 # A third-party plugin built against the installed package (docs/writing-a-stage.md).
 add_test(NAME out_of_tree_plugin
   COMMAND ${CMAKE_COMMAND} -E env CMAKE_GENERATOR=Ninja
