@@ -17,6 +17,7 @@ set_source_files_properties(correspondence_ransac.cpp global_registration.cpp ic
 # The plain library, compiled once and shared by the plugin and its tests.
 add_library(mspipe_registration_lib OBJECT
   model_io.cpp
+  model_file_check.cpp
   preprocess.cpp
   correspondence_ransac.cpp
   depth_cloud.cpp
@@ -58,6 +59,7 @@ if(MSPIPE_BUILD_TESTS)
   # The library without the framework.
   add_executable(mspipe_registration_tests
     tests/test_model_io.cpp
+    tests/test_model_file_check.cpp
     tests/test_poisson_depth.cpp
     tests/test_preprocess.cpp
     tests/test_label_agreement.cpp
@@ -66,7 +68,8 @@ if(MSPIPE_BUILD_TESTS)
     tests/test_visible_surface.cpp
     $<TARGET_OBJECTS:mspipe_registration_trials_lib>
     $<TARGET_OBJECTS:mspipe_registration_lib>)
-  target_link_libraries(mspipe_registration_tests PRIVATE mspipe_registration_trials_lib GTest::gtest_main)
+  target_link_libraries(mspipe_registration_tests PRIVATE mspipe_registration_trials_lib GTest::gtest_main
+                                                          mspipe_test_support)
   target_compile_options(mspipe_registration_tests PRIVATE ${MSPIPE_WARNINGS})
   target_compile_definitions(mspipe_registration_tests PRIVATE MSPIPE_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data")
   gtest_discover_tests(mspipe_registration_tests DISCOVERY_TIMEOUT 60)

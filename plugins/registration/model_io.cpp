@@ -9,6 +9,7 @@
 #include <fstream>
 #include <iomanip>
 #include <map>
+#include <mutex>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
@@ -18,7 +19,10 @@
 #include <pcl/io/pcd_io.h>
 #include <pcl/io/ply_io.h>
 #include <pcl/io/vtk_lib_io.h>
+#include <vtkOutputWindow.h>
+#include <vtkSmartPointer.h>
 
+#include "model_file_check.hpp"
 #include "mspipe/error.hpp"
 
 namespace mspipe::registration {
@@ -121,21 +125,82 @@ void blob_to_mesh(const pcl::PCLPointCloud2& blob, double scale, TriangleMesh& m
   }
 }
 
+// VTK's readers report problems (a short read, a bad keyword) through its
+// global output window and still return what they got. While a file is read
+// the window collects the text instead, and any of it refuses the file. One
+// reader at a time: the window is process-wide.
+class CollectingOutputWindow : public vtkOutputWindow {
+ public:
+  // What vtkStandardNewMacro expands to (the macros' trailing semicolons upset -Wpedantic).
+  static CollectingOutputWindow* New() {
+    auto* window = new CollectingOutputWindow;
+    window->InitializeObjectBase();
+    return window;
+  }
+  void DisplayText(const char* text) override { collected += text ? text : ""; }
+  std::string collected;
+};
+
+std::mutex& vtk_reader_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+class VtkMessages {
+ public:
+  VtkMessages() : lock_(vtk_reader_mutex()), previous_(vtkOutputWindow::GetInstance()) {
+    window_ = vtkSmartPointer<CollectingOutputWindow>::New();
+    vtkOutputWindow::SetInstance(window_);
+  }
+  ~VtkMessages() { vtkOutputWindow::SetInstance(previous_); }
+  VtkMessages(const VtkMessages&) = delete;
+  VtkMessages& operator=(const VtkMessages&) = delete;
+  const std::string& text() const { return window_->collected; }
+
+ private:
+  std::lock_guard<std::mutex> lock_;
+  vtkSmartPointer<vtkOutputWindow> previous_;
+  vtkSmartPointer<CollectingOutputWindow> window_;
+};
+
+// The first line of a reader's message, for an error that stays one line.
+std::string first_line(const std::string& text) {
+  std::string line = text.substr(0, text.find('\n'));
+  return printable(line, 200);
+}
+
+void check_count(const fs::path& path, const char* what, std::size_t declared, std::size_t read) {
+  if (declared != read)
+    throw DataError(path.string(), "the file declares " + std::to_string(declared) + " " + what + ", the reader got " +
+                                       std::to_string(read) + " (a partial read is refused)");
+}
+
 TriangleMesh load_one(const fs::path& path, double scale) {
   const std::string ext = lower_extension(path);
   if (!fs::is_regular_file(path)) throw DataError(path.string(), "no such file");
   if (!supported_extension(ext)) throw DataError(path.string(), "unsupported format (PLY, PCD, OBJ, STL, VTK)");
+  // Headers and counts against the bytes present before PCL or VTK see the file (they trust both).
+  const ModelFileCounts declared = check_model_file(path);
   TriangleMesh mesh;
   if (ext == ".pcd") {
     pcl::PCLPointCloud2 blob;
     if (pcl::io::loadPCDFile(path.string(), blob) != 0) throw DataError(path.string(), "unreadable PCD file");
+    check_count(path, "points", declared.vertices, static_cast<std::size_t>(blob.width) * blob.height);
     blob_to_mesh(blob, scale, mesh);
   } else {
     pcl::PolygonMesh polygons;
-    // PLY through PCL's own reader, which keeps every vertex property (labels); the rest through VTK.
-    bool ok = ext == ".ply" && pcl::io::loadPLYFile(path.string(), polygons) == 0 && !polygons.cloud.data.empty();
-    if (!ok) ok = pcl::io::loadPolygonFile(path.string(), polygons) > 0 || !polygons.cloud.data.empty();
-    if (!ok) throw DataError(path.string(), "unreadable mesh or cloud");
+    {
+      VtkMessages messages;
+      // PLY through PCL's own reader, which keeps every vertex property (labels); the rest through VTK.
+      bool ok = ext == ".ply" && pcl::io::loadPLYFile(path.string(), polygons) == 0 && !polygons.cloud.data.empty();
+      if (!ok) ok = pcl::io::loadPolygonFile(path.string(), polygons) > 0 || !polygons.cloud.data.empty();
+      if (!messages.text().empty())
+        throw DataError(path.string(), "the reader reported a problem: " + first_line(messages.text()));
+      if (!ok) throw DataError(path.string(), "unreadable mesh or cloud");
+    }
+    // OBJ and STL readers merge or split vertices by design: their counts are not the file's.
+    const std::size_t read = static_cast<std::size_t>(polygons.cloud.width) * polygons.cloud.height;
+    if (ext == ".ply" || ext == ".vtk") check_count(path, "vertices", declared.vertices, read);
     blob_to_mesh(polygons.cloud, scale, mesh);
     for (const pcl::Vertices& poly : polygons.polygons) {
       // Fan-triangulate polygons with more than three corners.
@@ -145,6 +210,11 @@ TriangleMesh load_one(const fs::path& path, double scale) {
     }
   }
   if (mesh.vertices.empty()) throw DataError(path.string(), "no vertices");
+  const auto finite =
+      std::count_if(mesh.vertices.begin(), mesh.vertices.end(), [](const Eigen::Vector3f& v) { return v.allFinite(); });
+  if (finite == 0)
+    throw DataError(path.string(),
+                    "no finite vertex (all " + std::to_string(mesh.vertices.size()) + " are NaN or infinite)");
   if (!mesh.consistent()) throw DataError(path.string(), "inconsistent mesh (face index out of range)");
   if (mesh.normals.empty() && !mesh.triangles.empty()) compute_vertex_normals(mesh);
   return mesh;
