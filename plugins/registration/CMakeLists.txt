@@ -18,6 +18,7 @@ set_source_files_properties(correspondence_ransac.cpp global_registration.cpp ic
 add_library(mspipe_registration_lib OBJECT
   model_io.cpp
   model_file_check.cpp
+  cloud_checks.cpp
   preprocess.cpp
   correspondence_ransac.cpp
   depth_cloud.cpp
@@ -85,4 +86,28 @@ if(MSPIPE_BUILD_TESTS)
     MSPIPE_PLUGIN_DIR="${MSPIPE_PLUGIN_OUTPUT_DIR}")
   add_dependencies(mspipe_registration_stage_tests mspipe_registration mspipe_sensors)
   gtest_discover_tests(mspipe_registration_stage_tests DISCOVERY_TIMEOUT 60)
+
+  # Issue 24: bad models through `mspipe run register_preop.yaml` end with 65 and say why.
+  set(_bad ${CMAKE_SOURCE_DIR}/tests/pipelines/data/reliability)
+  set(_data ${CMAKE_SOURCE_DIR}/../shared/data)
+  function(mspipe_registration_error_test name pattern)
+    add_test(NAME reliability_${name}
+      COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/expect_error.sh 65 "${pattern}" --needs ${_data}/clouds/bun4.pcd
+              -- $<TARGET_FILE:mspipe> run ${CMAKE_SOURCE_DIR}/pipelines/register_preop.yaml
+              --out ${CMAKE_BINARY_DIR}/pipeline_runs/reliability_${name} --quiet ${ARGN})
+    set_tests_properties(reliability_${name} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+  endfunction()
+  mspipe_registration_error_test(ply_count_above_data "count_exceeds.ply: element vertex \\(100000 declared\\)"
+    --set model=${_bad}/count_exceeds.ply)
+  mspipe_registration_error_test(vtk_wrong_polygons "wrong_polygons.vtk:7: POLYGONS"
+    --set model=${_bad}/wrong_polygons.vtk)
+  mspipe_registration_error_test(pcd_garbage "garbage.pcd:2: not a PCD header line: 'garbage'"
+    --set model=${_bad}/garbage.pcd)
+  mspipe_registration_error_test(three_points "all 3 points were removed by preprocessing.*nothing left to register"
+    --set model=${_bad}/three.ply)
+  mspipe_registration_error_test(line_cloud "nothing left to register|one line"
+    --set model=${_bad}/line.ply)
+  # A liver in mm run with the default unit m: every point lost, the extent and the probable unit named.
+  mspipe_registration_error_test(model_unit_mm_as_m "probably in mm.*|nothing left to register.*1000 times too large"
+    --set model=${_data}/meshes/preop_liver_multi/liver.vtk --set target=${_data}/meshes/preop_liver_multi/liver.vtk)
 endif()

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "cloud_checks.hpp"
 #include "depth_cloud.hpp"
 #include "model_io.hpp"
 #include "mspipe/artifact.hpp"
@@ -50,6 +51,16 @@ class LoadModelStage : public Stage {
     context().metric("vertices", static_cast<double>(mesh->vertices.size()));
     context().metric("triangles", static_cast<double>(mesh->triangles.size()));
     context().metric("structures", mesh->label_names.empty() ? 1.0 : double(mesh->label_names.size() - 1));
+    // NaN vertices are kept (triangles index them) but the preprocessing drops them: say how many.
+    const auto nonfinite = std::count_if(mesh->vertices.begin(), mesh->vertices.end(),
+                                         [](const Eigen::Vector3f& v) { return !v.allFinite(); });
+    context().metric("nonfinite_vertices", static_cast<double>(nonfinite));
+    if (nonfinite > 0)
+      context().warn(path_ + ": " + std::to_string(nonfinite) + " of " + std::to_string(mesh->vertices.size()) +
+                     " vertices are NaN or infinite (dropped by registration.preprocess)");
+    const double extent = finite_extent(mesh->vertices) * unit_factor(options_.output_unit, options_.file_unit);
+    const std::string note = implausible_extent_note(extent, options_.file_unit);
+    if (!note.empty()) context().warn(path_ + ": " + note);
     out.emit("cloud", mesh_to_cloud(*mesh), 0.0);
     out.emit("mesh", std::shared_ptr<const TriangleMesh>(std::move(mesh)), 0.0);
     return Flow::kEndOfStream;

@@ -5,9 +5,11 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <sstream>
 #include <string>
 #include <vector>
 
+#include "cloud_checks.hpp"
 #include "global_registration.hpp"
 #include "icp.hpp"
 #include "label_agreement.hpp"
@@ -28,6 +30,21 @@ double mm_per_unit(const std::string& unit) {
   const auto m = metres_per_unit(unit);
   if (!m) throw DataError("cloud", "unknown length unit '" + unit + "' (m or mm)");
   return *m * 1000.0;
+}
+
+std::string format_mm(double mm) {
+  std::ostringstream ss;
+  ss << mm << " mm";
+  return ss.str();
+}
+
+// A cloud with points that cannot constrain a registration is a data error: a
+// transform from it would be made up. An empty one is not (a SLAM map that
+// never initialised: reported as not converged, see empty_cloud_result).
+void require_registrable(const PointCloud& cloud, const std::string& role) {
+  if (!cloud.points || cloud.points->empty()) return;
+  if (const auto why = registration_degeneracy(cloud))
+    throw DataError("the " + role + " cloud (frame '" + cloud.frame + "')", *why + ": nothing to register");
 }
 
 class PreprocessStage : public Stage {
@@ -95,6 +112,17 @@ class PreprocessStage : public Stage {
     context().metric("points_in", static_cast<double>(r.input_points));
     context().metric("points_after_voxel", static_cast<double>(r.after_voxel));
     context().metric("points_out", static_cast<double>(r.cloud.points->size()));
+    if (r.input_points > 0 && r.cloud.points->empty()) {
+      // Every point removed (typically normals without neighbours within the radius): nothing left to register.
+      const double radius = normal_radius_mm_ > 0 ? normal_radius_mm_ : 2 * voxel_mm_;
+      std::string why = "all " + std::to_string(r.input_points) + " points were removed by preprocessing (" +
+                        std::to_string(r.after_voxel) + " after the voxel grid, " + std::to_string(r.after_outliers) +
+                        " after the outlier removal, " + std::to_string(r.without_normal) +
+                        " without a normal: too few neighbours within " + format_mm(radius) + ")";
+      const std::string note = implausible_extent_note(finite_extent(input), input.unit);
+      why += note.empty() ? ": check voxel_mm and normal_radius_mm against the cloud's spacing" : "; " + note;
+      throw DataError("the cloud of frame '" + input.frame + "'", why + ": nothing left to register");
+    }
     if (r.cloud.points->size() < 10) context().warn("fewer than 10 points left after preprocessing");
     out.emit("cloud", std::move(r.cloud), ts);
     return Flow::kContinue;
@@ -177,6 +205,8 @@ class GlobalStage : public Stage {
     const auto source = in.get<PointCloud>("source");
     const auto target = in.get<PointCloud>("target");
     const double mm = mm_per_unit(target->unit);
+    require_registrable(*source, "source");
+    require_registrable(*target, "target");
     RegistrationResult r;
     if (auto empty = empty_cloud_result(*source, *target, init_.value_or(Eigen::Isometry3d::Identity()))) {
       r = *empty;
@@ -253,6 +283,8 @@ class IcpStage : public Stage {
     const auto source = in.get<PointCloud>("source");
     const auto target = in.get<PointCloud>("target");
     const double mm = mm_per_unit(target->unit);
+    require_registrable(*source, "source");
+    require_registrable(*target, "target");
     Eigen::Isometry3d init = init_;
     if (auto t = in.get<Transform>("init")) init = t->T_to_from;
     IcpOptions o = o_;

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "cloud_checks.hpp"
 #include "model_file_check.hpp"
 #include "model_io.hpp"
 #include "mspipe/error.hpp"
@@ -222,6 +223,63 @@ TEST(ModelFileCheck, AllNanVerticesAreRefused) {
 TEST(ModelFileCheck, PrintableEscapesBinary) {
   EXPECT_EQ(printable(std::string("a\x00\x7f\n", 4)), "a\\x00\\x7f\\x0a");
   EXPECT_EQ(printable(std::string(100, 'x'), 5), "xxxxx...");
+}
+
+PointCloud cloud_of(const std::vector<Eigen::Vector3f>& pts) {
+  auto c = std::make_shared<PointCloud::Cloud>();
+  for (const auto& p : pts) {
+    PointCloud::Point q;
+    q.x = p.x();
+    q.y = p.y();
+    q.z = p.z();
+    c->push_back(q);
+  }
+  PointCloud cloud;
+  cloud.points = c;
+  cloud.unit = "mm";
+  return cloud;
+}
+
+TEST(CloudChecks, DegenerateCloudsCannotBeRegistered) {
+  // Each of these gave a transform and exit 0 (three points: fitness 1).
+  const auto three = registration_degeneracy(cloud_of({{0, 0, 0}, {50, 0, 0}, {0, 50, 0}}));
+  ASSERT_TRUE(three);
+  EXPECT_NE(three->find("only 3 finite points"), std::string::npos) << *three;
+  const auto one = registration_degeneracy(cloud_of({{1, 2, 3}}));
+  ASSERT_TRUE(one);
+  EXPECT_NE(one->find("only 1 finite point,"), std::string::npos) << *one;
+  const auto same = registration_degeneracy(cloud_of(std::vector<Eigen::Vector3f>(100, {10, 20, 30})));
+  ASSERT_TRUE(same);
+  EXPECT_NE(same->find("at one place"), std::string::npos) << *same;
+  std::vector<Eigen::Vector3f> line, nan(100, Eigen::Vector3f::Constant(NAN));
+  for (int i = 0; i < 100; ++i) line.emplace_back(2.0f * i, 1.0f * i, 100.0f);
+  const auto l = registration_degeneracy(cloud_of(line));
+  ASSERT_TRUE(l);
+  EXPECT_NE(l->find("one line"), std::string::npos) << *l;
+  const auto n = registration_degeneracy(cloud_of(nan));
+  ASSERT_TRUE(n);
+  EXPECT_NE(n->find("only 0 finite points (of 100)"), std::string::npos) << *n;
+  // Usable: a surface (nearly flat is fine) and a random volume.
+  EXPECT_FALSE(registration_degeneracy(cloud_of(testing::HeightField().mesh(5.0).vertices)));
+  EXPECT_FALSE(registration_degeneracy(cloud_of(random_points(50))));
+  std::vector<Eigen::Vector3f> plane;
+  for (int i = 0; i < 10; ++i)
+    for (int j = 0; j < 10; ++j) plane.emplace_back(i, j, 0);
+  EXPECT_FALSE(registration_degeneracy(cloud_of(plane)));
+}
+
+TEST(CloudChecks, ImplausibleExtentNamesTheProbableUnit) {
+  // A liver in millimetres read as metres: 200 m.
+  const std::string big = implausible_extent_note(200, "m");
+  EXPECT_NE(big.find("200 m"), std::string::npos) << big;
+  EXPECT_NE(big.find("probably in mm"), std::string::npos) << big;
+  const std::string small = implausible_extent_note(0.2, "mm");
+  EXPECT_NE(small.find("probably in m "), std::string::npos) << small;
+  EXPECT_EQ(implausible_extent_note(0.2, "m"), "");   // a 20 cm liver
+  EXPECT_EQ(implausible_extent_note(200, "mm"), "");  // the same in mm
+  EXPECT_EQ(implausible_extent_note(8, "m"), "");     // a room-sized SLAM map
+  EXPECT_NE(implausible_extent_note(200000, "mm").find("1000 times too large"), std::string::npos);
+  EXPECT_NEAR(finite_extent({{0, 0, 0}, {3, 4, 0}, Eigen::Vector3f::Constant(NAN)}), 5.0, 1e-9);
 }
 
 }  // namespace
