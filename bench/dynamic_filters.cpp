@@ -64,7 +64,7 @@ int main(int argc, char** argv) {
   // One thread: per-frame cost without OpenCV's internal parallelism (a
   // pipeline runs its stages in parallel already).
   cv::setNumThreads(1);
-  synthetic::SyntheticEndoscopeOptions so;
+  synthetic::SyntheticEndoscopeOptions so = synthetic::SyntheticEndoscopeOptions::ideal();
   so.instruments = 2;
   const synthetic::SyntheticEndoscope gen(so);
 

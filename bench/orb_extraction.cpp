@@ -101,7 +101,7 @@ int main(int argc, char** argv) {
 
   std::vector<cv::Mat> synthetic, real;
   {
-    mspipe::synthetic::SyntheticEndoscopeOptions o;
+    mspipe::synthetic::SyntheticEndoscopeOptions o = mspipe::synthetic::SyntheticEndoscopeOptions::ideal();
     o.tof = false;
     const mspipe::synthetic::SyntheticEndoscope scene(o);
     for (std::uint64_t k = 0; k < 300; k += 30) {

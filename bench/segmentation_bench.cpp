@@ -41,7 +41,7 @@ double median(std::vector<double> v) {
 }
 
 std::vector<Frame> render(std::uint64_t seed, int width, int height, int frames, double rate_hz, int instruments) {
-  synthetic::SyntheticEndoscopeOptions o;
+  synthetic::SyntheticEndoscopeOptions o = synthetic::SyntheticEndoscopeOptions::ideal();
   o.width = width;
   o.height = height;
   o.seed = seed;

@@ -57,7 +57,7 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--repeats")) repeats = std::atoi(argv[i + 1]);
   }
   std::printf("synthetic endoscope, 640x480, all outputs (depth, labels, mask, ToF, ground-truth points)\n");
-  synthetic::SyntheticEndoscopeOptions mono;
+  synthetic::SyntheticEndoscopeOptions mono = synthetic::SyntheticEndoscopeOptions::ideal();
   measure_synthetic("sensors.synthetic_endoscope mono", 100, mono);
   synthetic::SyntheticEndoscopeOptions stereo = mono;
   stereo.stereo = true;
@@ -65,6 +65,11 @@ int main(int argc, char** argv) {
   synthetic::SyntheticEndoscopeOptions breathing = mono;
   breathing.breathing.enabled = true;
   measure_synthetic("sensors.synthetic_endoscope mono + breathing", 100, breathing);
+  // The realistic default (issue 21; docs/synthetic_scene.md): real texture when ../shared/data is found.
+  measure_synthetic("sensors.synthetic_endoscope mono realistic", 100, synthetic::SyntheticEndoscopeOptions());
+  synthetic::SyntheticEndoscopeOptions realistic_stereo;
+  realistic_stereo.stereo = true;
+  measure_synthetic("sensors.synthetic_endoscope stereo realistic", 100, realistic_stereo);
 
   const fs::path euroc = data / "euroc_v101_micro";
   if (!fs::exists(euroc)) {

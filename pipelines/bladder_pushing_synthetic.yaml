@@ -39,7 +39,7 @@ args:
 nodes:
   scene:
     type: sensors.synthetic_endoscope
-    params: {frames: "${frames}", seed: "${seed}", breathing: "${breathing}", instruments: "${instruments}",
+    params: {realism: ideal, frames: "${frames}", seed: "${seed}", breathing: "${breathing}", instruments: "${instruments}",
              tof: false, gt_points: 0}
   # Labels from the shipped network (never the generator's): each map point takes its most frequent label.
   segment:

@@ -22,7 +22,7 @@ nodes:
   # The endoscope is aimed at the catheter and nearly still (1 deg pivot, 1 deg roll, 2 mm insertion).
   scene:
     type: sensors.synthetic_endoscope
-    params: {frames: "${frames}", seed: "${seed}", instruments: 0, tof: false, gt_points: 0, catheter: true,
+    params: {realism: ideal, frames: "${frames}", seed: "${seed}", instruments: 0, tof: false, gt_points: 0, catheter: true,
              rcm: [0.025, -0.05, 0.16], pivot_amplitude_deg: 1, roll_amplitude_deg: 1, insertion_amplitude_m: 0.002,
              surgeon_approach_s: 2.5, surgeon_occlude_s: "${occlude_s}", surgeon_release_s: "${release_s}"}
   # The lifted segment comes 25 % nearer and tilts: a low keep threshold keeps the track through the pull; a hiding

@@ -11,6 +11,7 @@ nodes:
   scene:
     type: sensors.synthetic_endoscope
     params:
+      realism: ideal  # the scene of before issue 21: figures and bounds rely on it
       frames: "${frames}"
       seed: "${seed}"
       stereo: true

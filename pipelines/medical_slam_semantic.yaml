@@ -22,7 +22,7 @@ args:
 nodes:
   scene:
     type: sensors.synthetic_endoscope
-    params: {frames: "${frames}", seed: "${seed}", instruments: "${instruments}", tof: false, gt_points: 0}
+    params: {realism: ideal, frames: "${frames}", seed: "${seed}", instruments: "${instruments}", tof: false, gt_points: 0}
   segment:
     type: segmentation.semantic
     params: {model: ../plugins/segmentation/models/surgical_unet.onnx,

@@ -25,7 +25,7 @@ args:
 nodes:
   scene:
     type: sensors.synthetic_endoscope
-    params: {frames: "${frames}", seed: "${seed}", instruments: "${instruments}",
+    params: {realism: ideal, frames: "${frames}", seed: "${seed}", instruments: "${instruments}",
              instrument_clearance_m: "${instrument_clearance_m}", instrument_spread: "${instrument_spread}", breathing: "${breathing}",
              breathing_rate_hz: "${breathing_rate_hz}", breathing_amplitude_m: "${breathing_amplitude_m}",
              tof: false, gt_points: 0}

@@ -17,7 +17,7 @@ args:
 nodes:
   scene:
     type: sensors.synthetic_endoscope
-    params: {frames: "${frames}", seed: "${seed}", tof: false, gt_points: 0}
+    params: {realism: ideal, frames: "${frames}", seed: "${seed}", tof: false, gt_points: 0}
   view:
     type: registration.depth_to_cloud
     params: {stride: 2, noise_mm: "${noise_mm}", seed: "${seed}", use_mask: true, output_unit: mm, pose_unit: m}

@@ -9,7 +9,7 @@ args:
 nodes:
   scene:
     type: sensors.synthetic_endoscope
-    params: {frames: "${frames}", seed: "${seed}", width: "${width}", height: "${height}", rate_hz: "${rate_hz}",
+    params: {realism: ideal, frames: "${frames}", seed: "${seed}", width: "${width}", height: "${height}", rate_hz: "${rate_hz}",
              instruments: 3, breathing: true, tof: false, gt_points: 0}
   record: {type: sensors.record, params: {folder: frames}}
 edges:

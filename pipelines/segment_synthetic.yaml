@@ -10,7 +10,7 @@ args:
 nodes:
   scene:
     type: sensors.synthetic_endoscope
-    params: {frames: "${frames}", seed: "${seed}", rate_hz: 10, instruments: 3, breathing: true, tof: false,
+    params: {realism: ideal, frames: "${frames}", seed: "${seed}", rate_hz: 10, instruments: 3, breathing: true, tof: false,
              gt_points: 0}
   colour: {type: segmentation.instruments, params: {evaluate: true, overlay_file: instruments_overlay.png}}
   semantic:

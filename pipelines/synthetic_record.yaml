@@ -6,7 +6,7 @@ args:
 nodes:
   scene:
     type: sensors.synthetic_endoscope
-    params: {frames: "${frames}", seed: "${seed}", stereo: true, instruments: 2, breathing: true}
+    params: {realism: ideal, frames: "${frames}", seed: "${seed}", stereo: true, instruments: 2, breathing: true}
   record: {type: sensors.record, params: {folder: synthetic}}
 edges:
   - scene.frames -> record.frames

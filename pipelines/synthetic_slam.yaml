@@ -11,7 +11,7 @@ args:
 nodes:
   scene:
     type: sensors.synthetic_endoscope
-    params: {frames: "${frames}", seed: "${seed}", instruments: 0, breathing: false, tof: false, gt_points: 0}
+    params: {realism: ideal, frames: "${frames}", seed: "${seed}", instruments: 0, breathing: false, tof: false, gt_points: 0}
   slam: {type: slam.orb, params: {mode: monocular, parallel: "${parallel}"}}
   ate: {type: eval.trajectory, params: {alignment: se3}}
   ate_sim3: {type: eval.trajectory, params: {alignment: sim3, aligned_file: aligned_sim3.tum, plot_file: trajectory_sim3.png}}

@@ -9,7 +9,7 @@ args:
 nodes:
   scene:
     type: sensors.synthetic_endoscope
-    params: {frames: "${frames}", seed: "${seed}", instruments: 0, breathing: false, tof: false, gt_points: 0}
+    params: {realism: ideal, frames: "${frames}", seed: "${seed}", instruments: 0, breathing: false, tof: false, gt_points: 0}
   slam: {type: slam.orb, params: {mode: rgbd, parallel: "${parallel}"}}
   ate: {type: eval.trajectory, params: {alignment: se3}}
 edges:

@@ -9,7 +9,7 @@ args:
 nodes:
   scene:
     type: sensors.synthetic_endoscope
-    params: {frames: "${frames}", seed: "${seed}", stereo: true, instruments: 0, breathing: false, tof: false,
+    params: {realism: ideal, frames: "${frames}", seed: "${seed}", stereo: true, instruments: 0, breathing: false, tof: false,
              gt_points: 0}
   slam: {type: slam.orb, params: {mode: stereo, parallel: "${parallel}"}}
   ate: {type: eval.trajectory, params: {alignment: se3}}

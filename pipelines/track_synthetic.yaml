@@ -9,7 +9,7 @@ args:
 nodes:
   scene:
     type: sensors.synthetic_endoscope
-    params: {frames: "${frames}", seed: "${seed}", instruments: 0, tof: false, gt_points: 0, pivot_amplitude_deg: 12,
+    params: {realism: ideal, frames: "${frames}", seed: "${seed}", instruments: 0, tof: false, gt_points: 0, pivot_amplitude_deg: 12,
              motion_period_s: 4}
   template: {type: segmentation.track_template, params: {template_roi: "${roi}", method: ccoeff_normed,
                                                           match_threshold: 0.8, keep_threshold: 0.6}}

@@ -60,7 +60,7 @@ struct PatchSequence {
 /// only the first `count` frames of the path.
 inline PatchSequence moving_patch_sequence(int frames, int width = 320, int height = 240, int patch_size = 40,
                                            std::uint64_t seed = 3, int instruments = 2, int count = -1) {
-  synthetic::SyntheticEndoscopeOptions o;
+  synthetic::SyntheticEndoscopeOptions o = synthetic::SyntheticEndoscopeOptions::ideal();
   o.width = width;
   o.height = height;
   o.seed = seed;

@@ -61,7 +61,7 @@ TEST(ColourPurity, CleansSpeckleAndHoles) {
 // The figure of the issue: IoU against the synthetic scene's ground-truth
 // instrument mask over a sequence with moving tools.
 TEST(ColourPurity, MatchesTheSyntheticInstrumentMask) {
-  synthetic::SyntheticEndoscopeOptions o;
+  synthetic::SyntheticEndoscopeOptions o = synthetic::SyntheticEndoscopeOptions::ideal();
   o.width = 320;
   o.height = 240;
   o.instruments = 3;

@@ -73,7 +73,7 @@ TEST(InstrumentTracker, FeaturesFollowAKnownMotion) {
 // from frame to frame (the tools are uniformly coloured: features sit on
 // their edges, highlights and jaws).
 TEST(InstrumentTracker, FollowsTheSyntheticInstruments) {
-  synthetic::SyntheticEndoscopeOptions o;
+  synthetic::SyntheticEndoscopeOptions o = synthetic::SyntheticEndoscopeOptions::ideal();
   o.width = 320;
   o.height = 240;
   o.seed = 8;

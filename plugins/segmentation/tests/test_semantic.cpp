@@ -33,7 +33,7 @@ fs::path write_temp(const std::string& name, const std::string& text) {
 TEST(SemanticSegmenter, ShippedModelOnHeldOutSyntheticFrames) {
   SemanticSegmenter seg(kModels / "surgical_unet.onnx", table(), {});
   EXPECT_EQ(seg.output_size(), cv::Size(160, 120));
-  synthetic::SyntheticEndoscopeOptions o;
+  synthetic::SyntheticEndoscopeOptions o = synthetic::SyntheticEndoscopeOptions::ideal();
   o.width = 160;
   o.height = 120;
   o.seed = 31;
@@ -65,7 +65,7 @@ TEST(SemanticSegmenter, ShippedModelOnHeldOutSyntheticFrames) {
 // Full-size frames are resized to the network and the labels come back at the
 // frame's size; both upsampling modes agree on most pixels.
 TEST(SemanticSegmenter, LabelsComeBackAtTheFrameSize) {
-  synthetic::SyntheticEndoscopeOptions o;
+  synthetic::SyntheticEndoscopeOptions o = synthetic::SyntheticEndoscopeOptions::ideal();
   o.width = 320;
   o.height = 240;
   o.seed = 32;

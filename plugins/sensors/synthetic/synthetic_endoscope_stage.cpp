@@ -19,14 +19,21 @@ namespace {
 class SyntheticEndoscopeStage : public Stage {
  public:
   static StageSpec spec() {
+    const SyntheticEndoscopeOptions d;  // the defaults of the realistic effects (one source)
     return StageSpec(
                "sensors.synthetic_endoscope",
                "Deterministic synthetic laparoscopic scene (RCM endoscope, breathing, instruments) with ground truth")
         .description(
             "Renders a textured pelvic cavity carrying the Table 7.1 labels from an endoscope pivoting about a "
             "remote centre of motion. Ground truth comes from the generator's own geometry. The `tof` frame holds "
-            "only depth; its T_left_right is the ToF camera's pose in the colour camera's frame.")
+            "only depth; its T_left_right is the ToF camera's pose in the colour camera's frame. By default the "
+            "scene is realistic (real tissue texture, tip light, camera effects, depth and kinematic noise, "
+            "realistic instruments; docs/synthetic_scene.md); `realism: ideal` gives the former ideal scene "
+            "byte for byte.")
         .output<Frame>("frames", "BGR image (+right when stereo), depth (m), labels (Table 7.1 ids), instrument mask")
+        .output<Frame>("depth_truth",
+                       "the exact depth (m) of `frames`' pixels, for evaluation: `frames`' depth is the noisy "
+                       "RGB-D measurement when depth_noise is on")
         .output<Frame>("tof", "ToF depth 224x171 (m, 0 = invalid); T_left_right = ToF pose in the colour camera")
         .output<CameraPose>("groundtruth", "T_world_camera of the left camera")
         .output<CameraPose>("kinematics", "the arm's kinematic camera pose: ground truth plus noise")
@@ -130,7 +137,129 @@ class SyntheticEndoscopeStage : public Stage {
                    .unit("s")
                    .help("before its approach it hovers over the marked segment, hiding it (< 0: never)"))
         .param(ParamSpec::real("surgeon_occlude_duration_s", 0.8).greater_than(0).unit("s").help("the hover's time"))
-        .param(ParamSpec::flag("realtime", false).help("pace frames at rate_hz instead of as fast as possible"));
+        .param(ParamSpec::flag("realtime", false).help("pace frames at rate_hz instead of as fast as possible"))
+        .param(ParamSpec::text("realism", d.realism == Realism::kIdeal ? "ideal" : "realistic")
+                   .one_of({"realistic", "ideal"})
+                   .help("ideal: the scene before the realistic effects, byte for byte (every effect below off)"))
+        .param(ParamSpec::flag("real_texture", d.real_texture.enabled)
+                   .help("tissue textured from real frames (tools masked out); procedural when none is found"))
+        .param(ParamSpec::text("tissue_textures", d.real_texture.source)
+                   .help("a list file (an image path a line), a folder of images, or auto: the train-split "
+                         "frames of texture_candidates.txt in $MSPIPE_DATA[/surgical_images] or "
+                         "shared/data/surgical_images above the working directory"))
+        .param(ParamSpec::integer("tissue_texture_frames", d.real_texture.max_images)
+                   .range(1, 256)
+                   .help("real frames quilted into the tissue texture"))
+        .param(ParamSpec::real("organ_tint", d.real_texture.organ_tint)
+                   .range(0, 1)
+                   .help("how much of each organ's base colour the real texture takes (0: real colours)"))
+        .param(ParamSpec::flag("tip_light", d.shading.enabled)
+                   .help("per-pixel light at the endoscope's tip: highlights move with it; false: ideal shading"))
+        .param(ParamSpec::reals("light_offset_m", {d.shading.light_offset_m.x(), d.shading.light_offset_m.y(),
+                                                   d.shading.light_offset_m.z()})
+                   .length(3, 3)
+                   .range(-0.02, 0.02)
+                   .unit("m")
+                   .help("the light's position in the camera frame (x right, y down)"))
+        .param(ParamSpec::flag("shadows", d.shading.shadows).help("shadows cast by the tip light"))
+        .param(ParamSpec::real("tissue_specular", d.shading.tissue_specular)
+                   .range(0, 2)
+                   .help("highlight strength of wet tissue"))
+        .param(ParamSpec::real("tissue_shininess", d.shading.tissue_shininess)
+                   .range(1, 1000)
+                   .help("Blinn-Phong exponent of wet tissue (higher: smaller highlights)"))
+        .param(ParamSpec::real("tissue_relief", d.shading.relief)
+                   .range(0, 5)
+                   .help("micro-relief breaking highlights into spots (0: smooth tissue)"))
+        .param(ParamSpec::flag("sensor_noise", d.camera_effects.noise).help("photon shot and read noise"))
+        .param(ParamSpec::real("read_noise_dn", d.camera_effects.read_noise_dn)
+                   .range(0, 50)
+                   .help("std of the read noise, 8-bit levels"))
+        .param(ParamSpec::real("shot_noise_gain", d.camera_effects.shot_noise_gain)
+                   .range(0, 10)
+                   .help("shot noise variance per 8-bit level"))
+        .param(ParamSpec::flag("motion_blur", d.camera_effects.motion_blur)
+                   .help("blur by the camera's motion over the shutter time"))
+        .param(ParamSpec::real("exposure_time_s", d.camera_effects.exposure_s)
+                   .range(0, 0.2)
+                   .unit("s")
+                   .help("shutter time (motion blur length)"))
+        .param(ParamSpec::flag("vignetting", d.camera_effects.vignetting).help("darker image corners"))
+        .param(ParamSpec::real("vignetting_strength", d.camera_effects.vignetting_strength)
+                   .range(0, 0.95)
+                   .help("fraction of the brightness lost in the corners"))
+        .param(ParamSpec::flag("lens_distortion", d.camera_effects.distortion)
+                   .help("radial-tangential lens distortion; `frames`' camera models carry it"))
+        .param(ParamSpec::reals("distortion_coefficients", d.camera_effects.distortion_coefficients)
+                   .length(5, 5)
+                   .range(-1, 1)
+                   .help("OpenCV's k1 k2 p1 p2 k3"))
+        .param(ParamSpec::flag("auto_exposure", d.camera_effects.auto_exposure)
+                   .help("gain following the image's brightness (instruments and close tissue darken the rest)"))
+        .param(ParamSpec::real("exposure_target", d.camera_effects.exposure_target)
+                   .range(10, 240)
+                   .help("mean grey level the auto-exposure aims at"))
+        .param(ParamSpec::real("exposure_strength", d.camera_effects.exposure_strength)
+                   .range(0, 1)
+                   .help("0: fixed gain, 1: the target met exactly"))
+        .param(ParamSpec::real("exposure_hunting", d.camera_effects.exposure_hunting)
+                   .range(0, 0.5)
+                   .help("relative amplitude of the auto-exposure's slow oscillation"))
+        .param(ParamSpec::flag("depth_noise", d.depth_noise.enabled)
+                   .help("RGB-D (`frames`' depth) and ToF measurement noise: grows with depth, edge dropouts, "
+                         "holes on highlights; depth_truth stays exact"))
+        .param(ParamSpec::real("depth_noise_std_m", d.depth_noise.rgbd.std_at_reference_m)
+                   .range(0, 0.05)
+                   .unit("m")
+                   .help("RGB-D depth std at depth_noise_reference_m (grows with depth squared; the ToF's "
+                         "is tof_noise_std_m there, growing linearly)"))
+        .param(ParamSpec::real("depth_noise_reference_m", d.depth_noise.rgbd.reference_depth_m)
+                   .range(0.01, 1)
+                   .unit("m")
+                   .help("depth at which the depth noise std is given"))
+        .param(ParamSpec::real("depth_edge_dropout", d.depth_noise.rgbd.edge_dropout)
+                   .range(0, 1)
+                   .help("probability that a pixel on a depth edge has no depth"))
+        .param(ParamSpec::real("depth_hole_fraction", d.depth_noise.rgbd.hole_fraction)
+                   .range(0, 0.5)
+                   .help("fraction of other pixels without depth"))
+        .param(ParamSpec::flag("kinematic_bias", d.kinematic_bias.enabled)
+                   .help("a slowly drifting bias on `kinematics`, which then publishes the nominal covariance"))
+        .param(ParamSpec::real("kinematic_bias_translation_std_m", d.kinematic_bias.translation_std_m)
+                   .range(0, 0.1)
+                   .unit("m")
+                   .help("per-axis std of the drifting bias"))
+        .param(ParamSpec::real("kinematic_bias_rotation_std_deg", d.kinematic_bias.rotation_std_deg)
+                   .range(0, 20)
+                   .unit("deg")
+                   .help("per-axis std of the drifting rotation bias"))
+        .param(ParamSpec::real("kinematic_bias_time_s", d.kinematic_bias.time_constant_s)
+                   .range(0.5, 1e5)
+                   .unit("s")
+                   .help("correlation time of the bias"))
+        .param(ParamSpec::real("kinematic_nominal_translation_std_m", d.kinematic_bias.nominal_translation_std_m)
+                   .range(0, 0.1)
+                   .unit("m")
+                   .help("per-axis translation std published in the covariance (what SLAM is told)"))
+        .param(ParamSpec::real("kinematic_nominal_rotation_std_deg", d.kinematic_bias.nominal_rotation_std_deg)
+                   .range(0, 20)
+                   .unit("deg")
+                   .help("per-axis rotation std published in the covariance"))
+        .param(ParamSpec::flag("realistic_instruments", d.realistic_tools.enabled)
+                   .help("black and grey shafts with markings and text, metal jaws; tips moving towards and away "
+                         "from the camera; odd instruments enter from their trocar"))
+        .param(ParamSpec::real("instrument_depth_amplitude_m", d.realistic_tools.depth_amplitude_m)
+                   .range(0, 0.05)
+                   .unit("m")
+                   .help("in-and-out motion of the tips along their shafts"))
+        .param(ParamSpec::real("instrument_lift_amplitude_m", d.realistic_tools.height_amplitude_m)
+                   .range(0, 0.05)
+                   .unit("m")
+                   .help("tips rising towards the camera and back"))
+        .param(ParamSpec::real("instrument_entry_s", d.realistic_tools.entry_duration_s)
+                   .greater_than(0)
+                   .unit("s")
+                   .help("time an entering instrument takes to slide into the view"));
   }
 
   void configure(const Params& p) override {
@@ -185,7 +314,55 @@ class SyntheticEndoscopeStage : public Stage {
     k.occlude_duration_s = p.real("surgeon_occlude_duration_s");
     if (o.catheter.enabled)
       if (auto problem = o.catheter.validate()) throw ConfigError(context().node_name() + ": " + *problem);
+    o.realism = p.text("realism") == "ideal" ? Realism::kIdeal : Realism::kRealistic;
+    o.real_texture.enabled = p.flag("real_texture");
+    o.real_texture.source = p.text("tissue_textures");
+    o.real_texture.max_images = static_cast<int>(p.integer("tissue_texture_frames"));
+    o.real_texture.organ_tint = p.real("organ_tint");
+    o.shading.enabled = p.flag("tip_light");
+    const std::vector<double>& lo = p.reals("light_offset_m");
+    o.shading.light_offset_m = Eigen::Vector3d(lo[0], lo[1], lo[2]);
+    o.shading.shadows = p.flag("shadows");
+    o.shading.tissue_specular = p.real("tissue_specular");
+    o.shading.tissue_shininess = p.real("tissue_shininess");
+    o.shading.relief = p.real("tissue_relief");
+    CameraEffectsOptions& c = o.camera_effects;
+    c.noise = p.flag("sensor_noise");
+    c.read_noise_dn = p.real("read_noise_dn");
+    c.shot_noise_gain = p.real("shot_noise_gain");
+    c.motion_blur = p.flag("motion_blur");
+    c.exposure_s = p.real("exposure_time_s");
+    c.vignetting = p.flag("vignetting");
+    c.vignetting_strength = p.real("vignetting_strength");
+    c.distortion = p.flag("lens_distortion");
+    c.distortion_coefficients = p.reals("distortion_coefficients");
+    c.auto_exposure = p.flag("auto_exposure");
+    c.exposure_target = p.real("exposure_target");
+    c.exposure_strength = p.real("exposure_strength");
+    c.exposure_hunting = p.real("exposure_hunting");
+    o.depth_noise.enabled = p.flag("depth_noise");
+    o.depth_noise.rgbd.std_at_reference_m = p.real("depth_noise_std_m");
+    o.depth_noise.rgbd.reference_depth_m = o.depth_noise.tof.reference_depth_m = p.real("depth_noise_reference_m");
+    o.depth_noise.rgbd.edge_dropout = p.real("depth_edge_dropout");
+    o.depth_noise.rgbd.hole_fraction = p.real("depth_hole_fraction");
+    KinematicBiasOptions& kb = o.kinematic_bias;
+    kb.enabled = p.flag("kinematic_bias");
+    kb.translation_std_m = p.real("kinematic_bias_translation_std_m");
+    kb.rotation_std_deg = p.real("kinematic_bias_rotation_std_deg");
+    kb.time_constant_s = p.real("kinematic_bias_time_s");
+    kb.nominal_translation_std_m = p.real("kinematic_nominal_translation_std_m");
+    kb.nominal_rotation_std_deg = p.real("kinematic_nominal_rotation_std_deg");
+    o.realistic_tools.enabled = p.flag("realistic_instruments");
+    o.realistic_tools.depth_amplitude_m = p.real("instrument_depth_amplitude_m");
+    o.realistic_tools.height_amplitude_m = p.real("instrument_lift_amplitude_m");
+    o.realistic_tools.entry_duration_s = p.real("instrument_entry_s");
     generator_ = std::make_unique<SyntheticEndoscope>(o);
+    // Never silent about the texture: which frames, or why the procedural one.
+    context().metric("tissue_texture", generator_->texture_source());
+    if (o.realism == Realism::kRealistic && o.real_texture.enabled && !generator_->real_texture())
+      context().warn("tissue texture: " + generator_->texture_source());
+    else
+      context().info("tissue texture: " + generator_->texture_source());
     count_ = static_cast<std::uint64_t>(p.integer("frames"));
     realtime_ = p.flag("realtime");
     context().expect_items(count_);
@@ -205,7 +382,14 @@ class SyntheticEndoscopeStage : public Stage {
       instrument_fraction_max_ = std::max(instrument_fraction_max_, fraction);
       ++masked_frames_;
     }
+    Frame truth;
+    truth.timestamp = t;
+    truth.index = s.frame.index;
+    truth.source = "synthetic_endoscope/depth_truth";
+    truth.camera = s.frame.camera;
+    truth.depth = s.depth_truth;
     out.emit("frames", std::move(s.frame), t);
+    out.emit("depth_truth", std::move(truth), t);
     if (generator_->options().tof) out.emit("tof", std::move(s.tof), t);
     out.emit("groundtruth", std::move(s.groundtruth), t);
     out.emit("kinematics", std::move(s.kinematics), t);
@@ -233,7 +417,7 @@ class SyntheticEndoscopeStage : public Stage {
     o.position = g.T_world_marker.translation();
     o.velocity = g.marker_velocity;
     const Eigen::Vector3d pc = generator_->groundtruth_pose(index_).inverse() * o.position;
-    if (pc.z() > 0) o.pixel = generator_->camera().project(pc);
+    if (pc.z() > 0) o.pixel = project_distorted(generator_->camera(), pc);
     out.emit("catheter", std::move(o), t);
     CameraPose marker, tool;
     marker.timestamp = tool.timestamp = t;

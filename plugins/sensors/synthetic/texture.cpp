@@ -56,14 +56,21 @@ void draw_vessel(cv::Mat& img, cv::Point2d p, double angle, double width, int de
 
 }  // namespace
 
-TissueTexture::TissueTexture(const Scene& scene, const TextureOptions& options) {
+cv::Size TissueTexture::size_for(const Scene& scene, const TextureOptions& options) {
   const double w_m = 2 * scene.options().half_width_m, h_m = 2 * scene.options().half_depth_m;
-  const int w = static_cast<int>(std::ceil(w_m / options.texel_m)) + 1;
-  const int h = static_cast<int>(std::ceil(h_m / options.texel_m)) + 1;
+  return {static_cast<int>(std::ceil(w_m / options.texel_m)) + 1,
+          static_cast<int>(std::ceil(h_m / options.texel_m)) + 1};
+}
+
+void TissueTexture::init_frame(const Scene& scene, const TextureOptions& options) {
   x0_ = static_cast<float>(scene.x_min());
   y0_ = static_cast<float>(scene.y_min());
   inv_texel_ = static_cast<float>(1.0 / options.texel_m);
+}
 
+cv::Mat TissueTexture::organ_colours(const Scene& scene, const TextureOptions& options) const {
+  const cv::Size size = size_for(scene, options);
+  const int w = size.width, h = size.height;
   // Organ colours at half resolution (the label function is the costly part), then upsampled.
   const int hw = (w + 1) / 2, hh = (h + 1) / 2;
   cv::Mat base(hh, hw, CV_32FC3);
@@ -76,6 +83,48 @@ TissueTexture::TissueTexture(const Scene& scene, const TextureOptions& options) 
   cv::GaussianBlur(base, base, cv::Size(0, 0), 1.5);
   cv::Mat colour;
   cv::resize(base, colour, cv::Size(w, h), 0, 0, cv::INTER_LINEAR);
+  return colour;
+}
+
+TissueTexture::TissueTexture(const Scene& scene, const TextureOptions& options, const cv::Mat& real_atlas,
+                             double organ_tint) {
+  init_frame(scene, options);
+  const cv::Mat base = organ_colours(scene, options);
+  CV_Assert(real_atlas.size() == base.size() && real_atlas.type() == CV_8UC3);
+  cv::Mat real;
+  real_atlas.convertTo(real, CV_32FC3);
+  const cv::Scalar mean = cv::mean(real);
+  // Per channel: real x ((1 - tint) + tint x base / mean(real)): the organ's hue, the real frames' detail.
+  std::vector<cv::Mat> r, b;
+  cv::split(real, r);
+  cv::split(base, b);
+  const float tint = static_cast<float>(organ_tint);
+  for (int c = 0; c < 3; ++c) r[c] = r[c].mul((1.0f - tint) + (tint / static_cast<float>(mean[c])) * b[c]);
+  cv::merge(r, real);
+  real.convertTo(image_, CV_8UC3);
+}
+
+void TissueTexture::build_relief(double strength, std::uint64_t seed) {
+  if (strength <= 0) return;
+  cv::Mat grey, fine, coarse;
+  cv::cvtColor(image_, grey, cv::COLOR_BGR2GRAY);
+  grey.convertTo(grey, CV_32F, 1.0 / 255.0);
+  // Fine detail of the texture (bright = raised) plus a little isotropic noise, a few texels across.
+  cv::GaussianBlur(grey, fine, cv::Size(0, 0), 1.5);
+  cv::GaussianBlur(grey, coarse, cv::Size(0, 0), 8.0);
+  std::mt19937_64 rng(seed * 0x9E3779B97F4A7C15ull + 29);
+  cv::Mat height = (fine - coarse) + 0.08f * smooth_noise(grey.size(), 6, rng);
+  cv::Mat gx, gy;
+  cv::Sobel(height, gx, CV_32F, 1, 0, 3, 1.0 / 8.0);
+  cv::Sobel(height, gy, CV_32F, 0, 1, 3, 1.0 / 8.0);
+  const float k = static_cast<float>(3.0 * strength);  // texel units -> slopes of about 0.1-0.3
+  cv::merge(std::vector<cv::Mat>{k * gx, k * gy}, relief_);
+}
+
+TissueTexture::TissueTexture(const Scene& scene, const TextureOptions& options) {
+  init_frame(scene, options);
+  cv::Mat colour = organ_colours(scene, options);
+  const int w = colour.cols, h = colour.rows;
 
   if (options.detailed) {
     std::mt19937_64 rng(options.seed * 0x9E3779B97F4A7C15ull + 17);

@@ -37,7 +37,7 @@ inline std::shared_ptr<const BowVocabulary> committed_vocabulary() {
 }
 
 inline synthetic::SyntheticEndoscopeOptions static_scene_options(bool stereo) {
-  synthetic::SyntheticEndoscopeOptions o;
+  synthetic::SyntheticEndoscopeOptions o = synthetic::SyntheticEndoscopeOptions::ideal();
   o.seed = 3;
   o.stereo = stereo;
   o.instruments = 0;           // no moving objects

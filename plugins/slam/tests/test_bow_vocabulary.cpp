@@ -46,7 +46,7 @@ const std::vector<cv::Mat>& synthetic_descriptors() {
     std::vector<cv::Mat> out;
     const OrbExtractor extractor{OrbExtractorOptions{}};
     for (std::uint64_t seed : {1u, 2u}) {
-      synthetic::SyntheticEndoscopeOptions o;
+      synthetic::SyntheticEndoscopeOptions o = synthetic::SyntheticEndoscopeOptions::ideal();
       o.seed = seed;
       o.tof = false;
       const synthetic::SyntheticEndoscope scene(o);

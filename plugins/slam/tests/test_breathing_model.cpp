@@ -142,7 +142,7 @@ TEST(BreathingModel, SyntheticSceneBreathingGroundTruth) {
   breathing.direction = Eigen::Vector3d(0.3, 0.2, 1.0);
   breathing.phase_rad = 0.7;
   // The scene's deformation is what the endoscope's `points` output holds (checked on one frame).
-  synthetic::SyntheticEndoscopeOptions so;
+  synthetic::SyntheticEndoscopeOptions so = synthetic::SyntheticEndoscopeOptions::ideal();
   so.breathing = breathing;
   so.gt_points = 600;
   so.instruments = 0;

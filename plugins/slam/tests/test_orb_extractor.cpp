@@ -24,7 +24,7 @@ cv::Mat synthetic_grey(std::uint64_t seed = 1, std::uint64_t frame = 0) {
   static std::map<std::uint64_t, std::unique_ptr<synthetic::SyntheticEndoscope>> scenes;
   auto& scene = scenes[seed];
   if (!scene) {
-    synthetic::SyntheticEndoscopeOptions o;
+    synthetic::SyntheticEndoscopeOptions o = synthetic::SyntheticEndoscopeOptions::ideal();
     o.seed = seed;
     o.instruments = 0;
     o.tof = false;

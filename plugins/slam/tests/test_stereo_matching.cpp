@@ -55,7 +55,7 @@ TEST(StereoMatching, RecoversAKnownSubPixelDisparity) {
 // On the synthetic stereo endoscope the stereo depth must agree with the
 // rendered depth.
 TEST(StereoMatching, MatchesRenderedDepthOnTheSyntheticEndoscope) {
-  synthetic::SyntheticEndoscopeOptions o;
+  synthetic::SyntheticEndoscopeOptions o = synthetic::SyntheticEndoscopeOptions::ideal();
   o.stereo = true;
   o.instruments = 0;
   o.tof = false;

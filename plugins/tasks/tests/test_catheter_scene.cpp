@@ -33,7 +33,7 @@ std::shared_ptr<const Procedure> load(const std::string& file) {
 // that 5 s of frames cover it: the arm is still approaching when the pull
 // ends, and t3 is kept until the approach completes.
 synthetic::SyntheticEndoscopeOptions scene_options(bool occlude) {
-  synthetic::SyntheticEndoscopeOptions o;
+  synthetic::SyntheticEndoscopeOptions o = synthetic::SyntheticEndoscopeOptions::ideal();
   o.instruments = 0;
   o.tof = false;
   o.gt_points = 0;

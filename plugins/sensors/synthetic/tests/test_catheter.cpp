@@ -14,7 +14,7 @@ namespace {
 
 // The endoscope of pipelines/catheter_grasp_synthetic.yaml: aimed at the catheter, nearly still.
 SyntheticEndoscopeOptions catheter_scene() {
-  SyntheticEndoscopeOptions o;
+  SyntheticEndoscopeOptions o = SyntheticEndoscopeOptions::ideal();
   o.instruments = 0;
   o.tof = false;
   o.gt_points = 0;
@@ -46,7 +46,7 @@ std::pair<double, double> axis_distance(const Catheter& c, const Eigen::Vector3d
 }  // namespace
 
 TEST(Catheter, OffByDefault) {
-  SyntheticEndoscopeOptions o;
+  SyntheticEndoscopeOptions o = SyntheticEndoscopeOptions::ideal();
   o.instruments = 0;
   o.tof = false;
   const SyntheticEndoscope gen(o);

@@ -14,7 +14,7 @@ namespace mspipe::synthetic {
 namespace {
 
 SyntheticEndoscopeOptions breathing_options() {
-  SyntheticEndoscopeOptions o;
+  SyntheticEndoscopeOptions o = SyntheticEndoscopeOptions::ideal();
   o.breathing.enabled = true;
   o.breathing.rate_hz = 0.3;
   o.breathing.amplitude_m = 0.006;
@@ -173,7 +173,7 @@ TEST(SyntheticEndoscope, PointsAreTheDeformedVerticesWithFixedIds) {
 }
 
 TEST(SyntheticEndoscope, InstrumentLabelExactlyWhereTheMaskIs) {
-  SyntheticEndoscopeOptions o;
+  SyntheticEndoscopeOptions o = SyntheticEndoscopeOptions::ideal();
   o.instruments = 3;
   const SyntheticEndoscope gen(o);
   const int instrument = gen.instrument_label();
@@ -197,7 +197,7 @@ TEST(SyntheticEndoscope, InstrumentLabelExactlyWhereTheMaskIs) {
 // (b), where the default spread gives less. Measured on the mask.
 TEST(SyntheticEndoscope, InstrumentSpreadAndClearanceSetTheCoverage) {
   auto coverage = [](double spread, double clearance) {
-    SyntheticEndoscopeOptions o;
+    SyntheticEndoscopeOptions o = SyntheticEndoscopeOptions::ideal();
     o.width = 320;
     o.height = 240;
     o.instruments = 3;
@@ -218,7 +218,7 @@ TEST(SyntheticEndoscope, InstrumentSpreadAndClearanceSetTheCoverage) {
   EXPECT_GT(crossing, 0.10);
   EXPECT_LT(crossing, 0.40);
   // Each instrument's tip keeps its mean height above the tissue.
-  SyntheticEndoscopeOptions o;
+  SyntheticEndoscopeOptions o = SyntheticEndoscopeOptions::ideal();
   o.instrument_clearance_m = 0.02;
   const SyntheticEndoscope high(o);
   for (int i = 0; i < high.instruments().count(); ++i) {
@@ -254,7 +254,7 @@ TEST(SyntheticEndoscope, SameSeedSameBytesOtherSeedDiffers) {
 }
 
 TEST(SyntheticEndoscope, KinematicNoiseHasTheConfiguredSpread) {
-  SyntheticEndoscopeOptions o;
+  SyntheticEndoscopeOptions o = SyntheticEndoscopeOptions::ideal();
   o.kinematic_translation_std_m = 0.002;
   o.kinematic_rotation_std_deg = 0.5;
   o.width = 64;
@@ -290,7 +290,7 @@ TEST(SyntheticEndoscope, KinematicNoiseHasTheConfiguredSpread) {
 }
 
 TEST(SyntheticEndoscope, OpticalAxisPassesThroughTheRcm) {
-  SyntheticEndoscopeOptions o;
+  SyntheticEndoscopeOptions o = SyntheticEndoscopeOptions::ideal();
   o.width = 64;
   o.height = 48;
   const SyntheticEndoscope gen(o);
@@ -313,7 +313,7 @@ TEST(SyntheticEndoscope, OpticalAxisPassesThroughTheRcm) {
 }
 
 TEST(SyntheticEndoscope, TofDepthAgreesWithTheColourDepthThroughTheExtrinsic) {
-  SyntheticEndoscopeOptions o;
+  SyntheticEndoscopeOptions o = SyntheticEndoscopeOptions::ideal();
   o.tof_noise_std_m = 0.0;
   o.instruments = 0;
   const SyntheticEndoscope gen(o);
@@ -358,7 +358,7 @@ TEST(SyntheticEndoscope, TofDepthAgreesWithTheColourDepthThroughTheExtrinsic) {
 }
 
 TEST(SyntheticEndoscope, OutputsHaveTheDocumentedFormat) {
-  SyntheticEndoscopeOptions o;
+  SyntheticEndoscopeOptions o = SyntheticEndoscopeOptions::ideal();
   o.stereo = true;
   const SyntheticEndoscope gen(o);
   const SyntheticSample s = gen.render(30);

@@ -165,7 +165,7 @@ const std::vector<std::unique_ptr<SyntheticPair>>& shared_pairs(int gap) {
   std::lock_guard<std::mutex> lock(mutex);
   auto& pairs = cache[gap];
   if (pairs.empty()) {
-    synthetic::SyntheticEndoscopeOptions so;
+    synthetic::SyntheticEndoscopeOptions so = synthetic::SyntheticEndoscopeOptions::ideal();
     so.instruments = 2;
     const synthetic::SyntheticEndoscope gen(so);
     for (std::uint64_t frame : {40u, 100u, 160u}) {
