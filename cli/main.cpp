@@ -1,6 +1,7 @@
 // mspipe: the command-line tool (see docs/contract.md for what it promises).
 #include <unistd.h>
 
+#include <algorithm>
 #include <csignal>
 #include <cstring>
 #include <ctime>
@@ -152,6 +153,32 @@ void check_options(const Cli& cli, bool takes_set, bool takes_run_flags, bool ta
 }
 
 void load_registry(Registry& registry) { registry.load_folders(Registry::default_search_path()); }
+
+// For `plugins`: every plugin file of the search path (the files
+// Registry::load_folders takes, in its order) loaded one by one, so a bad one
+// is named and the good ones are still listed. The problems, one per bad file.
+std::vector<std::string> load_registry_listing_problems(Registry& registry) {
+  std::vector<std::string> problems;
+  for (const auto& folder : Registry::default_search_path()) {
+    std::error_code ec;
+    if (!fs::is_directory(folder, ec)) continue;
+    std::vector<fs::path> files;
+    for (const auto& entry : fs::directory_iterator(folder, ec)) {
+      const std::string name = entry.path().filename().string();
+      if (entry.is_regular_file() && name.rfind("mspipe_", 0) == 0 && entry.path().extension() == ".so")
+        files.push_back(entry.path());
+    }
+    std::sort(files.begin(), files.end());
+    for (const auto& f : files) {
+      try {
+        registry.load_file(f);
+      } catch (const PluginError& e) {
+        problems.push_back(e.what());
+      }
+    }
+  }
+  return problems;
+}
 
 bool load(const Cli& cli, const Registry& registry, Pipeline& pipeline) {
   if (cli.positional.size() != 1) usage_error("'" + cli.command + "' takes one pipeline file");
@@ -305,7 +332,9 @@ int cmd_plugins(const Cli& cli) {
   check_options(cli, false, false, true, false);
   if (!cli.positional.empty()) usage_error("'plugins' takes no file");
   Registry registry;
-  load_registry(registry);
+  const std::vector<std::string> problems = load_registry_listing_problems(registry);
+  const int code = problems.empty() ? kOk : kPlugin;
+  for (const std::string& problem : problems) std::cerr << "mspipe: error: " << problem << "\n";
   const auto& plugins = registry.plugins();
   if (cli.json) {
     std::cout << "{\"core\": {\"version\": " << json_quote(MSPIPE_VERSION_STRING) << ", \"abi\": " << core_abi_version()
@@ -323,6 +352,8 @@ int cmd_plugins(const Cli& cli) {
       }
       std::cout << "]}";
     }
+    std::cout << "\n ],\n \"errors\": [";
+    for (std::size_t i = 0; i < problems.size(); ++i) std::cout << (i ? ",\n  " : "\n  ") << json_quote(problems[i]);
     std::cout << "\n ],\n \"feature_filters\": [";
     const std::vector<std::string> filters = feature_filter_names();
     for (std::size_t i = 0; i < filters.size(); ++i) {
@@ -332,7 +363,7 @@ int cmd_plugins(const Cli& cli) {
                 << ", \"file\": " << json_quote(f ? f->origin : "") << "}";
     }
     std::cout << "\n ]}\n";
-    return kOk;
+    return code;
   }
   std::cout << "mspipe " << MSPIPE_VERSION_STRING << " (ABI " << core_abi_version() << "; " << core_build_fingerprint()
             << ")\n";
@@ -357,7 +388,7 @@ int cmd_plugins(const Cli& cli) {
     }
   }
   for (const std::string& problem : feature_filter_problems()) std::cout << "  warning: " << problem << "\n";
-  return kOk;
+  return code;  // the bad files were named on stderr, first
 }
 
 std::string default_text(const ParamSpec& p) {

@@ -5,6 +5,11 @@
 #include <sstream>
 
 #include <dlfcn.h>
+#include <elf.h>
+
+#include <cstdio>
+#include <cstring>
+#include <fstream>
 
 #include <boost/dll/runtime_symbol_info.hpp>
 #include <boost/dll/shared_library.hpp>
@@ -31,6 +36,77 @@ class CollectingRegistrar : public StageRegistrar {
 bool is_plugin_file(const fs::path& p) {
   const std::string name = p.filename().string();
   return name.rfind("mspipe_", 0) == 0 && p.extension() == ".so";
+}
+
+// The first bytes of a file (up to n), or fewer when it is shorter.
+std::string head_bytes(const fs::path& file, std::size_t n) {
+  std::ifstream in(file, std::ios::binary);
+  std::string out(n, '\0');
+  in.read(out.data(), static_cast<std::streamsize>(n));
+  out.resize(static_cast<std::size_t>(in.gcount()));
+  return out;
+}
+
+std::string escaped(const std::string& bytes) {
+  std::string out;
+  for (const unsigned char c : bytes) {
+    if (c >= 0x20 && c < 0x7f) {
+      out += static_cast<char>(c);
+    } else {
+      char hex[5];
+      std::snprintf(hex, sizeof hex, "\\x%02x", c);
+      out += hex;
+    }
+  }
+  return out;
+}
+
+// Why `file` cannot be a plugin for this process, checked on its bytes before
+// dlopen: the loader maps the file's segments, and touching a page past the end
+// of a truncated file is a SIGBUS inside dlopen, with no message. Empty when
+// the ELF header, the program headers and the section headers fit the file.
+std::string elf_problem(const fs::path& file) {
+  std::error_code ec;
+  const std::uintmax_t size = fs::file_size(file, ec);
+  if (ec) return "cannot read its size: " + ec.message();
+  if (size == 0) return "the file is empty (0 bytes): an interrupted build or copy?";
+  const std::string head = head_bytes(file, sizeof(Elf64_Ehdr));
+  if (head.size() < SELFMAG || std::memcmp(head.data(), ELFMAG, SELFMAG) != 0)
+    return "not an ELF shared object (it starts with '" + escaped(head.substr(0, 8)) + "')";
+  if (head.size() < sizeof(Elf64_Ehdr))
+    return "truncated: " + std::to_string(size) + " bytes, shorter than an ELF header";
+  Elf64_Ehdr h;
+  std::memcpy(&h, head.data(), sizeof h);
+  // Compared with this executable: a plugin for another machine or word size cannot load.
+  const std::string self = head_bytes("/proc/self/exe", sizeof(Elf64_Ehdr));
+  if (self.size() == sizeof(Elf64_Ehdr)) {
+    Elf64_Ehdr mine;
+    std::memcpy(&mine, self.data(), sizeof mine);
+    if (h.e_ident[EI_CLASS] != mine.e_ident[EI_CLASS] || h.e_ident[EI_DATA] != mine.e_ident[EI_DATA] ||
+        h.e_machine != mine.e_machine)
+      return "built for another machine (ELF class " + std::to_string(h.e_ident[EI_CLASS]) + ", machine " +
+             std::to_string(h.e_machine) + "; this mspipe: class " + std::to_string(mine.e_ident[EI_CLASS]) +
+             ", machine " + std::to_string(mine.e_machine) + ")";
+  }
+  if (h.e_ident[EI_CLASS] != ELFCLASS64) return "not a 64-bit ELF object";
+  if (h.e_type != ET_DYN) return "not a shared object (ELF type " + std::to_string(h.e_type) + ")";
+  const auto truncated = [&](std::uint64_t needed, const char* what) {
+    return "truncated: " + std::to_string(size) + " bytes, but its " + what + " reach byte " + std::to_string(needed) +
+           " (an interrupted build or copy?)";
+  };
+  const std::uint64_t ph_end = h.e_phoff + std::uint64_t(h.e_phnum) * h.e_phentsize;
+  if (h.e_phentsize != sizeof(Elf64_Phdr) || ph_end > size) return truncated(ph_end, "program headers");
+  const std::string ph = head_bytes(file, ph_end);
+  if (ph.size() < ph_end) return truncated(ph_end, "program headers");
+  for (int i = 0; i < h.e_phnum; ++i) {
+    Elf64_Phdr p;
+    std::memcpy(&p, ph.data() + h.e_phoff + std::size_t(i) * sizeof p, sizeof p);
+    if (p.p_type == PT_LOAD && p.p_offset + p.p_filesz > size)
+      return truncated(p.p_offset + p.p_filesz, "loadable segments");
+  }
+  const std::uint64_t sh_end = h.e_shoff + std::uint64_t(h.e_shnum) * h.e_shentsize;
+  if (h.e_shoff != 0 && sh_end > size) return truncated(sh_end, "section headers");
+  return "";
 }
 
 }  // namespace
@@ -75,6 +151,8 @@ void Registry::load_file(const fs::path& file) {
   for (const auto& p : plugins_)
     if (p.file == canonical) return;  // the same file reached twice through the path
 
+  if (const std::string problem = elf_problem(canonical); !problem.empty())
+    throw PluginError("cannot load plugin " + canonical.string() + ": " + problem);
   auto loaded = std::make_shared<LoadedPlugin>();
   try {
     // RTLD_NODELETE: a plugin stays mapped until the process exits, as

@@ -157,6 +157,53 @@ TEST(Cli, DuplicateStageTypeNamesBothFiles) {
   EXPECT_TRUE(contains(r.output, "mspipe_duplicate.so")) << r.output;
 }
 
+// Issue 24: bad plugin files are checked before dlopen (a truncated one died of
+// SIGBUS inside it, a zero-byte one read "Bad file descriptor (another mspipe
+// version?)"), and `plugins` lists the good ones while naming the bad.
+fs::path bad_plugin_folder() {
+  const fs::path dir = temp_dir("bad-plugins");
+  fs::copy_file(kPlugins / "testing" / "mspipe_testing.so", dir / "mspipe_testing.so");
+  const std::string elf = read(kPlugins / "testing" / "mspipe_testing.so");
+  write(dir / "mspipe_cut.so", elf.substr(0, 4096));  // headers present, segments cut
+  write(dir / "mspipe_empty.so", "");
+  write(dir / "mspipe_text.so", "hello\n");
+  return dir;
+}
+
+TEST(Cli, PluginsListsGoodPluginsAndNamesEachBadFile) {
+  const fs::path dir = bad_plugin_folder();
+  Result r = run_mspipe("plugins", dir.string());
+  EXPECT_EQ(r.code, 69) << r.output;
+  EXPECT_TRUE(contains(r.output, "test.slow_writer")) << r.output;  // the good plugin is listed
+  EXPECT_TRUE(
+      contains(r.output, (dir / "mspipe_cut.so").string() + ": truncated: 4096 bytes, but its loadable segments"))
+      << r.output;
+  EXPECT_TRUE(contains(r.output, (dir / "mspipe_empty.so").string() + ": the file is empty (0 bytes)")) << r.output;
+  EXPECT_TRUE(contains(r.output,
+                       (dir / "mspipe_text.so").string() + ": not an ELF shared object (it starts with 'hello\\x0a')"))
+      << r.output;
+  EXPECT_FALSE(contains(r.output, "Bad file descriptor")) << r.output;
+  r = run_mspipe("plugins --json", dir.string());
+  EXPECT_EQ(r.code, 69) << r.output;
+  EXPECT_TRUE(contains(r.output, "\"errors\": [")) << r.output;
+  EXPECT_TRUE(contains(r.output, "\"type\": \"test.slow_writer\"")) << r.output;
+}
+
+TEST(Cli, TruncatedPluginIsRefusedBeforeDlopenByEveryCommand) {
+  const fs::path dir = temp_dir("cut-plugin");
+  const std::string elf = read(kPlugins / "testing" / "mspipe_testing.so");
+  write(dir / "mspipe_cut.so", elf.substr(0, elf.size() / 3));
+  const fs::path pipeline = write(temp_dir("cut-plugin-run") / "p.yaml",
+                                  "mspipe: 1\nnodes:\n  s: {type: util.signal, params: {count: 2}}\nedges: []\n");
+  const std::string out = (temp_dir("cut-plugin-out") / "out").string();
+  for (const std::string& command : {std::string("inspect util.signal"), "validate " + pipeline.string(),
+                                     "run " + pipeline.string() + " --out " + out}) {
+    const Result r = run_mspipe(command, dir.string());
+    EXPECT_EQ(r.code, 69) << command << ": " << r.output;  // not a signal (-1)
+    EXPECT_TRUE(contains(r.output, (dir / "mspipe_cut.so").string() + ": truncated")) << command << ": " << r.output;
+  }
+}
+
 TEST(Cli, PluginsListsEveryStageType) {
   Result r = run_mspipe("plugins");
   EXPECT_EQ(r.code, 0) << r.output;
