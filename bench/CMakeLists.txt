@@ -56,3 +56,8 @@ if(TARGET mspipe_slam_dynamic)
     opencv_imgcodecs Ceres::ceres ${PCL_COMMON_LIBRARIES})
   target_compile_options(mspipe_bench_filters PRIVATE ${MSPIPE_WARNINGS})
 endif()
+
+# Pipeline validation time against the number of nodes (issue 24: it was quadratic).
+add_executable(mspipe_bench_pipeline_validation pipeline_validation.cpp)
+target_link_libraries(mspipe_bench_pipeline_validation PRIVATE mspipe_core)
+target_compile_options(mspipe_bench_pipeline_validation PRIVATE ${MSPIPE_WARNINGS})

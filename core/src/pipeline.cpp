@@ -7,8 +7,11 @@
 #include <cstdlib>
 #include <fstream>
 #include <functional>
+#include <map>
+#include <queue>
 #include <set>
 #include <sstream>
+#include <unordered_map>
 
 #include "mspipe/runtime/yaml_checks.hpp"
 #include "mspipe/version.hpp"
@@ -373,6 +376,7 @@ class Parser {
       const YAML::Node body = it->second;  // a copy: the iterator yields a temporary
       if (!body.IsMap()) {
         error(at(body).line ? at(body) : n.location, "node '" + n.name + "' must be {type: STAGE_TYPE, params: {...}}");
+        index_.emplace(n.name, static_cast<int>(pipeline_.nodes.size()));
         pipeline_.nodes.push_back(std::move(n));
         continue;
       }
@@ -388,8 +392,16 @@ class Parser {
                               " (see `mspipe plugins`)");
       }
       if (n.stage) parse_params(n, body["params"]);
+      index_.emplace(n.name, static_cast<int>(pipeline_.nodes.size()));
       pipeline_.nodes.push_back(std::move(n));
     }
+  }
+
+  // The node's index by name in constant time (Pipeline::node_index scans: a
+  // file of 60k nodes took 20 s to validate).
+  int index_of(const std::string& name) const {
+    const auto it = index_.find(name);
+    return it == index_.end() ? -1 : it->second;
   }
 
   void parse_params(PipelineNode& n, const YAML::Node& params) {
@@ -477,13 +489,13 @@ class Parser {
   bool resolve_endpoint(PipelineEdge& edge, SourceLocation loc, bool is_from) {
     const std::string& node = is_from ? edge.from_node : edge.to_node;
     const std::string& port = is_from ? edge.from_port : edge.to_port;
-    const int index = pipeline_.node_index(node);
+    const int index = index_of(node);
     if (index < 0) {
       std::vector<std::string> names;
       for (const auto& n : pipeline_.nodes) names.push_back(n.name);
       error(loc, "edge refers to unknown node '" + node + "'" + did_you_mean(node, names));
       // A typo of a node name: that node's input counts as attempted (no second error for it).
-      const int meant = pipeline_.node_index(closest_match(node, names));
+      const int meant = index_of(closest_match(node, names));
       if (!is_from && meant >= 0 && pipeline_.nodes[meant].stage) {
         const int p = pipeline_.nodes[meant].stage->spec.input_index(port);
         if (p >= 0) attempted_inputs_.insert({meant, p});
@@ -535,20 +547,27 @@ class Parser {
           error(nodes[i].location, "node '" + nodes[i].name + "': required input '" + inputs[p].name + "' (" +
                                        inputs[p].type + ") is not connected");
     }
-    // Topological order (Kahn, file order among ready nodes, so it is stable).
+    // Topological order (Kahn, file order among ready nodes, so it is stable):
+    // the ready nodes in a min-heap and each node's outgoing edges listed once,
+    // O((nodes + edges) log nodes) instead of a rescan of all nodes and edges per node.
     std::vector<int> indegree(nodes.size(), 0);
-    for (const auto& e : edges) ++indegree[e.to];
+    std::vector<std::vector<int>> successors(nodes.size());
+    for (const auto& e : edges) {
+      ++indegree[e.to];
+      successors[e.from].push_back(e.to);
+    }
+    std::priority_queue<int, std::vector<int>, std::greater<int>> ready;
+    for (std::size_t i = 0; i < nodes.size(); ++i)
+      if (indegree[i] == 0) ready.push(static_cast<int>(i));
     std::vector<int> order;
     std::vector<bool> placed(nodes.size(), false);
-    while (order.size() < nodes.size()) {
-      int next = -1;
-      for (std::size_t i = 0; i < nodes.size() && next < 0; ++i)
-        if (!placed[i] && indegree[i] == 0) next = static_cast<int>(i);
-      if (next < 0) break;
+    while (!ready.empty()) {
+      const int next = ready.top();
+      ready.pop();
       placed[next] = true;
       order.push_back(next);
-      for (const auto& e : edges)
-        if (e.from == next) --indegree[e.to];
+      for (const int to : successors[next])
+        if (--indegree[to] == 0) ready.push(to);
     }
     if (order.size() < nodes.size()) report_cycle(placed);
     pipeline_.topological_order = order;
@@ -585,15 +604,15 @@ class Parser {
     int current = -1;
     for (std::size_t i = 0; i < placed.size() && current < 0; ++i)
       if (!placed[i]) current = static_cast<int>(i);
+    // The first edge (in file order) into each unplaced node from an unplaced one.
+    std::map<int, const PipelineEdge*> into;
+    for (const auto& e : edges)
+      if (!placed[e.to] && !placed[e.from]) into.emplace(e.to, &e);
     std::vector<const PipelineEdge*> back;  // edges walked, newest last
     std::map<int, std::size_t> seen{{current, 0}};
     while (true) {
-      const PipelineEdge* step = nullptr;
-      for (const auto& e : edges)
-        if (e.to == current && !placed[e.from]) {
-          step = &e;
-          break;
-        }
+      const auto found = into.find(current);
+      const PipelineEdge* step = found == into.end() ? nullptr : found->second;
       if (!step) break;  // cannot happen: see above
       back.push_back(step);
       current = step->from;
@@ -616,6 +635,7 @@ class Parser {
   }
 
   std::string file_;
+  std::unordered_map<std::string, int> index_;  // node name -> index in pipeline_.nodes
   std::vector<std::string> source_lines_;
   std::string node_name_;  // the node whose parameters are being converted
   // Inputs named by an edge that is wrong on its other end: not reported again as unconnected.

@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <map>
+#include <unordered_map>
 #include <vector>
 
 namespace mspipe {
@@ -36,7 +37,10 @@ struct StructureWalk {
   Diagnostics& diagnostics;
   const std::string& duplicate_what;
   std::vector<YAML::Node> ancestors;
-  std::vector<YAML::Node> visited;
+  // Visited collections by start position (a node reached again through an
+  // alias keeps its mark); Node::is decides among those at one position. A
+  // plain list scanned per node made 60k nodes take 20 s.
+  std::unordered_map<int, std::vector<YAML::Node>> visited;
 
   void error(SourceLocation loc, std::string message) { diagnostics.error(file, loc, std::move(message)); }
 
@@ -47,9 +51,10 @@ struct StructureWalk {
         error(yaml_location(node), "a YAML alias refers to a node that contains it");
         return false;
       }
-    for (const auto& v : visited)
+    auto& same_place = visited[node.Mark().pos];
+    for (const auto& v : same_place)
       if (v.is(node)) return true;
-    visited.push_back(node);
+    same_place.push_back(node);
     ancestors.push_back(node);
     bool ok = true;
     if (node.IsMap()) {

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <sstream>
+
 #include "test_support.hpp"
 
 using namespace mspipe;
@@ -328,4 +330,46 @@ TEST(PipelineErrors, BlockScalarSubstitutionPointsAtScalar) {
   expect_single_error(
       "mspipe: 1\nnodes:\n  a:\n    type: test.params\n    params:\n      dataset: >-\n        ${nope}\n", 6, 16,
       "undefined argument '${nope}'");
+}
+
+// Issue 24: validation is linear in the nodes (its speed: bench/pipeline_validation.cpp).
+// The rewritten topological sort keeps its order (file order among ready nodes)
+// and its cycle report on a graph too big for the old quadratic one to matter.
+TEST(Pipeline, LargeGraphKeepsFileOrderAmongReadyNodesAndFindsItsCycle) {
+  const int n = 3000;
+  std::ostringstream y;
+  y << "mspipe: 1\nnodes:\n  sink: {type: test.collect}\n";
+  for (int k = n - 1; k >= 0; --k) y << "  s" << k << ": {type: test.add}\n";
+  y << "  a: {type: test.counter}\n  b: {type: test.counter}\nedges:\n  - s" << n - 1 << ".out -> sink.in\n";
+  for (int k = n - 1; k >= 1; --k) y << "  - s" << k - 1 << ".out -> s" << k << ".a\n  - b.out -> s" << k << ".b\n";
+  y << "  - a.out -> s0.a\n  - b.out -> s0.b\n";
+  auto p = parse(y.str());
+  ASSERT_FALSE(p.diags.has_errors()) << p.text().substr(0, 2000);
+  const auto& order = p.pipeline.topological_order;
+  ASSERT_EQ(order.size(), p.pipeline.nodes.size());
+  // a and b are the only ready nodes, a first (file order), then the chain s0..s(n-1), then the sink.
+  EXPECT_EQ(p.pipeline.nodes[order[0]].name, "a");
+  EXPECT_EQ(p.pipeline.nodes[order[1]].name, "b");
+  for (int k = 0; k < n; ++k) ASSERT_EQ(p.pipeline.nodes[order[2 + k]].name, "s" + std::to_string(k));
+  EXPECT_EQ(p.pipeline.nodes[order.back()].name, "sink");
+
+  // Close the chain into a cycle: reported once, as the cycle through its first edge in the file.
+  std::string text = y.str();
+  text.replace(text.find("  - a.out -> s0.a\n"), 18, "  - s" + std::to_string(n - 1) + ".out -> s0.a\n");
+  auto c = parse(text);
+  ASSERT_EQ(c.diags.error_count(), 1u) << c.text().substr(0, 2000);
+  EXPECT_NE(c.text().find("the edges form a cycle: s" + std::to_string(n - 2) + " -> s" + std::to_string(n - 1) +
+                          " -> s0 -> s1"),
+            std::string::npos)
+      << c.text().substr(0, 300);
+}
+
+TEST(Pipeline, AliasesAreWalkedOnceAndSelfContainingOnesRefused) {
+  auto p = parse(
+      "mspipe: 1\nnodes:\n  a: {type: test.counter, params: &c {count: 3}}\n  b: {type: test.counter, params: *c}\n"
+      "  s: {type: test.add}\n  k: {type: test.collect}\nedges:\n  - a.out -> s.a\n  - b.out -> s.b\n"
+      "  - s.out -> k.in\n");
+  EXPECT_FALSE(p.diags.has_errors()) << p.text();
+  auto q = parse("mspipe: 1\nnodes: &n\n  a: *n\nedges: []\n");
+  EXPECT_NE(q.text().find("a YAML alias refers to a node that contains it"), std::string::npos) << q.text();
 }
