@@ -47,7 +47,8 @@ Plugins are loaded from the plugin folder beside the executable
 (../lib/mspipe/plugins), then from each folder of MSPIPE_PLUGIN_PATH.
 
 exit codes: 0 ok, 1 stage failed, 2 usage, 3 quality gate failed, 65 bad input
-data, 69 plugin not loadable, 78 invalid pipeline, 130 interrupted
+data, 69 plugin not loadable, 78 invalid pipeline, 129 130 143 interrupted
+(SIGHUP, SIGINT, SIGTERM)
 )";
 
 const char* kRunHelp = R"(usage: mspipe run PIPELINE.yaml [--set NAME=VALUE]... [--out DIR] [--sequential] [--quiet]
@@ -225,6 +226,7 @@ int cmd_run(const Cli& cli) {
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
+  sigaction(SIGHUP, &sa, nullptr);  // a closed terminal: the same clean end, 129
   Registry registry;
   load_registry(registry);
   Pipeline pipeline;
@@ -289,7 +291,8 @@ int cmd_run(const Cli& cli) {
       return kGate;
     case RunResult::Status::kInterrupted:
       std::cerr << "mspipe: interrupted; outputs flushed" << where << "\n";
-      return 128 + (g_signal ? g_signal.load() : SIGINT);  // 130 for Ctrl-C, 143 for SIGTERM
+      if (!result.message.empty() && !cli.quiet) std::cerr << "mspipe: " << result.message << "\n";
+      return 128 + (g_signal ? g_signal.load() : SIGINT);  // 129 SIGHUP, 130 Ctrl-C, 143 SIGTERM
   }
   return kStageFailed;
 }

@@ -174,6 +174,9 @@ struct RunState {
   std::mutex failure_mutex;
   RunResult::Status failure = RunResult::Status::kOk;
   std::string failed_node, failure_message;
+  // The failure came after a stop request: a consequence of the interrupt (a
+  // stage finishing without the data it was cut off from), not the outcome.
+  bool failure_after_stop = false;
   std::vector<std::pair<std::size_t, std::string>> gates;  // node index, message
 
   RunState(const Pipeline& p, const RunOptions& o) : pipeline(p), options(o), log(o.log ? *o.log : std::cerr) {}
@@ -185,6 +188,7 @@ struct RunState {
         failure = status;
         failed_node = node.decl.name;
         failure_message = message;
+        failure_after_stop = stop_requested();
       }
     }
     aborted = true;
@@ -541,12 +545,14 @@ RunResult run_pipeline(const Pipeline& pipeline, const Registry& registry, const
   if (!config_problems.empty()) {
     result.status = config_status;
     for (const auto& p : config_problems) result.message += (result.message.empty() ? "" : "\n") + p;
-  } else if (run.failure != RunResult::Status::kOk) {
+  } else if (run.failure != RunResult::Status::kOk && !run.failure_after_stop) {
     result.status = run.failure;
     result.failed_node = run.failed_node;
     result.message = run.failure_message;
   } else if (run.stop_requested()) {
     result.status = RunResult::Status::kInterrupted;
+    if (run.failure != RunResult::Status::kOk)
+      result.message = "after the interrupt, node '" + run.failed_node + "': " + run.failure_message;
   } else if (!run.gates.empty()) {
     result.status = RunResult::Status::kQualityGateFailed;
     std::stable_sort(run.gates.begin(), run.gates.end(),

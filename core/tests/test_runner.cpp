@@ -210,6 +210,30 @@ edges:
   }
 }
 
+// Issue 24: a stop at start-up made eval.trajectory's finish throw "no
+// estimate" (ConfigError): the run ended config_error, exit 78, not interrupted.
+TEST(Runner, AFailureAfterTheStopIsTheInterruptsConsequenceNotTheOutcome) {
+  const char* yaml = R"(mspipe: 1
+nodes:
+  src: {type: test.counter, params: {count: 1000}}
+  sink: {type: test.collect, params: {min_count: 1}}
+edges:
+  - src.out -> sink.in
+)";
+  for (bool sequential : {true, false}) {
+    const std::atomic<bool> stop{true};  // interrupted before the first item
+    const RunResult r = run(yaml, sequential, "stop-at-start", 16, &stop);
+    EXPECT_EQ(r.status, RunResult::Status::kInterrupted) << r.message;
+    EXPECT_NE(r.message.find("after the interrupt, node 'sink': "), std::string::npos) << r.message;
+    EXPECT_EQ(metric(r, "src.items"), 0);
+    // Not interrupted, the same failure is the outcome.
+    const char* empty =
+        "mspipe: 1\nnodes:\n  src: {type: test.counter, params: {count: 0}}\n"
+        "  sink: {type: test.collect, params: {min_count: 1}}\nedges:\n  - src.out -> sink.in\n";
+    EXPECT_EQ(run(empty, sequential, "empty").status, RunResult::Status::kConfigError);
+  }
+}
+
 TEST(Runner, MetricsHaveTimingsForEveryNode) {
   const RunResult r = run(kDiamond, true, "metrics");
   for (const char* node : {"src", "off", "slow", "fast", "sum", "shifted", "held", "late", "sink"}) {

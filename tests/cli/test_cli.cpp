@@ -346,6 +346,24 @@ TEST(Cli, InterruptStopsSourcesAndFlushesOutputs) {
   EXPECT_FALSE(read(out / "values.txt").empty());
 }
 
+// Issue 24: SIGHUP (a closed terminal) had no handler: the run died without metrics.json.
+TEST(Cli, HangupEndsTheRunLikeAnInterruptWith129) {
+  const fs::path dir = temp_dir("hangup");
+  const fs::path file =
+      write(dir / "long.yaml",
+            "mspipe: 1\nnodes:\n  a: {type: test.counter, params: {count: 100000000, sleep_us: 200}}\n"
+            "  c: {type: test.collect, params: {file: values.txt}}\nedges:\n  - a.out -> c.in\n");
+  const fs::path out = dir / "out";
+  const pid_t pid = spawn({"run", file.string(), "--out", out.string()}, dir / "log.txt");
+  ASSERT_TRUE(wait_for([&] { return fs::exists(out / "pipeline.resolved.yaml"); }, 30));
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  ::kill(pid, SIGHUP);
+  EXPECT_EQ(wait_exit(pid), 129) << read(dir / "log.txt");
+  const std::string metrics = read(out / "metrics.json");
+  EXPECT_TRUE(contains(metrics, "\"run.status\": \"interrupted\"")) << metrics;
+  EXPECT_FALSE(read(out / "values.txt").empty());
+}
+
 TEST(Cli, DemoPipelineRunsIdenticallyInBothModes) {
   // The demo on the synthetic scene, short: the recorded sequence and the
   // evaluation must be the same whether nodes run on one thread or many.

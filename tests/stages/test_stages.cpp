@@ -139,11 +139,13 @@ class Collect : public Stage {
     return StageSpec("test.collect", "Sink: count, sum and order checksum of a stream")
         .input<Scalar>("in", "stream")
         .param(ParamSpec::text("file", "").help("artifact listing every value, one per line ('' for none)"))
-        .param(ParamSpec::real("gate_max_sum").optional().help("quality gate on the sum"));
+        .param(ParamSpec::real("gate_max_sum").optional().help("quality gate on the sum"))
+        .param(ParamSpec::integer("min_count", 0).min(0).help("finish throws with fewer items (as eval stages do)"));
   }
   void configure(const Params& p) override {
     file_ = p.text("file");
     if (p.has("gate_max_sum")) gate_ = p.real("gate_max_sum");
+    min_count_ = static_cast<std::uint64_t>(p.integer("min_count"));
   }
   Flow process(const Inputs& in, Outputs&) override {
     const double v = value_of(in, "in");
@@ -159,11 +161,13 @@ class Collect : public Stage {
     context().metric("checksum", checksum_);
     if (!std::isnan(gate_) && sum_ > gate_) context().fail_quality_gate("sum above gate_max_sum");
     if (!file_.empty()) write_file_atomically(context().artifact_path(file_), lines_.str());
+    if (count_ < min_count_)
+      throw ConfigError("node '" + context().node_name() + "': only " + std::to_string(count_) + " items");
   }
 
  private:
   std::string file_;
-  std::uint64_t count_ = 0;
+  std::uint64_t count_ = 0, min_count_ = 0;
   double sum_ = 0, checksum_ = 0, gate_ = std::nan("");
   std::ostringstream lines_;
 };
