@@ -239,7 +239,13 @@ int cmd_run(const Cli& cli) {
     std::cerr << "mspipe: error: cannot create output folder " << out.string() << ": " << ec.message() << "\n";
     return kData;
   }
-  write_file_atomically(out / "pipeline.resolved.yaml", resolved_yaml(pipeline));
+  try {
+    // The first write: an output folder that cannot be written is refused before any stage runs.
+    write_file_atomically(out / "pipeline.resolved.yaml", resolved_yaml(pipeline));
+  } catch (const Error& e) {
+    std::cerr << "mspipe: error: cannot write into the output folder " << out.string() << ": " << e.what() << "\n";
+    return kData;
+  }
 
   RunOptions options;
   options.sequential = cli.sequential;

@@ -3,6 +3,8 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
+#include <cstring>
 #include <system_error>
 
 #include "mspipe/error.hpp"
@@ -22,6 +24,9 @@ fs::path temp_name_for(const fs::path& final_path) {
   fs::path name = "." + final_path.stem().string() + unique + final_path.extension().string();
   return final_path.parent_path() / name;
 }
+// The reason of the last failed system call ("No space left on device",
+// "Permission denied"): a stream only says that it failed.
+std::string reason(int err) { return err ? std::strerror(err) : "unknown reason"; }
 }  // namespace
 
 AtomicPath::AtomicPath(fs::path final_path) : final_(std::move(final_path)), temp_(temp_name_for(final_)) {
@@ -48,14 +53,20 @@ void AtomicPath::commit() {
 }
 
 AtomicFile::AtomicFile(fs::path final_path, std::ios::openmode mode) : path_(std::move(final_path)) {
+  errno = 0;
   stream_.open(path_.temp_path(), mode | std::ios::out | std::ios::trunc);
-  if (!stream_) throw Error("cannot write " + path_.temp_path().string());
+  // The final name first: the temporary one is an implementation detail.
+  if (!stream_)
+    throw Error("cannot write " + path_.final_path().string() + ": " + reason(errno) + " (while creating " +
+                path_.temp_path().filename().string() + ")");
 }
 
 void AtomicFile::commit() {
-  stream_.flush();
-  if (!stream_) throw Error("write failed for " + path_.final_path().string());
+  // errno is not reset by successful calls: it still holds the failed write's reason.
+  if (stream_) stream_.flush();
+  if (!stream_) throw Error("write failed for " + path_.final_path().string() + ": " + reason(errno));
   stream_.close();
+  if (!stream_) throw Error("write failed for " + path_.final_path().string() + ": " + reason(errno));
   path_.commit();
 }
 

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 
+#include <csignal>
 #include <fstream>
 
 #include "mspipe/artifact.hpp"
@@ -57,4 +59,37 @@ TEST(AtomicPath, KeepsExtensionForFormatSniffingWriters) {
   std::ofstream(p.temp_path()) << "ply\n";
   p.commit();
   EXPECT_TRUE(fs::exists(dir / "cloud.ply"));
+}
+
+// Issue 24: a failed write said "write failed" (disk full) or named the hidden
+// temporary file (an unwritable folder), never why.
+TEST(AtomicFile, FailuresNameTheFinalFileAndTheReason) {
+  const fs::path dir = mspipe::testing::temp_dir("artifact-errors");
+  // A final name of 250 characters: its temporary name is too long to create.
+  const fs::path longname = dir / (std::string(245, 'n') + ".json");
+  try {
+    write_file_atomically(longname, "{}");
+    FAIL() << "wrote " << longname;
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(m.rfind("cannot write " + longname.string() + ": File name too long", 0), 0u) << m;
+  }
+  // A full disk, as the file-size limit makes it (EFBIG rather than ENOSPC, the same path through the code).
+  struct rlimit old {};
+  ::getrlimit(RLIMIT_FSIZE, &old);
+  const auto previous = std::signal(SIGXFSZ, SIG_IGN);
+  struct rlimit small = old;
+  small.rlim_cur = 4096;
+  ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &small), 0);
+  std::string message;
+  try {
+    write_file_atomically(dir / "big.bin", std::string(1 << 20, 'x'));
+  } catch (const Error& e) {
+    message = e.what();
+  }
+  ::setrlimit(RLIMIT_FSIZE, &old);
+  std::signal(SIGXFSZ, previous);
+  EXPECT_NE(message.find("write failed for " + (dir / "big.bin").string() + ": File too large"), std::string::npos)
+      << message;
+  EXPECT_FALSE(fs::exists(dir / "big.bin"));
 }
