@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <functional>
@@ -66,6 +67,7 @@ class Parser {
   Pipeline parse(const std::string& text) {
     std::istringstream lines(text);
     for (std::string line; std::getline(lines, line);) source_lines_.push_back(line);
+    if (!check_text(text)) return std::move(pipeline_);
     YAML::Node root;
     try {
       std::vector<YAML::Node> documents = YAML::LoadAll(text);
@@ -102,6 +104,72 @@ class Parser {
 
  private:
   void error(SourceLocation loc, std::string message) { diags_.error(file_, loc, std::move(message)); }
+
+  // What yaml-cpp reports badly, checked on the text first: control bytes and
+  // invalid UTF-8 (a binary file: its bytes were echoed raw into messages),
+  // tabs in indentation ("end of map not found") and flow nesting deeper than
+  // kMaxDepth ("bad file", or a stack overflow deeper still). Every tab line
+  // is reported; the first byte problem stops the scan.
+  bool check_text(const std::string& text) {
+    constexpr int kMaxDepth = 64;
+    bool ok = true, indent = true, in_comment = false;
+    char quote = 0;
+    int line = 1, column = 0, depth = 0;
+    for (std::size_t i = 0; i < text.size(); ++i) {
+      const auto c = static_cast<unsigned char>(text[i]);
+      ++column;
+      if (c == '\n') {
+        ++line;
+        column = 0;
+        indent = true;
+        in_comment = false;
+        if (quote == '\'') quote = 0;  // (plain scalars end at the line; a quoted one may go on: kept simple)
+        continue;
+      }
+      if ((c < 0x20 && c != '\t' && c != '\r') || c == 0x7f) {
+        char hex[8];
+        std::snprintf(hex, sizeof hex, "0x%02x", c);
+        error({line, column}, std::string("control byte ") + hex + " in the file: a pipeline is text (a binary file?)");
+        return false;
+      }
+      if (c >= 0x80) {
+        // A UTF-8 sequence: a lead byte and its continuation bytes.
+        const int extra = c >= 0xf0 && c < 0xf5 ? 3 : c >= 0xe0 ? 2 : c >= 0xc2 && c < 0xe0 ? 1 : -1;
+        bool valid = extra > 0 && i + extra < text.size();
+        for (int k = 1; valid && k <= extra; ++k) valid = (static_cast<unsigned char>(text[i + k]) & 0xc0) == 0x80;
+        if (!valid || extra < 0) {
+          error({line, column}, "the file is not UTF-8 text (a binary file?)");
+          return false;
+        }
+        i += extra;
+        indent = false;
+        continue;
+      }
+      if (indent && c == '\t') {
+        error({line, column}, "a tab in the indentation: YAML indents with spaces only");
+        ok = false;
+        indent = false;
+        continue;
+      }
+      if (c != ' ' && c != '\t') indent = false;
+      if (in_comment) continue;
+      if (quote) {
+        if (c == static_cast<unsigned char>(quote)) quote = 0;
+        continue;
+      }
+      if (c == '#' && (column == 1 || text[i - 1] == ' ' || text[i - 1] == '\t')) in_comment = true;
+      if (c == '"' || c == '\'') quote = static_cast<char>(c);
+      if (c == '[' || c == '{') {
+        if (++depth > kMaxDepth) {
+          error({line, column}, "nested deeper than " + std::to_string(kMaxDepth) +
+                                    " levels: a pipeline needs a handful (a generated or corrupted file?)");
+          return false;
+        }
+      }
+      if ((c == ']' || c == '}') && depth > 0) --depth;
+    }
+    return ok;
+  }
 
   void check_keys(const YAML::Node& map, const std::vector<std::string>& allowed, const std::string& what) {
     for (auto it = map.begin(); it != map.end(); ++it) {

@@ -373,3 +373,32 @@ TEST(Pipeline, AliasesAreWalkedOnceAndSelfContainingOnesRefused) {
   auto q = parse("mspipe: 1\nnodes: &n\n  a: *n\nedges: []\n");
   EXPECT_NE(q.text().find("a YAML alias refers to a node that contains it"), std::string::npos) << q.text();
 }
+
+// Issue 24: yaml-cpp's messages for these were "end of map not found", "bad
+// file" (or a stack overflow) and the file's raw bytes.
+TEST(PipelineErrors, TabInIndentationSaysSo) {
+  expect_single_error("mspipe: 1\nnodes:\n\ta: {type: test.counter}\nedges: []\n", 3, 1,
+                      "a tab in the indentation: YAML indents with spaces only");
+  // A tab inside a value is text, not indentation.
+  EXPECT_FALSE(parse("mspipe: 1\ndescription: \"a\tb\"\nnodes:\n  a: {type: test.counter}\n  k: {type: "
+                     "test.collect}\nedges:\n  - a.out -> k.in\n")
+                   .diags.has_errors());
+}
+
+TEST(PipelineErrors, DeepNestingIsRefusedWithItsPosition) {
+  // "nodes: " is 7 columns: the 65th bracket is at column 72.
+  const std::string deep = "mspipe: 1\nnodes: " + std::string(5000, '[') + std::string(5000, ']') + "\n";
+  expect_single_error(deep, 2, 7 + 65, "nested deeper than 64 levels");
+}
+
+TEST(PipelineErrors, BinaryBytesAreNamedNotEchoed) {
+  auto p = parse(std::string("mspipe: 1\nnodes:\n  a\x01\x02\xff: {type: test.counter}\nedges: []\n"));
+  ASSERT_EQ(p.diags.error_count(), 1u) << p.text();
+  EXPECT_NE(p.text().find(":3:4: error: control byte 0x01 in the file"), std::string::npos) << p.text();
+  EXPECT_EQ(p.text().find('\x01'), std::string::npos);
+  auto q = parse(std::string("mspipe: 1\ndescription: caf\xe9\nnodes: {}\n"));  // Latin-1, not UTF-8
+  EXPECT_NE(q.text().find(":2:17: error: the file is not UTF-8 text"), std::string::npos) << q.text();
+  EXPECT_FALSE(parse("mspipe: 1\ndescription: caf\xc3\xa9\nnodes:\n  a: {type: test.counter}\n  k: {type: "
+                     "test.collect}\nedges:\n  - a.out -> k.in\n")
+                   .diags.has_errors());
+}
