@@ -30,17 +30,17 @@ float ShadowMap::visibility(const Eigen::Vector3f& p_camera, const Eigen::Vector
     const float d = depth_.at<float>(y, x);
     return d <= 0 || q.z() <= d + bias ? 1.0f : 0.0f;
   };
-  // Percentage-closer filtering, bilinear between texels over a 3x3 footprint: soft edges without stairs.
+  // Percentage-closer filtering: four bilinear taps half a texel off centre cover 3x3 texels, edges without stairs.
   float sum = 0;
-  for (int dy = -1; dy <= 1; ++dy)
-    for (int dx = -1; dx <= 1; ++dx) {
+  for (double dy : {-0.5, 0.5})
+    for (double dx : {-0.5, 0.5}) {
       const double su = u + dx, sv = v + dy;
       const int x0 = static_cast<int>(std::floor(su)), y0 = static_cast<int>(std::floor(sv));
       const float fx = static_cast<float>(su - x0), fy = static_cast<float>(sv - y0);
       sum += (1 - fy) * ((1 - fx) * lit(x0, y0) + fx * lit(x0 + 1, y0)) +
              fy * ((1 - fx) * lit(x0, y0 + 1) + fx * lit(x0 + 1, y0 + 1));
     }
-  return sum / 9.0f;
+  return sum / 4.0f;
 }
 
 cv::Mat pixel_normals(const RasterBuffers& rb, const std::vector<Eigen::Vector3i>& triangles,

@@ -19,9 +19,9 @@ struct ShadingOptions {
   bool enabled = true;                              ///< false: the per-vertex headlight of the ideal scene
   Eigen::Vector3d light_offset_m{0.0, 0.005, 0.0};  ///< the light's position in the camera frame
   bool shadows = true;
-  double tissue_specular = 0.8;  ///< highlight strength of wet tissue
+  double tissue_specular = 0.6;  ///< highlight strength of wet tissue
   double tissue_shininess = 90;  ///< Blinn-Phong exponent of wet tissue
-  double relief = 1.0;           ///< micro-relief of the tissue that breaks highlights into spots (0: smooth)
+  double relief = 0.8;           ///< micro-relief of the tissue that breaks highlights into spots (0: smooth)
 };
 
 struct SurfaceLook {
@@ -50,7 +50,9 @@ inline Lighting light_point(const Eigen::Vector3f& p, Eigen::Vector3f n, const E
   Lighting out;
   out.diffuse = ndl * atten;
   const Eigen::Vector3f h = (l + v).normalized();
-  out.specular = ndl > 0 ? std::pow(std::max(0.0f, n_specular.dot(h)), look.shininess) * std::min(atten, 1.0f) : 0.0f;
+  const float ndh = n_specular.dot(h);
+  // Below 0.7 the highlight is under 1e-3 for the exponents used (>= 22): skip the pow.
+  out.specular = ndl > 0 && ndh > 0.7f ? std::pow(ndh, look.shininess) * std::min(atten, 1.0f) : 0.0f;
   return out;
 }
 
@@ -59,8 +61,8 @@ inline Lighting light_point(const Eigen::Vector3f& p, Eigen::Vector3f n, const E
 class ShadowMap {
  public:
   ShadowMap(const std::vector<Eigen::Vector3f>& vertices_camera, const std::vector<Eigen::Vector3i>& triangles,
-            const Eigen::Vector3f& light_camera, int width = 480, int height = 360, double hfov_deg = 100);
-  /// 0 (in shadow) to 1 (lit), averaged over 3x3 map texels for soft edges;
+            const Eigen::Vector3f& light_camera, int width = 320, int height = 240, double hfov_deg = 90);
+  /// 0 (in shadow) to 1 (lit), averaged over about 3x3 map texels for soft edges;
   /// looked up a little off the surface along its normal n (no self-shadowing).
   float visibility(const Eigen::Vector3f& p_camera, const Eigen::Vector3f& n) const;
 

@@ -342,13 +342,19 @@ void SyntheticEndoscope::render_colour(const World& world, const Eigen::Isometry
 
 namespace {
 
-/// The surface normal at a pixel (camera frame), with the tissue's micro-relief.
-Eigen::Vector3f surface_normal(const std::vector<Eigen::Vector3f>& nc, std::size_t a, std::size_t b, std::size_t c,
-                               float w0, float w1, float w2, const Eigen::Vector2f* slope,
-                               const Eigen::Matrix3f& R_cw) {
-  Eigen::Vector3f n = (w0 * nc[a] + w1 * nc[b] + w2 * nc[c]).normalized();
-  if (slope && !slope->isZero()) n = (n - R_cw * Eigen::Vector3f(slope->x(), slope->y(), 0.0f)).normalized();
-  return n;
+/// The surface normal at a pixel (camera frame), interpolated, and `relief` the
+/// same tilted by the tissue's micro-relief slope (world x, y).
+inline void surface_normals(const std::vector<Eigen::Vector3f>& nc, std::size_t a, std::size_t b, std::size_t c,
+                            float w0, float w1, float w2, const Eigen::Vector2f& slope, const Eigen::Matrix3f& R_cw,
+                            Eigen::Vector3f& n, Eigen::Vector3f& relief) {
+  n = w0 * nc[a] + w1 * nc[b] + w2 * nc[c];
+  n *= 1.0f / std::sqrt(n.squaredNorm());
+  if (slope.isZero()) {
+    relief = n;
+    return;
+  }
+  relief = n - slope.x() * R_cw.col(0) - slope.y() * R_cw.col(1);
+  relief *= 1.0f / std::sqrt(relief.squaredNorm());
 }
 
 }  // namespace
@@ -433,8 +439,8 @@ void SyntheticEndoscope::shade_pixels(const World& world, const Eigen::Isometry3
           albedo = tool_albedo(world, a, b, c, w0, w1, w2, material, look);
         }
         const Eigen::Vector3f p = camera.unproject(x, y, z[x]).cast<float>();  // the visible point, camera frame
-        const Eigen::Vector3f n = surface_normal(nc, a, b, c, w0, w1, w2, nullptr, R_cw);
-        const Eigen::Vector3f ns = surface_normal(nc, a, b, c, w0, w1, w2, &slope, R_cw);
+        Eigen::Vector3f n, ns;
+        surface_normals(nc, a, b, c, w0, w1, w2, slope, R_cw, n, ns);
         const Lighting lit = light_point(p, n, light, look, ns);
         const float vis = shadow ? shadow->visibility(p, n) : 1.0f;
         // Ambient: light scattered inside the cavity, so shadows are not black.
@@ -513,8 +519,8 @@ cv::Mat SyntheticEndoscope::render_tof(const World& world, const Eigen::Isometry
           const Eigen::Vector2f uv = w0 * tissue_uv_[tri[0]] + w1 * tissue_uv_[tri[1]] + w2 * tissue_uv_[tri[2]];
           slope = texture_.relief_slope(uv.x(), uv.y());
         }
-        const Eigen::Vector3f n = surface_normal(nc, tri[0], tri[1], tri[2], w0, w1, w2, nullptr, R_cw);
-        const Eigen::Vector3f ns = surface_normal(nc, tri[0], tri[1], tri[2], w0, w1, w2, &slope, R_cw);
+        Eigen::Vector3f n, ns;
+        surface_normals(nc, tri[0], tri[1], tri[2], w0, w1, w2, slope, R_cw, n, ns);
         const Eigen::Vector3f p = tof_camera_.unproject(x, y, z).cast<float>();
         specular.at<float>(y, x) = light_point(p, n, Eigen::Vector3f::Zero(), wet, ns).specular;
       }
