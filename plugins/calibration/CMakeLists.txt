@@ -24,3 +24,11 @@ if(MSPIPE_BUILD_TESTS AND CALIBRATION_TEST_SOURCES)
   target_compile_definitions(mspipe_calibration_tests PRIVATE MSPIPE_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data")
   gtest_discover_tests(mspipe_calibration_tests DISCOVERY_TIMEOUT 60)
 endif()
+
+# Issue 24: a folder with unpaired views and a garbage reference file are data errors (65) naming the file.
+foreach(_case unpaired garbage_reference)
+  add_test(NAME reliability_calib_${_case}
+    COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/calib_bad_folders.sh ${_case} $<TARGET_FILE:mspipe>
+            ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/pipeline_runs/reliability_calib_${_case})
+  set_tests_properties(reliability_calib_${_case} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+endforeach()

@@ -11,6 +11,8 @@
 #include <opencv2/core/eigen.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "mspipe/error.hpp"
+
 namespace mspipe::calibration {
 namespace {
 
@@ -63,9 +65,14 @@ double reprojection_rms(const std::vector<cv::Point3f>& object, const std::vecto
 cv::Ptr<cv::aruco::DetectorParameters> detector_parameters(const ArucoOptions& options) {
   auto params = cv::aruco::DetectorParameters::create();
   if (!options.detector_params.empty()) {
-    cv::FileStorage fs(options.detector_params.string(), cv::FileStorage::READ);
-    if (!fs.isOpened() || !params->readDetectorParameters(fs.root()))
-      throw std::runtime_error(options.detector_params.string() + ": cannot read ArUco detector parameters");
+    const std::string file = options.detector_params.string();
+    cv::FileStorage fs;
+    try {
+      if (!fs.open(file, cv::FileStorage::READ) || !params->readDetectorParameters(fs.root()))
+        throw DataError(file, "cannot read ArUco detector parameters");
+    } catch (const cv::Exception& e) {  // OpenCV's raw parser message names no file
+      throw DataError(file, "not an OpenCV YAML/XML file of ArUco detector parameters (" + e.err + ")");
+    }
   }
   if (options.refine_corners) params->cornerRefinementMethod = cv::aruco::CORNER_REFINE_SUBPIX;
   return params;
@@ -97,25 +104,29 @@ std::vector<MarkerDetection> detect_markers(const cv::Mat& image, const ArucoOpt
 }
 
 CameraIntrinsics read_camera_intrinsics(const std::filesystem::path& file) {
-  cv::FileStorage fs(file.string(), cv::FileStorage::READ);
-  if (!fs.isOpened()) throw std::runtime_error(file.string() + ": cannot open the camera file");
   CameraIntrinsics c;
-  for (const char* key : {"camera_matrix", "K_left", "M1", "K1"})
-    if (!fs[key].empty()) {
-      fs[key] >> c.K;
-      break;
-    }
-  for (const char* key : {"distortion_coefficients", "D_left", "D1"})
-    if (!fs[key].empty()) {
-      fs[key] >> c.D;
-      break;
-    }
+  cv::FileStorage fs;
+  try {  // OpenCV's raw parser message names no file: a DataError (exit 65) that does
+    if (!fs.open(file.string(), cv::FileStorage::READ)) throw DataError(file.string(), "cannot open the camera file");
+    for (const char* key : {"camera_matrix", "K_left", "M1", "K1"})
+      if (!fs[key].empty()) {
+        fs[key] >> c.K;
+        break;
+      }
+    for (const char* key : {"distortion_coefficients", "D_left", "D1"})
+      if (!fs[key].empty()) {
+        fs[key] >> c.D;
+        break;
+      }
+    if (!fs["image_width"].empty()) c.width = static_cast<int>(fs["image_width"]);
+    if (!fs["image_height"].empty()) c.height = static_cast<int>(fs["image_height"]);
+  } catch (const cv::Exception& e) {
+    throw DataError(file.string(), "not an OpenCV YAML/XML camera file (" + e.err + ")");
+  }
   if (c.K.rows != 3 || c.K.cols != 3)
-    throw std::runtime_error(file.string() + ": no 3x3 camera_matrix (or K_left) in the camera file");
+    throw DataError(file.string(), "no 3x3 camera_matrix (or K_left) in the camera file");
   c.K.convertTo(c.K, CV_64F);
   if (!c.D.empty()) c.D = c.D.reshape(1, 1), c.D.convertTo(c.D, CV_64F);
-  if (!fs["image_width"].empty()) c.width = static_cast<int>(fs["image_width"]);
-  if (!fs["image_height"].empty()) c.height = static_cast<int>(fs["image_height"]);
   return c;
 }
 

@@ -86,9 +86,11 @@ class ChessboardStage : public Stage {
     if (p.has("right")) {
       if (!p.has("left")) throw ConfigError(context().node_name() + ": 'right' is set but 'left' is not");
       right_files_ = list_files(p.path("right"));
+      // The data, not the pipeline, is wrong: a folder with views missing on one side (exit 65).
       if (right_files_.size() != left_files_.size()) {
-        throw ConfigError(context().node_name() + ": " + std::to_string(left_files_.size()) + " left images but " +
-                          std::to_string(right_files_.size()) + " right images (" + p.path("right") + ")");
+        throw DataError(p.path("right"), std::to_string(left_files_.size()) + " left images (" + p.path("left") +
+                                             ") but " + std::to_string(right_files_.size()) +
+                                             " right images: stereo views come in pairs");
       }
     }
     if (p.has("reference")) reference_ = p.path("reference");
@@ -222,9 +224,15 @@ class ChessboardStage : public Stage {
   }
 
   void compare_reference(const CameraCalibrationResult& left) {
-    cv::FileStorage fs(reference_, cv::FileStorage::READ);
+    cv::FileStorage fs;
     cv::Mat K;
-    if (fs.isOpened()) fs["camera_matrix"] >> K;
+    try {
+      // OpenCV throws its raw parser message, naming no file, on a file that is not YAML/XML.
+      if (!fs.open(reference_, cv::FileStorage::READ)) throw DataError(reference_, "cannot open the reference");
+      fs["camera_matrix"] >> K;
+    } catch (const cv::Exception& e) {
+      throw DataError(reference_, "not an OpenCV YAML/XML file with a 'camera_matrix' (" + e.err + ")");
+    }
     if (K.rows != 3 || K.cols != 3) throw DataError(reference_, "no 3x3 'camera_matrix'");
     K.convertTo(K, CV_64F);
     const std::pair<const char*, std::pair<int, int>> entries[] = {
