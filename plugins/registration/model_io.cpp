@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -393,8 +394,11 @@ void put(std::ofstream& out, T value) {
 void write_ply(const fs::path& path, const std::vector<Eigen::Vector3f>& vertices,
                const std::vector<Eigen::Vector3f>& normals, const std::vector<std::array<std::uint8_t, 3>>& colours,
                const std::vector<std::uint16_t>& labels, const std::vector<Eigen::Vector3i>& triangles) {
+  errno = 0;
   std::ofstream out(path, std::ios::binary);
-  if (!out) throw std::runtime_error("cannot write " + path.string());
+  // With the reason: "write failed" alone does not say the disk is full.
+  const auto reason = [] { return std::string(errno ? std::strerror(errno) : "unknown reason"); };
+  if (!out) throw std::runtime_error("cannot write " + path.string() + ": " + reason());
   const bool has_n = normals.size() == vertices.size() && !vertices.empty();
   const bool has_c = colours.size() == vertices.size() && !vertices.empty();
   const bool has_l = labels.size() == vertices.size() && !vertices.empty();
@@ -416,7 +420,10 @@ void write_ply(const fs::path& path, const std::vector<Eigen::Vector3f>& vertice
     put(out, static_cast<std::uint8_t>(3));
     for (int k = 0; k < 3; ++k) put(out, static_cast<std::int32_t>(t[k]));
   }
-  if (!out) throw std::runtime_error("write failed: " + path.string());
+  out.flush();
+  if (!out) throw std::runtime_error("write failed for " + path.string() + ": " + reason());
+  out.close();
+  if (!out) throw std::runtime_error("write failed for " + path.string() + ": " + reason());
 }
 
 }  // namespace

@@ -286,10 +286,16 @@ class ApplyStage : public Stage {
       write_file_atomically(context().artifact_path(transform_file_), format_transform(T->T_to_from));
     if (!ply_file_.empty() && (moved_mesh || moved_cloud)) {
       AtomicPath file(context().artifact_path(ply_file_));
-      if (moved_mesh)
-        write_mesh_ply(file.temp_path(), *moved_mesh);
-      else
-        write_cloud_ply(file.temp_path(), *moved_cloud);
+      try {
+        if (moved_mesh)
+          write_mesh_ply(file.temp_path(), *moved_mesh);
+        else
+          write_cloud_ply(file.temp_path(), *moved_cloud);
+      } catch (const std::runtime_error& e) {  // named by its final name, not the hidden temporary one
+        std::string why = e.what();
+        why = why.substr(why.rfind(": ") == std::string::npos ? 0 : why.rfind(": ") + 2);
+        throw Error("cannot write " + file.final_path().string() + ": " + why);
+      }
       file.commit();
     }
     return Flow::kContinue;

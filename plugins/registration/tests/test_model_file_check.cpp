@@ -2,6 +2,9 @@
 // what is wrong, before PCL's or VTK's reader can crash, hang or make up
 // vertices. Each file here crashed, hung or "loaded" with exit 0 before.
 #include <gtest/gtest.h>
+#include <sys/resource.h>
+
+#include <csignal>
 
 #include <cmath>
 #include <cstdint>
@@ -223,6 +226,26 @@ TEST(ModelFileCheck, AllNanVerticesAreRefused) {
 TEST(ModelFileCheck, PrintableEscapesBinary) {
   EXPECT_EQ(printable(std::string("a\x00\x7f\n", 4)), "a\\x00\\x7f\\x0a");
   EXPECT_EQ(printable(std::string(100, 'x'), 5), "xxxxx...");
+}
+
+TEST(ModelIo, AFailedPlyWriteSaysWhy) {
+  // It said "write failed: FILE" on a full disk; the file-size limit fails the same way (EFBIG).
+  const TriangleMesh mesh = testing::HeightField().mesh(1.0);
+  struct rlimit old {};
+  ::getrlimit(RLIMIT_FSIZE, &old);
+  const auto previous = std::signal(SIGXFSZ, SIG_IGN);
+  struct rlimit small = old;
+  small.rlim_cur = 1024;
+  ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &small), 0);
+  std::string message;
+  try {
+    write_mesh_ply(scratch("big.ply"), mesh);
+  } catch (const std::exception& e) {
+    message = e.what();
+  }
+  ::setrlimit(RLIMIT_FSIZE, &old);
+  std::signal(SIGXFSZ, previous);
+  EXPECT_NE(message.find("big.ply: File too large"), std::string::npos) << message;
 }
 
 PointCloud cloud_of(const std::vector<Eigen::Vector3f>& pts) {
