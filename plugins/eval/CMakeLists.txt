@@ -30,3 +30,10 @@ if(MSPIPE_BUILD_TESTS)
       ${CMAKE_SOURCE_DIR}/pipelines/medical_slam_synthetic.yaml ${CMAKE_BINARY_DIR}/pipeline_runs/eval_untracked_estimate
       ate.estimate_poses=0 ate.tracked_fraction=0 slam.initializations=0 -- --set frames=4)
 endif()
+
+# Issue 24: an evaluation whose estimate stream ended empty said "connect the 'estimate' input" and exit 78.
+add_test(NAME reliability_eval_empty_estimate_stream
+  COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/expect_error.sh 65 "nothing arrived on 'estimate' or 'poses'"
+          -- $<TARGET_FILE:mspipe> run ${CMAKE_SOURCE_DIR}/pipelines/demo.yaml --set frames=0
+          --out ${CMAKE_BINARY_DIR}/pipeline_runs/reliability_eval_empty --quiet)
+set_tests_properties(reliability_eval_empty_estimate_stream PROPERTIES TIMEOUT 120)

@@ -114,8 +114,10 @@ class TrajectoryStage : public Stage {
       estimate = read_tum_trajectory(estimate_file_);
       estimate_name = estimate_file_;
     } else {
-      throw ConfigError("node '" + ctx.node_name() +
-                        "': no estimate: connect the 'estimate' or 'poses' input, or set estimate_file");
+      // Most often the input is connected and its stream ended empty (frames=0): no data, not a bad pipeline.
+      throw DataError("node '" + ctx.node_name() + "'",
+                      "no estimate: nothing arrived on 'estimate' or 'poses' (an empty stream: frames=0, or a "
+                      "source without data?) and estimate_file is not set");
     }
     Trajectory groundtruth;
     if (groundtruth_) {
