@@ -152,7 +152,7 @@ void text_line_only(const Cursor& c, std::size_t at, const std::string& line, co
   for (const char ch : line) {
     const auto u = static_cast<unsigned char>(ch);
     if ((u < 0x20 && u != '\t') || u == 0x7f)
-      c.fail_at(at, "binary data in a " + format + " text line: '" + printable(line) + "'");
+      c.fail_at(at, "binary bytes in " + format + " text: '" + printable(line) + "'");
   }
 }
 
