@@ -14,6 +14,7 @@ add_library(mspipe_segmentation_lib OBJECT
   colour_purity.cpp
   segmentation_metrics.cpp
   label_table.cpp
+  dataset_labels.cpp
   semantic_segmenter.cpp
   template_tracker.cpp
   instrument_tracker.cpp
@@ -31,6 +32,7 @@ mspipe_add_plugin(segmentation
           instruments_stage.cpp
           semantic_stage.cpp
           labels_to_mask_stage.cpp
+          write_masks_stage.cpp
           track_template_stage.cpp
           track_instrument_stage.cpp
           peg_ring_stage.cpp
@@ -38,7 +40,9 @@ mspipe_add_plugin(segmentation
   LIBRARIES ${SEGMENTATION_OPENCV} ${SEGMENTATION_PCL})
 target_include_directories(mspipe_segmentation PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(mspipe_segmentation SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
-install(FILES models/surgical_labels.txt models/surgical_unet.onnx DESTINATION ${CMAKE_INSTALL_DATADIR}/mspipe/models)
+install(FILES models/surgical_labels.txt models/surgical_unet.onnx models/endoscapes_unet.onnx
+              models/endoscapes_unet_labels.txt DESTINATION ${CMAKE_INSTALL_DATADIR}/mspipe/models)
+install(DIRECTORY models/datasets DESTINATION ${CMAKE_INSTALL_DATADIR}/mspipe/models)
 
 set(SEGMENTATION_SYNTHETIC_DIR ${CMAKE_SOURCE_DIR}/plugins/sensors/synthetic)
 
@@ -60,6 +64,17 @@ if(MSPIPE_BUILD_TESTS)
   target_compile_definitions(mspipe_segmentation_tests PRIVATE
     MSPIPE_SEGMENTATION_MODELS="${CMAKE_CURRENT_SOURCE_DIR}/models")
   gtest_discover_tests(mspipe_segmentation_tests DISCOVERY_TIMEOUT 60)
+
+  # pipelines/segment_images.yaml run by the mspipe command, as users run it.
+  add_executable(mspipe_segment_images_tests tests/test_segment_images.cpp $<TARGET_OBJECTS:mspipe_segmentation_lib>)
+  target_include_directories(mspipe_segment_images_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(mspipe_segment_images_tests PRIVATE mspipe_segmentation_lib mspipe_test_support yaml-cpp
+                        GTest::gtest_main)
+  target_compile_options(mspipe_segment_images_tests PRIVATE ${MSPIPE_WARNINGS})
+  target_compile_definitions(mspipe_segment_images_tests PRIVATE MSPIPE_BIN="$<TARGET_FILE:mspipe>"
+                             MSPIPE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  add_dependencies(mspipe_segment_images_tests mspipe mspipe_segmentation mspipe_sensors)
+  gtest_discover_tests(mspipe_segment_images_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
   # Canned pipelines on the synthetic scene, with the metrics each must write.
   set(SEGMENTATION_PIPELINE_KEYS_segment_synthetic colour.iou colour.precision semantic.miou semantic.instrument_iou
@@ -83,5 +98,14 @@ if(MSPIPE_BUILD_BENCH)
   target_link_libraries(mspipe_bench_segmentation PRIVATE mspipe_segmentation_lib)
   target_compile_options(mspipe_bench_segmentation PRIVATE ${MSPIPE_WARNINGS})
   target_compile_definitions(mspipe_bench_segmentation PRIVATE
+    MSPIPE_SEGMENTATION_MODELS="${CMAKE_CURRENT_SOURCE_DIR}/models")
+
+  # Figures on real frames (../shared/data/surgical_images): the networks and colour purity per video.
+  add_executable(mspipe_bench_real_segmentation ${CMAKE_SOURCE_DIR}/bench/real_segmentation_bench.cpp
+    $<TARGET_OBJECTS:mspipe_segmentation_lib>)
+  target_include_directories(mspipe_bench_real_segmentation PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(mspipe_bench_real_segmentation PRIVATE mspipe_segmentation_lib yaml-cpp)
+  target_compile_options(mspipe_bench_real_segmentation PRIVATE ${MSPIPE_WARNINGS})
+  target_compile_definitions(mspipe_bench_real_segmentation PRIVATE
     MSPIPE_SEGMENTATION_MODELS="${CMAKE_CURRENT_SOURCE_DIR}/models")
 endif()

@@ -7,10 +7,15 @@
 #include <opencv2/imgproc.hpp>
 
 #include "mspipe/error.hpp"
+#include "mspipe/payloads/surgical_labels.hpp"
+#include "mspipe/runtime/diagnostics.hpp"
 
 namespace mspipe::segmentation {
 
-std::vector<LabelInfo> read_label_table(const std::filesystem::path& file) {
+namespace {
+
+// The table and the line each label stands on.
+std::vector<LabelInfo> parse_label_table(const std::filesystem::path& file, std::vector<int>& lines) {
   std::ifstream in(file);
   if (!in) throw DataError(file.string(), "cannot open the label table");
   std::vector<LabelInfo> table;
@@ -48,9 +53,33 @@ std::vector<LabelInfo> read_label_table(const std::filesystem::path& file) {
     label.colour_bgr = cv::Vec3b(static_cast<std::uint8_t>(rgb[2]), static_cast<std::uint8_t>(rgb[1]),
                                  static_cast<std::uint8_t>(rgb[0]));
     table.push_back(label);
+    lines.push_back(number);
   }
   if (table.empty()) throw DataError(file.string(), "the label table has no labels");
   if (table.size() > 256) throw DataError(file.string(), "more than 256 labels do not fit 8-bit label images");
+  return table;
+}
+
+}  // namespace
+
+std::vector<LabelInfo> read_label_table(const std::filesystem::path& file) {
+  std::vector<int> lines;
+  return parse_label_table(file, lines);
+}
+
+std::vector<LabelInfo> read_model_label_table(const std::filesystem::path& file) {
+  std::vector<int> lines;
+  std::vector<LabelInfo> table = parse_label_table(file, lines);
+  const std::vector<std::string> known = surgical_label_names();
+  for (std::size_t c = 0; c < table.size(); ++c) {
+    const int id = surgical_label_id(table[c].name);
+    if (id < 0) {
+      throw DataError(file.string(), lines[c],
+                      "'" + table[c].name + "' is not one of mspipe's labels" + did_you_mean(table[c].name, known) +
+                          " (core/include/mspipe/payloads/surgical_labels.hpp lists them)");
+    }
+    table[c].id = id;
+  }
   return table;
 }
 

@@ -1,7 +1,8 @@
 // Label tables: the ids, names and colours a semantic model's output channels
 // stand for. A text file, one label per line, `id name red green blue`
-// (0-255), ids 0..N-1 in order, `#` starts a comment. The thesis's Table 7.1
-// is models/surgical_labels.txt.
+// (0-255), ids 0..N-1 in order (the channel), `#` starts a comment. The
+// thesis's Table 7.1 is models/surgical_labels.txt; the real-data network's
+// table is models/endoscapes_unet_labels.txt.
 #pragma once
 
 #include <filesystem>
@@ -16,6 +17,14 @@ namespace mspipe::segmentation {
 
 /// Reads a label table. Throws DataError naming the file and line.
 std::vector<LabelInfo> read_label_table(const std::filesystem::path& file);
+
+/// Reads a network's label table: element c names output channel c, and its
+/// name must be one of mspipe's labels (core's surgical_labels()); the result
+/// carries mspipe's id for each channel (Table 7.1's models keep their ids,
+/// a cholecystectomy model's gallbladder becomes 18), with the file's colour.
+/// So label images written from any model hold mspipe label ids. Throws
+/// DataError naming the file and line of an unknown name ("did you mean").
+std::vector<LabelInfo> read_model_label_table(const std::filesystem::path& file);
 
 /// The table as the file format spells it.
 std::string format_label_table(const std::vector<LabelInfo>& table);

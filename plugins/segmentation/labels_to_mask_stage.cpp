@@ -18,7 +18,8 @@ class LabelsToMaskStage : public Stage {
             "Sets each frame's `mask` to 255 where its label is one of `classes` (dilated by dilate_px), so that "
             "feature extractors skip those pixels. The labels come from the `labels` input when it is connected "
             "(a segmentation.semantic output, zipped with the frames), else from the frame's own `labels`. Class "
-            "names are looked up in the label image's table, or in label_table, or in the thesis's Table 7.1. "
+            "names must be mspipe labels (or in label_table); they are looked up in the label image's table "
+            "(a class that table lacks never occurs), or in label_table, or in mspipe's label set. "
             "combine: 'replace' the frame's mask or take the 'union' with it. Metric: mask_fraction (mean share "
             "of masked pixels).")
         .input<Frame>("frames", "frames (with labels unless `labels` is connected)")
@@ -27,7 +28,7 @@ class LabelsToMaskStage : public Stage {
         .param(ParamSpec::texts("classes", {"instrument", "saras_instrument"}).length(1, 256).help("label names"))
         .param(ParamSpec::integer("dilate_px", 0).range(0, 200).unit("px").help("dilation radius"))
         .param(ParamSpec::text("combine", "replace").one_of({"replace", "union"}).help("with the frame's own mask"))
-        .param(ParamSpec::path("label_table").optional().help("names for frame labels (default: Table 7.1)"));
+        .param(ParamSpec::path("label_table").optional().help("names for frame labels (default: mspipe's labels)"));
   }
 
   void configure(const Params& p) override {
@@ -51,10 +52,12 @@ class LabelsToMaskStage : public Stage {
     if (ids_image.empty()) throw DataError(name, "no labels: connect `labels` or feed frames that carry labels");
     std::vector<int> ids = frame_ids_;
     if (labels && !labels->table.empty()) {
-      try {
-        ids = label_ids(labels->table, classes_);
-      } catch (const std::invalid_argument& e) {
-        throw DataError(name, std::string("the label image's table: ") + e.what());
+      // The image's own table decides; a class it lacks (a model that has no saras_instrument) never occurs.
+      ids.clear();
+      for (const std::string& c : classes_) {
+        for (const LabelInfo& l : labels->table) {
+          if (l.name == c) ids.push_back(l.id);
+        }
       }
     }
     Frame result = *frame;

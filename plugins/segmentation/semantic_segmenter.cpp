@@ -32,6 +32,9 @@ SemanticSegmenter::SemanticSegmenter(const std::filesystem::path& model_file, st
     : file_(model_file), table_(std::move(table)), options_(options) {
   if (const auto problem = options_.validate()) throw std::invalid_argument(*problem);
   if (table_.empty()) throw std::invalid_argument("the label table is empty");
+  for (const LabelInfo& l : table_) {
+    if (l.id < 0 || l.id > 255) throw std::invalid_argument("label id " + std::to_string(l.id) + " outside [0, 255]");
+  }
   if (!std::ifstream(file_)) throw DataError(file_.string(), "cannot open the model file");
   try {
     net_ = cv::dnn::readNetFromONNX(file_.string());
@@ -76,8 +79,10 @@ cv::Mat SemanticSegmenter::segment(const cv::Mat& image) {
     bgr = image;
   } else if (image.type() == CV_8UC1) {
     cv::cvtColor(image, bgr, cv::COLOR_GRAY2BGR);
+  } else if (image.type() == CV_8UC4) {  // PNG with alpha: the colour is what the camera saw
+    cv::cvtColor(image, bgr, cv::COLOR_BGRA2BGR);
   } else {
-    throw std::invalid_argument("segment: expected a CV_8UC3 or CV_8UC1 image, got OpenCV type " +
+    throw std::invalid_argument("segment: expected an 8-bit BGR, BGRA or grey image, got OpenCV type " +
                                 std::to_string(image.type()));
   }
   const cv::Mat scores = forward(bgr);  // 1 x C x h x w
@@ -106,11 +111,18 @@ cv::Mat SemanticSegmenter::segment(const cv::Mat& image) {
       for (int x = 0; x < size.width; ++x) {
         if (s[x] > b[x]) {
           b[x] = s[x];
-          l[x] = static_cast<std::uint8_t>(c);
+          l[x] = static_cast<std::uint8_t>(c);  // the channel; mapped to the table's id below
         }
       }
     }
   }
+  bool identity = true;
+  cv::Mat lut(1, 256, CV_8UC1, cv::Scalar(0));
+  for (int c = 0; c < classes; ++c) {
+    lut.at<std::uint8_t>(c) = static_cast<std::uint8_t>(table_[static_cast<std::size_t>(c)].id);
+    identity = identity && table_[static_cast<std::size_t>(c)].id == c;
+  }
+  if (!identity) cv::LUT(labels, lut, labels);
   if (labels.size() != image.size()) cv::resize(labels, labels, image.size(), 0, 0, cv::INTER_NEAREST);
   return labels;
 }

@@ -33,12 +33,15 @@ struct SemanticModelOptions {
 class SemanticSegmenter {
  public:
   /// Loads the model and checks it against the table with one forward pass.
+  /// Element c of `table` describes output channel c; its id is the value
+  /// written for pixels whose best score is channel c (read_model_label_table
+  /// gives mspipe's ids).
   /// Throws DataError naming the file: not an ONNX model OpenCV can read, an
   /// output that is not 1 x C x h x w, or C different from the table's size.
   SemanticSegmenter(const std::filesystem::path& model_file, std::vector<LabelInfo> table,
                     const SemanticModelOptions& options);
 
-  /// Labels (CV_8UC1, table ids) of a BGR (or grey) image, at the image's size.
+  /// Labels (CV_8UC1, the table's ids) of a BGR, BGRA or grey image, at the image's size.
   cv::Mat segment(const cv::Mat& image);
 
   const std::vector<LabelInfo>& table() const { return table_; }

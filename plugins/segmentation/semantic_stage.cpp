@@ -9,6 +9,7 @@
 #include "label_table.hpp"
 #include "mspipe/payloads/frame.hpp"
 #include "mspipe/payloads/label_image.hpp"
+#include "mspipe/payloads/surgical_labels.hpp"
 #include "mspipe/plugin.hpp"
 #include "segmentation_metrics.hpp"
 #include "semantic_segmenter.hpp"
@@ -24,10 +25,12 @@ class SemanticStage : public Stage {
         .description(
             "Runs the model (ONNX, OpenCV's dnn, CPU) on each frame resized to input_width x input_height and "
             "labels every pixel with the best of its scores; label_table names and colours the model's output "
-            "channels (id name red green blue per line), so any model with that interface can be dropped in. "
-            "The shipped model (models/surgical_unet.onnx, trained by tools/train_segmentation.py on the "
-            "synthetic scene) uses the thesis's Table 7.1 (models/surgical_labels.txt). A model that is not "
-            "ONNX, or whose output channels differ from the table's labels, is a data error (exit 65). With "
+            "channels (channel name red green blue per line, names from mspipe's label set), so any model with "
+            "that interface can be dropped in, and the labels written are mspipe label ids whatever the model. "
+            "Shipped: models/endoscapes_unet.onnx (real cholecystectomy frames, tools/train_real_segmentation.py; "
+            "input 320x192) and models/surgical_unet.onnx (the synthetic scene, Table 7.1, "
+            "tools/train_segmentation.py; input 160x120). A model that is not ONNX, whose output channels differ "
+            "from the table's labels, or a table naming an unknown label is a data error (exit 65). With "
             "evaluate, the frames' own labels are the ground truth: metrics miou, pixel_accuracy, iou.<label> "
             "per label present, instrument_iou (the instrument_labels against the frames' masks), and "
             "per_class_iou.csv. overlay_file: the label colours blended over frame overlay_frame.")
@@ -58,9 +61,10 @@ class SemanticStage : public Stage {
     o.swap_rb = p.flag("swap_rb");
     o.upsample_scores = p.flag("upsample_scores");
     check_options(context(), o);
-    std::vector<LabelInfo> table = read_label_table(p.path("label_table"));
+    std::vector<LabelInfo> table = read_model_label_table(p.path("label_table"));
     try {
-      instrument_ids_ = label_ids(table, p.texts("instrument_labels"));
+      // Labels are mspipe ids whatever the model: a name its table lacks just never occurs.
+      instrument_ids_ = label_ids(surgical_labels(), p.texts("instrument_labels"));
     } catch (const std::invalid_argument& e) {
       throw ConfigError(context().node_name() + ": instrument_labels: " + e.what());
     }
@@ -68,14 +72,16 @@ class SemanticStage : public Stage {
     evaluate_ = p.flag("evaluate");
     overlay_file_ = p.text("overlay_file");
     overlay_frame_ = static_cast<std::uint64_t>(p.integer("overlay_frame"));
-    confusion_ = std::make_unique<ConfusionMatrix>(static_cast<int>(table.size()));
+    // Ids are mspipe's labels (a table may skip some): the matrix spans them all.
+    confusion_ = std::make_unique<ConfusionMatrix>(static_cast<int>(surgical_labels().size()));
   }
 
   Flow process(const Inputs& in, Outputs& out) override {
     const auto frame = in.get<Frame>("frames");
     const std::string name = frame_name(frame->source, frame->index);
-    if (frame->image.type() != CV_8UC3 && frame->image.type() != CV_8UC1)
-      throw DataError(name, "needs a BGR or grey 8-bit image, got OpenCV type " + std::to_string(frame->image.type()));
+    if (frame->image.type() != CV_8UC3 && frame->image.type() != CV_8UC1 && frame->image.type() != CV_8UC4)
+      throw DataError(name,
+                      "needs an 8-bit BGR, BGRA or grey image, got OpenCV type " + std::to_string(frame->image.type()));
     LabelImage labels;
     labels.timestamp = frame->timestamp;
     labels.frame_index = frame->index;
@@ -85,6 +91,7 @@ class SemanticStage : public Stage {
     if (!overlay_file_.empty() && seen_ == overlay_frame_) {
       cv::Mat bgr = frame->image;
       if (bgr.type() == CV_8UC1) cv::cvtColor(bgr, bgr, cv::COLOR_GRAY2BGR);
+      if (bgr.type() == CV_8UC4) cv::cvtColor(bgr, bgr, cv::COLOR_BGRA2BGR);
       write_image_artifact(context(), overlay_file_, overlay_labels(bgr, labels.labels, labels.table));
     }
     ++seen_;

@@ -1,6 +1,8 @@
-// The semantic label set of the thesis's Table 7.1 ("Semantic Scene Color
-// Encoding"): one id, name and BGR colour per structure of a prostatectomy
-// scene. Used by the synthetic endoscope's ground truth and by segmentation.
+// mspipe's semantic label set: the thesis's Table 7.1 ("Semantic Scene Color
+// Encoding", ids 0-13, the structures of a prostatectomy scene), then the
+// structures of the real cholecystectomy datasets (ids 14 on). One id, name
+// and BGR colour per structure. Used by the synthetic endoscope's ground truth,
+// by segmentation (a network's label table names these labels) and by maps.
 //
 // The thesis names the colours only ("Magenta", "Dark Teal", ...); the BGR
 // values below are the usual values of those colour names. Ids follow the
@@ -15,7 +17,7 @@
 
 namespace mspipe {
 
-/// Table 7.1 as a label table: label id i is element i.
+/// The label set as a label table: label id i is element i.
 inline const std::vector<LabelInfo>& surgical_labels() {
   static const std::vector<LabelInfo> table = {
       {0, "background", cv::Vec3b(0, 0, 0)},          // Black: background (the rectum too)
@@ -32,6 +34,20 @@ inline const std::vector<LabelInfo>& surgical_labels() {
       {11, "prostate", cv::Vec3b(19, 69, 139)},       // Brown
       {12, "prostate_neck", cv::Vec3b(0, 100, 0)},    // Dark green
       {13, "urethra", cv::Vec3b(0, 255, 102)},        // Bright green
+      // Beyond Table 7.1: the structures of the real cholecystectomy datasets
+      // (Endoscapes2023, CholecSeg8k) that the thesis's table has no name for.
+      {14, "cystic_plate", cv::Vec3b(180, 130, 70)},        // Steel blue
+      {15, "calot_triangle", cv::Vec3b(0, 165, 255)},       // Orange
+      {16, "cystic_artery", cv::Vec3b(60, 20, 220)},        // Crimson
+      {17, "cystic_duct", cv::Vec3b(255, 255, 0)},          // Cyan
+      {18, "gallbladder", cv::Vec3b(0, 255, 255)},          // Yellow
+      {19, "liver", cv::Vec3b(30, 105, 210)},               // Chocolate
+      {20, "abdominal_wall", cv::Vec3b(203, 192, 255)},     // Pink
+      {21, "gi_tract", cv::Vec3b(0, 128, 128)},             // Olive
+      {22, "connective_tissue", cv::Vec3b(230, 216, 173)},  // Light blue
+      {23, "blood", cv::Vec3b(0, 0, 139)},                  // Dark red
+      {24, "hepatic_vein", cv::Vec3b(139, 0, 0)},           // Navy
+      {25, "liver_ligament", cv::Vec3b(238, 130, 238)},     // Violet
   };
   return table;
 }
