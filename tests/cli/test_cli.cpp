@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -362,6 +363,32 @@ TEST(Cli, HangupEndsTheRunLikeAnInterruptWith129) {
   const std::string metrics = read(out / "metrics.json");
   EXPECT_TRUE(contains(metrics, "\"run.status\": \"interrupted\"")) << metrics;
   EXPECT_FALSE(read(out / "values.txt").empty());
+}
+
+// Issue 24: an output folder that cannot be written gave exit 1 naming a hidden
+// temporary file, without the reason.
+TEST(Cli, UnwritableOutputFolderIs65NamingTheFileAndTheReason) {
+  const fs::path dir = temp_dir("read-only");
+  const fs::path out = dir / "out";
+  fs::create_directories(out);
+  const fs::path file = write(dir / "p.yaml",
+                              "mspipe: 1\nnodes:\n  a: {type: test.counter}\n  c: {type: test.collect}\n"
+                              "edges:\n  - a.out -> c.in\n");
+  // chmod is enough for a user; root writes anyway, so there the folder is made immutable.
+  fs::permissions(out, fs::perms::owner_read | fs::perms::owner_exec);
+  const bool root = ::geteuid() == 0;
+  if (root && std::system(("chattr +i " + quote(out.string()) + " 2>/dev/null").c_str()) != 0) {
+    fs::permissions(out, fs::perms::owner_all);
+    GTEST_SKIP() << "running as root without chattr: cannot make a folder unwritable";
+  }
+  const Result r = run_mspipe("run " + file.string() + " --out " + out.string());
+  if (root) std::system(("chattr -i " + quote(out.string())).c_str());
+  fs::permissions(out, fs::perms::owner_all);
+  EXPECT_EQ(r.code, 65) << r.output;
+  EXPECT_TRUE(contains(r.output, "cannot write into the output folder " + out.string() + ": cannot write " +
+                                     (out / "pipeline.resolved.yaml").string() + ": " +
+                                     (root ? "Operation not permitted" : "Permission denied")))
+      << r.output;
 }
 
 TEST(Cli, DemoPipelineRunsIdenticallyInBothModes) {
