@@ -577,7 +577,9 @@ RunResult run_pipeline(const Pipeline& pipeline, const Registry& registry, const
     m.emplace_back(name + ".finish_ms", n->finish_ms);
     if (const std::uint64_t dropped = n->received - n->consumed; dropped > 0 && config_problems.empty()) {
       m.emplace_back(name + ".dropped_items", static_cast<double>(dropped));
-      n->warn(std::to_string(dropped) +
+      // After a failure the drops are its consequence: a warning would come before, and hide, the error.
+      if (run.failure == RunResult::Status::kOk || run.failure_after_stop)
+        n->warn(std::to_string(dropped) +
               " items were dropped: one input ended while others still had items (streaming inputs are zipped, "
               "one item from each per call)");
     }

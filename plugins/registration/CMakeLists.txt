@@ -93,7 +93,7 @@ if(MSPIPE_BUILD_TESTS)
   function(mspipe_registration_error_test name pattern)
     add_test(NAME reliability_${name}
       COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/expect_error.sh 65 "${pattern}" --needs ${_data}/clouds/bun4.pcd
-              -- $<TARGET_FILE:mspipe> run ${CMAKE_SOURCE_DIR}/pipelines/register_preop.yaml
+              --not "items were dropped" -- $<TARGET_FILE:mspipe> run ${CMAKE_SOURCE_DIR}/pipelines/register_preop.yaml
               --out ${CMAKE_BINARY_DIR}/pipeline_runs/reliability_${name} --quiet ${ARGN})
     set_tests_properties(reliability_${name} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
   endfunction()
