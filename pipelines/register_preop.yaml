@@ -35,7 +35,8 @@ nodes:
     params: {voxel_mm: "${voxel_mm}", init_file: "${init}"}
   fine:
     type: registration.icp
-    params: {method: point_to_plane, max_correspondence_mm: 12, partial_target: false}
+    # Not converged (nothing to register, or no fit): exit 3, so an untrusted transform.txt is not taken for one.
+    params: {method: point_to_plane, max_correspondence_mm: 12, partial_target: false, require_convergence: true}
   apply:
     type: registration.apply
     params: {transform_file: transform.txt, ply_file: registered.ply}

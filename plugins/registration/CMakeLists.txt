@@ -107,6 +107,13 @@ if(MSPIPE_BUILD_TESTS)
     --set model=${_bad}/three.ply)
   mspipe_registration_error_test(line_cloud "nothing left to register|one line"
     --set model=${_bad}/line.ply)
+  # An intra-operative cloud emptied by preprocessing: not converged (the task layer refuses it), and
+  # register_preop.yaml's require_convergence makes that exit 3, not 0 with an untrusted transform.txt.
+  add_test(NAME reliability_target_emptied_fails_the_gate
+    COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/expect_error.sh 3 "the target cloud is empty: nothing to register"
+            --needs ${_data}/clouds/bun0.pcd -- $<TARGET_FILE:mspipe> run ${CMAKE_SOURCE_DIR}/pipelines/register_preop.yaml
+            --out ${CMAKE_BINARY_DIR}/pipeline_runs/reliability_target_emptied --quiet --set target=${_bad}/three.ply)
+  set_tests_properties(reliability_target_emptied_fails_the_gate PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
   # A liver in mm run with the default unit m: every point lost, the extent and the probable unit named.
   mspipe_registration_error_test(model_unit_mm_as_m "probably in mm.*|nothing left to register.*1000 times too large"
     --set model=${_data}/meshes/preop_liver_multi/liver.vtk --set target=${_data}/meshes/preop_liver_multi/liver.vtk)

@@ -38,13 +38,21 @@ std::string format_mm(double mm) {
   return ss.str();
 }
 
-// A cloud with points that cannot constrain a registration is a data error: a
-// transform from it would be made up. An empty one is not (a SLAM map that
-// never initialised: reported as not converged, see empty_cloud_result).
-void require_registrable(const PointCloud& cloud, const std::string& role) {
-  if (!cloud.points || cloud.points->empty()) return;
-  if (const auto why = registration_degeneracy(cloud))
-    throw DataError("the " + role + " cloud (frame '" + cloud.frame + "')", *why + ": nothing to register");
+// The source is the model (a file: a latched input) and must be registrable:
+// empty (a model its preprocessing emptied) or degenerate, a transform from it
+// would be made up, so it is a data error. The target is intra-operative: an
+// empty one (a SLAM map that never initialised) is reported as not converged
+// (empty_cloud_result) for the task layer to refuse; one with points that
+// cannot constrain a registration is a data error.
+void require_registrable(const PointCloud& cloud, bool is_source) {
+  const std::string what =
+      std::string(is_source ? "the source (model) cloud" : "the target cloud") + " (frame '" + cloud.frame + "')";
+  if (!cloud.points || cloud.points->empty()) {
+    if (is_source)
+      throw DataError(what, "no points: nothing to register (a preprocessing that removed every point said why)");
+    return;
+  }
+  if (const auto why = registration_degeneracy(cloud)) throw DataError(what, *why + ": nothing to register");
 }
 
 class PreprocessStage : public Stage {
@@ -121,9 +129,12 @@ class PreprocessStage : public Stage {
                         " without a normal: too few neighbours within " + format_mm(radius) + ")";
       const std::string note = implausible_extent_note(finite_extent(input), input.unit);
       why += note.empty() ? ": check voxel_mm and normal_radius_mm against the cloud's spacing" : "; " + note;
-      throw DataError("the cloud of frame '" + input.frame + "'", why + ": nothing left to register");
+      // A warning, not an error: an intra-operative map emptied here is refused downstream (not converged);
+      // an emptied model is a data error at registration.global / .icp.
+      context().warn("the cloud of frame '" + input.frame + "': " + why + ": nothing left to register");
     }
-    if (r.cloud.points->size() < 10) context().warn("fewer than 10 points left after preprocessing");
+    if (!r.cloud.points->empty() && r.cloud.points->size() < 10)
+      context().warn("fewer than 10 points left after preprocessing");
     out.emit("cloud", std::move(r.cloud), ts);
     return Flow::kContinue;
   }
@@ -150,8 +161,9 @@ class GlobalStage : public Stage {
             "points. With init_file set, matching is skipped and that 4x4 T_target_source is passed on. Reports "
             "<node>.fitness (of the partial cloud), .inlier_rmse_mm, .converged, .inliers; fewer than "
             "min_inliers or a fitness below min_fitness warns (and fails the quality gate with "
-            "require_convergence). An empty cloud (a SLAM map that never initialised) gives the same: not "
-            "converged, fitness 0, the initial guess (or identity) passed on.")
+            "require_convergence). An empty target (a SLAM map that never initialised) gives the same: not "
+            "converged, fitness 0, the initial guess (or identity) passed on. An empty source, or a cloud with "
+            "fewer than 10 points, all at one place or on one line, is a data error: nothing to register.")
         .input<PointCloud>("source", "model with normals (registration.preprocess)", kPortLatched)
         .input<PointCloud>("target", "intra-operative cloud with normals, same unit")
         .output<Transform>("transform", "T_target_source")
@@ -205,8 +217,8 @@ class GlobalStage : public Stage {
     const auto source = in.get<PointCloud>("source");
     const auto target = in.get<PointCloud>("target");
     const double mm = mm_per_unit(target->unit);
-    require_registrable(*source, "source");
-    require_registrable(*target, "target");
+    require_registrable(*source, true);
+    require_registrable(*target, false);
     RegistrationResult r;
     if (auto empty = empty_cloud_result(*source, *target, init_.value_or(Eigen::Isometry3d::Identity()))) {
       r = *empty;
@@ -247,8 +259,9 @@ class IcpStage : public Stage {
             "and rotates less than rotation_tolerance_deg, when the relative MSE change falls below "
             "relative_mse_tolerance or when the iteration alternates between two states, with fitness >= "
             "min_fitness; the iteration limit is not convergence. Reports <node>.fitness (of the moving cloud "
-            "within max_correspondence_mm), .inlier_rmse_mm, .iterations, .converged. An empty cloud is not "
-            "converged (fitness 0) and passes the initial transform on.")
+            "within max_correspondence_mm), .inlier_rmse_mm, .iterations, .converged. An empty target is not "
+            "converged (fitness 0) and passes the initial transform on; an empty source, or a cloud with fewer "
+            "than 10 points, all at one place or on one line, is a data error.")
         .input<PointCloud>("source", "model (normals optional)", kPortLatched)
         .input<PointCloud>("target", "intra-operative cloud (normals needed for point-to-plane)")
         .input<Transform>("init", "initial T_target_source, zipped with target", kPortOptional)
@@ -283,8 +296,8 @@ class IcpStage : public Stage {
     const auto source = in.get<PointCloud>("source");
     const auto target = in.get<PointCloud>("target");
     const double mm = mm_per_unit(target->unit);
-    require_registrable(*source, "source");
-    require_registrable(*target, "target");
+    require_registrable(*source, true);
+    require_registrable(*target, false);
     Eigen::Isometry3d init = init_;
     if (auto t = in.get<Transform>("init")) init = t->T_to_from;
     IcpOptions o = o_;
