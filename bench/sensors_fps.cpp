@@ -70,6 +70,28 @@ int main(int argc, char** argv) {
   synthetic::SyntheticEndoscopeOptions realistic_stereo;
   realistic_stereo.stereo = true;
   measure_synthetic("sensors.synthetic_endoscope stereo realistic", 100, realistic_stereo);
+  // One realistic effect at a time (mono), against every effect off: what each costs.
+  auto one = [](const char* name, auto enable) {
+    synthetic::SyntheticEndoscopeOptions o;
+    o.switch_off_realism();
+    enable(o);
+    measure_synthetic(name, 20, o);
+  };
+  one("  every effect off", [](auto&) {});
+  one("  + real texture", [](auto& o) { o.real_texture.enabled = true; });
+  one("  + tip light and shadows", [](auto& o) { o.shading.enabled = true; });
+  one("  + tip light, no shadows", [](auto& o) {
+    o.shading.enabled = true;
+    o.shading.shadows = false;
+  });
+  one("  + realistic instruments", [](auto& o) { o.realistic_tools.enabled = true; });
+  one("  + sensor noise", [](auto& o) { o.camera_effects.noise = true; });
+  one("  + motion blur", [](auto& o) { o.camera_effects.motion_blur = true; });
+  one("  + vignetting", [](auto& o) { o.camera_effects.vignetting = true; });
+  one("  + lens distortion", [](auto& o) { o.camera_effects.distortion = true; });
+  one("  + auto-exposure", [](auto& o) { o.camera_effects.auto_exposure = true; });
+  one("  + depth noise", [](auto& o) { o.depth_noise.enabled = true; });
+  one("  + kinematic bias", [](auto& o) { o.kinematic_bias.enabled = true; });
 
   const fs::path euroc = data / "euroc_v101_micro";
   if (!fs::exists(euroc)) {

@@ -10,9 +10,11 @@
 namespace mspipe::synthetic {
 namespace {
 
+// Ids 0-13 are the thesis's Table 7.1; the cholecystectomy datasets' structures follow (ids 14 on).
 TEST(SurgicalLabels, FollowTable71) {
   const auto& table = surgical_labels();
-  ASSERT_EQ(table.size(), 14u);
+  ASSERT_GE(table.size(), 14u);
+  EXPECT_EQ(table[13].name, "urethra");  // the last of Table 7.1
   for (std::size_t i = 0; i < table.size(); ++i) EXPECT_EQ(table[i].id, static_cast<int>(i));
   EXPECT_EQ(surgical_label_id("background"), 0);
   EXPECT_EQ(table[0].colour_bgr, cv::Vec3b(0, 0, 0));  // black
@@ -21,7 +23,12 @@ TEST(SurgicalLabels, FollowTable71) {
   EXPECT_EQ(table[static_cast<std::size_t>(surgical_label_id("instrument"))].colour_bgr, cv::Vec3b(0, 255, 0));
   for (const char* name : {"bladder", "prostate", "fat", "pelvic_floor", "ureter", "instrument"})
     EXPECT_GT(surgical_label_id(name), 0) << name;
-  EXPECT_EQ(surgical_label_id("liver"), -1);
+  for (const auto& l : table) {
+    if (l.id < 14) {
+      EXPECT_NE(l.name, "liver") << "the prostatectomy scene has no liver";
+    }
+  }
+  EXPECT_EQ(surgical_label_id("no_such_structure"), -1);
   std::set<std::string> names;
   std::set<int> colours;
   for (const auto& l : table) {
