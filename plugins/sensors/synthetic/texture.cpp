@@ -113,7 +113,7 @@ void TissueTexture::build_relief(double strength, std::uint64_t seed) {
   cv::GaussianBlur(grey, fine, cv::Size(0, 0), 1.5);
   cv::GaussianBlur(grey, coarse, cv::Size(0, 0), 8.0);
   std::mt19937_64 rng(seed * 0x9E3779B97F4A7C15ull + 29);
-  cv::Mat height = (fine - coarse) + 0.08f * smooth_noise(grey.size(), 6, rng);
+  cv::Mat height = (fine - coarse) + 0.03f * smooth_noise(grey.size(), 6, rng);
   cv::Mat gx, gy;
   cv::Sobel(height, gx, CV_32F, 1, 0, 3, 1.0 / 8.0);
   cv::Sobel(height, gy, CV_32F, 0, 1, 3, 1.0 / 8.0);
