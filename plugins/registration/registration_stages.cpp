@@ -40,19 +40,24 @@ std::string format_mm(double mm) {
 
 // The source is the model (a file: a latched input) and must be registrable:
 // empty (a model its preprocessing emptied) or degenerate, a transform from it
-// would be made up, so it is a data error. The target is intra-operative: an
-// empty one (a SLAM map that never initialised) is reported as not converged
-// (empty_cloud_result) for the task layer to refuse; one with points that
-// cannot constrain a registration is a data error.
-void require_registrable(const PointCloud& cloud, bool is_source) {
-  const std::string what =
-      std::string(is_source ? "the source (model) cloud" : "the target cloud") + " (frame '" + cloud.frame + "')";
-  if (!cloud.points || cloud.points->empty()) {
-    if (is_source)
-      throw DataError(what, "no points: nothing to register (a preprocessing that removed every point said why)");
-    return;
-  }
+// would be made up, so it is a data error. The target is intra-operative (a
+// SLAM map that barely initialised): empty or degenerate, it gives a result
+// that is not converged (see empty_cloud_result), for the task layer to refuse.
+void require_registrable_source(const PointCloud& cloud) {
+  const std::string what = "the source (model) cloud (frame '" + cloud.frame + "')";
+  if (!cloud.points || cloud.points->empty())
+    throw DataError(what, "no points: nothing to register (a preprocessing that removed every point said why)");
   if (const auto why = registration_degeneracy(cloud)) throw DataError(what, *why + ": nothing to register");
+}
+
+std::optional<RegistrationResult> degenerate_target_result(const PointCloud& target, const Eigen::Isometry3d& init) {
+  const auto why = registration_degeneracy(target);
+  if (!why) return std::nullopt;
+  RegistrationResult r;
+  r.transform = init;
+  r.inlier_rmse = std::numeric_limits<double>::quiet_NaN();
+  r.message = "the target cloud has " + *why + ": nothing to register";
+  return r;
 }
 
 class PreprocessStage : public Stage {
@@ -162,8 +167,9 @@ class GlobalStage : public Stage {
             "<node>.fitness (of the partial cloud), .inlier_rmse_mm, .converged, .inliers; fewer than "
             "min_inliers or a fitness below min_fitness warns (and fails the quality gate with "
             "require_convergence). An empty target (a SLAM map that never initialised) gives the same: not "
-            "converged, fitness 0, the initial guess (or identity) passed on. An empty source, or a cloud with "
-            "fewer than 10 points, all at one place or on one line, is a data error: nothing to register.")
+            "converged, fitness 0, the initial guess (or identity) passed on, and so does a target with fewer than 10 "
+            "points, all at one place or on one line. Such a source (the model) is a data error: nothing to "
+            "register.")
         .input<PointCloud>("source", "model with normals (registration.preprocess)", kPortLatched)
         .input<PointCloud>("target", "intra-operative cloud with normals, same unit")
         .output<Transform>("transform", "T_target_source")
@@ -217,11 +223,12 @@ class GlobalStage : public Stage {
     const auto source = in.get<PointCloud>("source");
     const auto target = in.get<PointCloud>("target");
     const double mm = mm_per_unit(target->unit);
-    require_registrable(*source, true);
-    require_registrable(*target, false);
+    require_registrable_source(*source);
     RegistrationResult r;
     if (auto empty = empty_cloud_result(*source, *target, init_.value_or(Eigen::Isometry3d::Identity()))) {
       r = *empty;
+    } else if (auto bad = degenerate_target_result(*target, init_.value_or(Eigen::Isometry3d::Identity()))) {
+      r = *bad;
     } else if (init_) {
       r.transform = *init_;
       r.converged = true;
@@ -260,8 +267,8 @@ class IcpStage : public Stage {
             "relative_mse_tolerance or when the iteration alternates between two states, with fitness >= "
             "min_fitness; the iteration limit is not convergence. Reports <node>.fitness (of the moving cloud "
             "within max_correspondence_mm), .inlier_rmse_mm, .iterations, .converged. An empty target is not "
-            "converged (fitness 0) and passes the initial transform on; an empty source, or a cloud with fewer "
-            "than 10 points, all at one place or on one line, is a data error.")
+            "converged (fitness 0) and passes the initial transform on, as does a target with fewer than 10 points, "
+            "all at one place or on one line; such a source, or an empty one, is a data error.")
         .input<PointCloud>("source", "model (normals optional)", kPortLatched)
         .input<PointCloud>("target", "intra-operative cloud (normals needed for point-to-plane)")
         .input<Transform>("init", "initial T_target_source, zipped with target", kPortOptional)
@@ -296,15 +303,15 @@ class IcpStage : public Stage {
     const auto source = in.get<PointCloud>("source");
     const auto target = in.get<PointCloud>("target");
     const double mm = mm_per_unit(target->unit);
-    require_registrable(*source, true);
-    require_registrable(*target, false);
+    require_registrable_source(*source);
     Eigen::Isometry3d init = init_;
     if (auto t = in.get<Transform>("init")) init = t->T_to_from;
     IcpOptions o = o_;
     o.max_correspondence_distance = max_mm_ / mm;
     o.translation_tolerance = tol_mm_ / mm;
-    const auto empty = empty_cloud_result(*source, *target, init);
-    const RegistrationResult r = empty ? *empty : icp(*source, *target, init, o);
+    auto unusable = empty_cloud_result(*source, *target, init);
+    if (!unusable) unusable = degenerate_target_result(*target, init);
+    const RegistrationResult r = unusable ? *unusable : icp(*source, *target, init, o);
     report_result(context(), r, mm, require_);
     out.emit("transform", to_transform(r, *source, *target), in.timestamp("target"));
     return Flow::kContinue;
