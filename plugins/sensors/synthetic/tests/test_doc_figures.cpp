@@ -128,9 +128,16 @@ TEST_F(DocFigures, CameraEffects) {
   save("synthetic_camera_effects.jpg",
        row({{base(zoom), "none (zoom)"}, {noise(zoom), "sensor noise (zoom)"}, {blur(zoom), "motion blur (zoom)"}},
            300));
-  save("synthetic_camera_effects_2.jpg",
-       row({{base, "none"}, {vignette, "vignetting"}, {distortion, "lens distortion"}, {exposure, "auto-exposure"}},
-           300));
+  // The distortion's displacement: zero at the centre, growing towards the corners.
+  cv::Mat moved;
+  cv::absdiff(base, distortion, moved);
+  moved.convertTo(moved, -1, 3.0);
+  save("synthetic_camera_effects_2.jpg", row({{base, "none"},
+                                              {vignette, "vignetting"},
+                                              {distortion, "lens distortion"},
+                                              {moved, "|distortion - none| x3"},
+                                              {exposure, "auto-exposure"}},
+                                             240));
 }
 
 TEST_F(DocFigures, DepthNoise) {
