@@ -662,7 +662,9 @@ class VtkWalker {
   }
   // Integers of a cell section, ASCII or binary big-endian (4 bytes, or 8 for vtktypeint64 in version 5).
   std::vector<std::int64_t> ints(std::uint64_t n, int size, const std::string& desc) {
-    if (n > c_.left()) c_.need_bytes(n * (binary_ ? size : 2), desc);  // also bounds the vector below
+    // Checked before the vector below is sized: binary needs `size` bytes per value, ASCII at least 2.
+    if (n > c_.left() / (binary_ ? size : 2) + 1)
+      c_.too_many(desc + " (" + std::to_string(n) + " integers)", binary_ ? size : 2);
     std::vector<std::int64_t> out;
     out.reserve(n);
     if (binary_) {
