@@ -58,6 +58,12 @@ add_test(NAME pipeline_synthetic_record
   COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh $<TARGET_FILE:mspipe>
           ${CMAKE_SOURCE_DIR}/pipelines/synthetic_record.yaml ${CMAKE_BINARY_DIR}/pipeline_runs/synthetic_record
           record.frames -- --set frames=10)
+# The realistic default of the scene (issue 21): the texture source is recorded, the instruments are in view.
+add_test(NAME pipeline_synthetic_realistic
+  COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh $<TARGET_FILE:mspipe>
+          ${CMAKE_SOURCE_DIR}/pipelines/synthetic_realistic.yaml ${CMAKE_BINARY_DIR}/pipeline_runs/synthetic_realistic
+          scene.tissue_texture scene.instrument_fraction_mean>=0.03 kinematics_error.ate_rmse_m>=0.001 record.frames
+          -- --set frames=20)
 add_test(NAME pipeline_signal_statistics
   COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh $<TARGET_FILE:mspipe>
           ${CMAKE_SOURCE_DIR}/pipelines/signal_statistics.yaml ${CMAKE_BINARY_DIR}/pipeline_runs/signal_statistics
