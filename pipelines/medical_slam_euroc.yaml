@@ -3,21 +3,24 @@ description: >-
   Medical-SLAM filters on a real recording in EuRoC/ASL layout (rectified with its own calibration), which has no
   labels: the geometric filters (epipolar, reprojection) and the appearance filter run alone, chosen by name.
   Stereo by default (a monocular map may not initialise on a sequence whose camera hardly moves, such as the
-  shipped micro sequence). Ends in the eval.trajectory node 'ate' (se3) against the recording's ground truth.
+  shipped micro sequence); --set mode=monocular opens cam0 only, so it also runs on a cam0-only recording (give
+  --set alignment=sim3 with it: the monocular scale is arbitrary). Ends in the eval.trajectory node 'ate'
+  against the recording's ground truth.
 args:
   dataset: {default: ../../shared/data/euroc_v101_micro, help: EuRoC/ASL sequence folder}
   filters: {default: "epipolar", help: "dynamic-feature filters: a comma-separated list of epipolar, reprojection, appearance (or a plugin's), or none"}
   combination: {default: union, help: "union or intersection (DS-SLAM) or prior"}
   filter_params: {default: "[]", help: "FILTER.PARAM=VALUE list, e.g. [epipolar.threshold_px=1.5]"}
-  mode: {default: stereo, help: "slam.orb mode: stereo or monocular"}
+  mode: {default: stereo, help: "stereo (cam0 and cam1) or monocular (cam0 only): the SLAM's mode and the cameras opened"}
+  alignment: {default: se3, help: "ATE alignment: se3 (stereo) or sim3 (monocular, whose scale is arbitrary)"}
   parallel: {default: false, help: "local mapping in its own thread (true) or inline, deterministic (false)"}
 nodes:
-  euroc: {type: sensors.euroc, params: {path: "${dataset}", cameras: [cam0, cam1], undistort: true}}
+  euroc: {type: sensors.euroc, params: {path: "${dataset}", cameras: [cam0, cam1], mode: "${mode}", undistort: true}}
   slam:
     type: slam.orb
     params: {mode: "${mode}", parallel: "${parallel}", filters: ["${filters}"], filter_combination: "${combination}",
              filter_params: "${filter_params}"}
-  ate: {type: eval.trajectory, params: {alignment: se3}}
+  ate: {type: eval.trajectory, params: {alignment: "${alignment}"}}
 edges:
   - euroc.frames -> slam.frames
   - slam.trajectory -> ate.estimate

@@ -68,13 +68,13 @@ endif()
 
 # The medical SLAM pipeline (issue 8): the default filters on two moving
 # instruments must keep the ATE within its gate (exit 3 otherwise) and track
-# 90 % of all frames.
+# 90 % of all frames (measured 2026-12-24: 0.913, ATE 0.199 mm; the ATE gate is 2x that).
 if(MSPIPE_BUILD_TESTS)
   add_test(NAME pipeline_medical_slam_synthetic
     COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh $<TARGET_FILE:mspipe>
       ${CMAKE_SOURCE_DIR}/pipelines/medical_slam_synthetic.yaml ${CMAKE_BINARY_DIR}/pipeline_runs/medical_slam_synthetic
       ate.ate_rmse_m ate.ate_percent_of_length slam.tracked_fraction slam.rejected.epipolar slam.rejected.semantic
-      segment.time_ms_median slam.tracked_fraction_all>=0.9)
+      segment.time_ms_median slam.tracked_fraction_all>=0.9 ate.ate_rmse_m<=0.0004)
   # Three instruments whose shafts cross the view (18 % of it on average, up to 45 %): unfiltered the ATE is
   # 0.37-1.33 mm, 1.9-7.4x the static scene's; the default filters must keep the mean over seeds 3-5 within the
   # issue's 1.5x static (0.27 mm; static 0.18 mm on average over these seeds), and every run must track at least
@@ -88,17 +88,32 @@ if(MSPIPE_BUILD_TESTS)
       -- --set instruments=3 --set instrument_spread=-1 --set max_ate_m=1)
   set_tests_properties(pipeline_medical_slam_crossing_instruments PROPERTIES TIMEOUT 600)
   # The semantic map: labels against the scene's mesh, label-aware registration of the pre-operative model.
+  # Measured 2026-12-24: label agreement 0.926, registration TRE 1.89 mm (against the generator's pose),
+  # ATE 0.134 mm, tracked_fraction_all 0.913; gated at 0.75x / 2x.
   add_test(NAME pipeline_medical_slam_semantic
     COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh $<TARGET_FILE:mspipe>
       ${CMAKE_SOURCE_DIR}/pipelines/medical_slam_semantic.yaml ${CMAKE_BINARY_DIR}/pipeline_runs/medical_slam_semantic
-      labels.agreement slam.semantic_map.bladder accuracy.tre_rmse_mm ate.ate_rmse_m)
+      labels.agreement slam.semantic_map.bladder accuracy.tre_rmse_mm ate.ate_rmse_m labels.agreement>=0.7
+      accuracy.tre_rmse_mm<=3.8 ate.ate_rmse_m<=0.00027 slam.tracked_fraction_all>=0.7)
   set_tests_properties(pipeline_medical_slam_semantic PROPERTIES TIMEOUT 600)
-  # The geometric filters on the real EuRoC micro sequence (no labels).
+  # The geometric filters on the real EuRoC micro sequence (no labels). Measured 2026-12-24: ATE 0.687 mm,
+  # tracked_fraction_all 1.0, 419 map points, 827 / 184 rejections. The sequence stands still and the estimate
+  # that never moves scores 0.66 mm (see pipeline_euroc_stereo): the ATE gate catches wandering, not freezing.
   add_test(NAME pipeline_medical_slam_euroc
     COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh --needs-data $<TARGET_FILE:mspipe>
       ${CMAKE_SOURCE_DIR}/pipelines/medical_slam_euroc.yaml ${CMAKE_BINARY_DIR}/pipeline_runs/medical_slam_euroc
-      ate.ate_rmse_m slam.tracked_fraction slam.rejected.epipolar slam.rejected.reprojection
+      ate.ate_rmse_m slam.tracked_fraction slam.rejected.epipolar slam.rejected.reprojection ate.ate_rmse_m<=0.0014
+      slam.tracked_fraction_all>=0.8 slam.map_points>=290 slam.rejected.epipolar>=1 slam.rejected.reprojection>=1
       -- --set filters=epipolar,reprojection)
-  set_tests_properties(pipeline_medical_slam_euroc PROPERTIES SKIP_RETURN_CODE 77)
+  # --set mode=monocular on a monocular recording (a cam0-only view of the micro sequence, links in the build
+  # folder): only cam0 is opened. The map cannot start on a camera standing still (measured: 0 of 40 frames
+  # tracked), so the gate is that every frame is read and reaches the SLAM and the tracked fraction is reported.
+  add_test(NAME pipeline_medical_slam_euroc_monocular_recording
+    COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/euroc_cam0_only.sh $<TARGET_FILE:mspipe>
+      ${CMAKE_SOURCE_DIR}/pipelines/medical_slam_euroc.yaml
+      ${CMAKE_BINARY_DIR}/pipeline_runs/medical_slam_euroc_monocular_recording euroc.items>=40 slam.frames>=40
+      slam.tracked_fraction ate.tracked_fraction -- --set mode=monocular --set alignment=sim3)
+  set_tests_properties(pipeline_medical_slam_euroc pipeline_medical_slam_euroc_monocular_recording
+                       PROPERTIES SKIP_RETURN_CODE 77)
   set_tests_properties(pipeline_medical_slam_synthetic pipeline_medical_slam_euroc PROPERTIES TIMEOUT 600)
 endif()

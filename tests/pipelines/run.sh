@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Runs a canned pipeline end to end with the built mspipe and checks that
-# metrics.json has the given keys (KEY>=VALUE: and that it is at least VALUE);
+# metrics.json has the given keys (KEY>=VALUE: and that it is at least VALUE;
+# KEY<=VALUE: at most VALUE);
 # with --needs-data it skips (exit 77) when ../shared/data is absent.
 #   run.sh [--needs-data] MSPIPE PIPELINE OUT_DIR KEY... [-- MSPIPE_ARGS...]
 set -euo pipefail
@@ -17,13 +18,23 @@ rm -rf "$out"
 "$mspipe" run "$pipeline" --out "$out" --quiet "$@"
 . "$(dirname "$0")/metrics.sh"
 for k in "${keys[@]}"; do
-  bound=
-  case $k in *'>='*) bound=${k#*>=}; k=${k%%>=*}; [ -n "$bound" ] || { echo "$k>= has no bound"; exit 1; } ;; esac
+  bound= op=
+  case $k in
+    *'>='*) op='>='; bound=${k#*>=}; k=${k%%>=*} ;;
+    *'<='*) op='<='; bound=${k#*<=}; k=${k%%<=*} ;;
+  esac
+  if [ -n "$op" ] && ! [[ $bound =~ ^-?[0-9]+(\.[0-9]*)?([eE][-+]?[0-9]+)?$ ]]; then
+    echo "$k$op has no numeric bound ('$bound')"; exit 1
+  fi
   grep -q "\"$k\"" "$out/metrics.json" || { echo "metrics.json lacks $k"; cat "$out/metrics.json"; exit 1; }
-  if [ -n "$bound" ]; then
+  if [ -n "$op" ]; then
     value=$(metric_value "$out/metrics.json" "$k")
-    awk -v v="$value" -v b="$bound" 'BEGIN { exit !(v + 0 >= b + 0) }' ||
-      { echo "$k = $value is below $bound"; exit 1; }
+    if [ "$op" = '>=' ]; then
+      awk -v v="$value" -v b="$bound" 'BEGIN { exit !(v + 0 >= b + 0) }' || { echo "$k = $value is below $bound"; exit 1; }
+    else
+      awk -v v="$value" -v b="$bound" 'BEGIN { exit !(v + 0 <= b + 0) }' || { echo "$k = $value is above $bound"; exit 1; }
+    fi
+    echo "$k = $value ($op $bound)"
   fi
 done
 echo "ok: $pipeline"
