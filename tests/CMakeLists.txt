@@ -69,4 +69,6 @@ add_test(NAME pipeline_signal_statistics
           ${CMAKE_SOURCE_DIR}/pipelines/signal_statistics.yaml ${CMAKE_BINARY_DIR}/pipeline_runs/signal_statistics
           stats.mean stats.std record.rows)
 mspipe_pipeline_test(calib_aruco_markers calib_aruco_markers.yaml markers.markers_found markers.reprojection_px)
-mspipe_pipeline_test(register_preop register_preop.yaml coarse.fitness fine.fitness)
+# Measured 2026-12-24: fine fitness 0.932, inlier RMSE 4.06 mm (bun0 onto bun4, no initial guess).
+mspipe_pipeline_test(register_preop register_preop.yaml coarse.fitness fine.fitness fine.fitness>=0.7
+  fine.inlier_rmse_mm<=8)

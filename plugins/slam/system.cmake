@@ -59,24 +59,41 @@ cmake_language(DEFER CALL mspipe_slam_system_targets)
 
 if(MSPIPE_BUILD_TESTS)
   set(_slam_run ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh)
+  # Value gates (issue 23), each about 2x the error / 0.7-0.8x the fraction measured on 2026-12-24
+  # (build/bin/mspipe run pipelines/P.yaml): a SLAM that is lost, frozen or far off fails them.
+  # A frozen estimate's ATE on these scenes is millimetres (ground-truth lengths 55-60 mm).
+  #   synthetic_slam (monocular, kinematic scale): ATE 0.180 mm, tracked_fraction_all 0.94
+  #   synthetic_slam_stereo: ATE 0.189 mm, tracked 1.0;  synthetic_slam_rgbd: ATE 0.052 mm, tracked 1.0
+  set(_slam_gates_synthetic_slam ate.ate_rmse_m<=0.00036 slam.tracked_fraction_all>=0.7)
+  set(_slam_gates_synthetic_slam_stereo ate.ate_rmse_m<=0.00038 slam.tracked_fraction_all>=0.8)
+  set(_slam_gates_synthetic_slam_rgbd ate.ate_rmse_m<=0.0001 slam.tracked_fraction_all>=0.8)
   foreach(p synthetic_slam synthetic_slam_stereo synthetic_slam_rgbd)
     add_test(NAME pipeline_${p}
       COMMAND bash ${_slam_run} $<TARGET_FILE:mspipe> ${CMAKE_SOURCE_DIR}/pipelines/${p}.yaml
         ${CMAKE_BINARY_DIR}/pipeline_runs/${p} ate.ate_rmse_m ate.tracked_fraction slam.time_ms_median
-        slam.tracked_fraction slam.keyframes slam.map_points slam.scale)
+        slam.tracked_fraction slam.keyframes slam.map_points slam.scale ${_slam_gates_${p}})
   endforeach()
+  # The bundled micro sequence stands still (ground truth: 6.4 mm of path, all of it jitter), so the
+  # estimate that never moves scores an ATE of 0.66 mm against it: the ATE gate catches a SLAM that
+  # wanders off, not one that freezes; the map's size catches one that stops seeing the scene.
+  # Measured: ATE 0.772 mm (se3), tracked_fraction_all 1.0, 419 map points.
   add_test(NAME pipeline_euroc_stereo
     COMMAND bash ${_slam_run} --needs-data $<TARGET_FILE:mspipe> ${CMAKE_SOURCE_DIR}/pipelines/euroc_stereo.yaml
       ${CMAKE_BINARY_DIR}/pipeline_runs/euroc_stereo ate.ate_rmse_m ate.tracked_fraction slam.time_ms_median
-      slam.tracked_fraction)
-  # The bundled EuRoC sequence stands still: a monocular map cannot start on
-  # it, so only the pipeline's validity is tested.
-  add_test(NAME pipeline_euroc_mono COMMAND $<TARGET_FILE:mspipe> validate ${CMAKE_SOURCE_DIR}/pipelines/euroc_mono.yaml)
+      slam.tracked_fraction ate.ate_rmse_m<=0.0015 slam.tracked_fraction_all>=0.8 slam.map_points>=290)
+  # Run, not only validated. The bundled sequence stands still: a monocular map cannot start on it
+  # (measured: 0 initialisations, tracked fraction 0, no ATE), so what is gated is that the run
+  # completes with every frame reaching the SLAM and reports its tracked fraction. Give a moving
+  # sequence with --set dataset=... to score it.
+  add_test(NAME pipeline_euroc_mono
+    COMMAND bash ${_slam_run} --needs-data $<TARGET_FILE:mspipe> ${CMAKE_SOURCE_DIR}/pipelines/euroc_mono.yaml
+      ${CMAKE_BINARY_DIR}/pipeline_runs/euroc_mono euroc.items>=40 slam.frames>=40 slam.tracked_fraction
+      ate.tracked_fraction)
   # No TUM sequence is bundled: slambook's real RGB-D frames in the TUM layout stand in.
   add_test(NAME pipeline_tum_rgbd
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/tum_view_of_slambook.sh $<TARGET_FILE:mspipe> ${CMAKE_SOURCE_DIR}
       ${CMAKE_BINARY_DIR}/pipeline_runs/tum_rgbd)
-  set_tests_properties(pipeline_euroc_stereo pipeline_tum_rgbd PROPERTIES SKIP_RETURN_CODE 77)
+  set_tests_properties(pipeline_euroc_stereo pipeline_euroc_mono pipeline_tum_rgbd PROPERTIES SKIP_RETURN_CODE 77)
   set_tests_properties(pipeline_synthetic_slam pipeline_synthetic_slam_stereo pipeline_synthetic_slam_rgbd
     pipeline_euroc_stereo pipeline_tum_rgbd PROPERTIES TIMEOUT 600)
 endif()
