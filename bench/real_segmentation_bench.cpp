@@ -4,11 +4,13 @@
 // trained on the synthetic scene only, and colour purity S' (thesis eq. 4.11)
 // with its default threshold and with a threshold chosen on the training
 // videos. Scored on the official Endoscapes2023 test videos (and, for
-// reference, the validation videos the model was chosen on). Masks are read
-// through the dataset's label mapping (models/datasets/).
+// reference, the validation videos the model was chosen on), and on the
+// realistic synthetic scene (reporting seeds 101-104). Masks are read through
+// the dataset's label mapping (models/datasets/).
 //   mspipe_bench_real_segmentation SURGICAL_IMAGES_DIR [OUT_DIR]
 // OUT_DIR: overlays of a few test frames (kept out of the repository: the
-// frames' licence is non-commercial).
+// frames' licence is non-commercial), and synthetic_beside_real.jpg (realistic
+// synthetic frames above real training-video frames, thumbnails).
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -31,6 +33,7 @@
 #include "mspipe/payloads/surgical_labels.hpp"
 #include "segmentation_metrics.hpp"
 #include "semantic_segmenter.hpp"
+#include "synthetic_endoscope.hpp"
 
 namespace fs = std::filesystem;
 using namespace mspipe;
@@ -246,6 +249,33 @@ int main(int argc, char** argv) {
   if (!clip.empty())
     print_methods("CholecSeg8k clip 560, 13 classes (same hospital: not unseen)", methods, clip, false);
 
+  // The realistic synthetic scene (its default), reporting seeds, three instruments, 640x480 at 3 Hz.
+  std::vector<Sample> synthetic_frames;
+  std::vector<cv::Mat> synthetic_thumbs;
+  for (std::uint64_t seed : {101, 102, 103, 104}) {
+    synthetic::SyntheticEndoscopeOptions o;
+    o.seed = seed;
+    o.instruments = 3;
+    o.rate_hz = 3.0;
+    o.tof = false;
+    o.gt_points = 0;
+    const synthetic::SyntheticEndoscope scene(o);
+    if (seed == 101) std::printf("\nsynthetic scene texture: %s\n", scene.texture_source().c_str());
+    for (std::uint64_t k = 0; k < 20; ++k) {
+      const synthetic::SyntheticSample f = scene.render(k);
+      Sample s;
+      s.video = static_cast<int>(seed);
+      s.image = f.frame.image;
+      // The generator's mask is the truth; its labels are Table 7.1 ids (instrument where the mask is).
+      s.labels = cv::Mat(f.frame.mask.size(), CV_8UC1, cv::Scalar(0));
+      s.labels.setTo(surgical_label_id("instrument"), f.frame.mask);
+      synthetic_frames.push_back(s);
+      if (k == 10) synthetic_thumbs.push_back(f.frame.image);
+    }
+  }
+  print_methods("Instrument segmentation, realistic synthetic scene, seeds 101-104 (3 instruments)", methods,
+                synthetic_frames, true);
+
   // Time per 640x480 frame (the test frames resized), median.
   std::vector<double> t_real, t_synthetic, t_purity;
   for (const Sample& s : split.at("test")) {
@@ -274,7 +304,25 @@ int main(int argc, char** argv) {
       cv::imwrite((out_dir / (test[i].name + "_network.jpg")).string(),
                   overlay_labels(test[i].image, real.segment(test[i].image), surgical_labels()));
     }
-    std::printf("\noverlays in %s\n", out_dir.c_str());
+    // Realistic synthetic frames (top) beside real frames of training videos (bottom), 320 px wide each.
+    std::vector<cv::Mat> top, bottom;
+    const auto& train = split.at("train");
+    for (std::size_t i = 0; i < 3 && i < synthetic_thumbs.size(); ++i) {
+      cv::Mat t, r;
+      cv::resize(synthetic_thumbs[i], t, cv::Size(320, 240), 0, 0, cv::INTER_AREA);
+      const cv::Mat& real_image = train[(i * 2 + 1) * train.size() / 7].image;
+      const int crop_w = real_image.rows * 4 / 3;  // the same 4:3 view as the synthetic camera
+      cv::resize(real_image(cv::Rect((real_image.cols - crop_w) / 2, 0, crop_w, real_image.rows)), r,
+                 cv::Size(320, 240), 0, 0, cv::INTER_AREA);
+      top.push_back(t);
+      bottom.push_back(r);
+    }
+    cv::Mat a, b, figure;
+    cv::hconcat(top, a);
+    cv::hconcat(bottom, b);
+    cv::vconcat(a, b, figure);
+    cv::imwrite((out_dir / "synthetic_beside_real.jpg").string(), figure, {cv::IMWRITE_JPEG_QUALITY, 80});
+    std::printf("\noverlays and synthetic_beside_real.jpg in %s\n", out_dir.c_str());
   }
   return 0;
 }

@@ -102,9 +102,10 @@ if(MSPIPE_BUILD_BENCH)
 
   # Figures on real frames (../shared/data/surgical_images): the networks and colour purity per video.
   add_executable(mspipe_bench_real_segmentation ${CMAKE_SOURCE_DIR}/bench/real_segmentation_bench.cpp
-    $<TARGET_OBJECTS:mspipe_segmentation_lib>)
-  target_include_directories(mspipe_bench_real_segmentation PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(mspipe_bench_real_segmentation PRIVATE mspipe_segmentation_lib yaml-cpp)
+    $<TARGET_OBJECTS:mspipe_segmentation_lib> $<TARGET_OBJECTS:mspipe_sensors_synthetic>)
+  target_include_directories(mspipe_bench_real_segmentation PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
+                             ${SEGMENTATION_SYNTHETIC_DIR})
+  target_link_libraries(mspipe_bench_real_segmentation PRIVATE mspipe_segmentation_lib opencv_calib3d yaml-cpp)
   target_compile_options(mspipe_bench_real_segmentation PRIVATE ${MSPIPE_WARNINGS})
   target_compile_definitions(mspipe_bench_real_segmentation PRIVATE
     MSPIPE_SEGMENTATION_MODELS="${CMAKE_CURRENT_SOURCE_DIR}/models")
