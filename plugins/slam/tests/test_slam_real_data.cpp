@@ -72,7 +72,8 @@ TEST(SlamRealData, RgbdFiveFramesAreAllTracked) {
   EXPECT_LT(se3.ate_rmse, 0.05);
 }
 
-// EuRoC V1_01, the first 40 stereo frames: the vehicle stands on the ground.
+// EuRoC V1_01, the first 40 stereo frames: the vehicle stands on the ground. A frozen estimate
+// passes this test (see the end): it checks tracking and a bound, not that the SLAM beats zero motion.
 TEST(SlamRealData, EurocStandingStillStereoHasNoDrift) {
   const fs::path root = kData / "euroc_v101_micro";
   if (!fs::exists(root / "mav0")) GTEST_SKIP() << root << " is missing";
@@ -110,9 +111,22 @@ TEST(SlamRealData, EurocStandingStillStereoHasNoDrift) {
   const Eigen::Isometry3d gt_rel_raw = nearest(stamps.front()).inverse() * nearest(stamps.back());
   const Eigen::Vector3d gt_rel = R * gt_rel_raw.translation();
   const double drift = (est_rel.translation() - gt_rel).norm();
-  std::printf("euroc_v101_micro: %zu frames, estimated motion %.2f mm, ground truth %.2f mm, drift %.2f mm\n",
-              poses.size(), est_rel.translation().norm() * 1000, gt_rel.norm() * 1000, drift * 1000);
-  EXPECT_LT(drift, 0.005);
+  // The estimate that never moves (identity relative pose): its drift is the ground truth's own motion.
+  const double zero_motion_drift = gt_rel.norm();
+  std::printf(
+      "euroc_v101_micro: %zu frames, estimated motion %.2f mm, ground truth %.2f mm, drift %.2f mm "
+      "(the estimate that never moves: %.2f mm)\n",
+      poses.size(), est_rel.translation().norm() * 1000, gt_rel.norm() * 1000, drift * 1000, zero_motion_drift * 1000);
+  // Not asserted: drift < zero_motion_drift. Measured 2026-12-24 it is 1.64 mm against 1.42 mm, so a
+  // frozen estimate passes this test too (issue 23). The cause is the ground truth, not the SLAM:
+  // over these 40 frames it turns 0.171 deg and moves 1.42 mm, while the images turn 0.009 deg and
+  // scale by 3.5e-5, under 0.1 mm forward at the map's median depth of 2.2 m
+  // (tools/euroc_standstill_check.py, independent of mspipe); the SLAM turns 0.011 deg, as the
+  // images do. With the ground truth's error larger than the motion, no estimate can be shown to
+  // beat zero motion on this sequence: that needs a recording that moves. Checked: tracking
+  // throughout (above) and a drift within 3 mm, the ground truth's error here (1.42 mm) plus the
+  // SLAM's own jitter on this sequence (up to 1.7 mm at frame 16; `euroc_stereo.yaml`'s trajectory).
+  EXPECT_LT(drift, 0.003);
 }
 
 }  // namespace
