@@ -25,10 +25,10 @@ class EurocSource : public SequenceSource {
     return base_spec("sensors.euroc", "EuRoC/ASL dataset replay (mono or stereo), ground truth in the camera frame")
         .param(ParamSpec::path("path").help("sequence folder (holding mav0/) or mav0 itself"))
         .param(ParamSpec::texts("cameras", {"cam0"}).length(1, 2).help("camera folders: [cam0] or [cam0, cam1]"))
-        .param(ParamSpec::text("mode", "")
-                   .one_of({"", "monocular", "stereo"})
-                   .help("monocular opens only the first of `cameras`, stereo needs two, empty opens every one "
-                         "listed: one pipeline argument then chooses the SLAM mode and the cameras together"));
+        .param(ParamSpec::text("mode", "listed")
+                   .one_of({"listed", "monocular", "stereo"})
+                   .help("monocular opens only the first of `cameras`, stereo needs two, listed (the default) opens "
+                         "them all: one pipeline argument then chooses the SLAM mode and the cameras together"));
   }
 
  protected:
