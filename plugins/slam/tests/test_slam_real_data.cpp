@@ -1,6 +1,7 @@
 // The SLAM on real data from ../shared/data (skipped when it is missing).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -67,9 +68,17 @@ TEST(SlamRealData, RgbdFiveFramesAreAllTracked) {
   for (const auto& [t, p] : slam.frame_poses()) estimate.push_back(p);
   const auto se3 = testing::trajectory_error(estimate, truth, false);
   EXPECT_EQ(se3.pairs, 5u);
-  std::printf("rgbd_5frames: ATE (se3) %.4f m over %.3f m travelled\n", se3.ate_rmse,
-              testing::distance_travelled(truth));
+  // The estimate that never moves, aligned (se3): every frame at the ground truth's mean position.
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& T : truth) mean += T.translation() / static_cast<double>(truth.size());
+  double zero_motion_sq = 0.0;
+  for (const auto& T : truth) zero_motion_sq += (T.translation() - mean).squaredNorm();
+  const double zero_motion_ate = std::sqrt(zero_motion_sq / static_cast<double>(truth.size()));
+  std::printf("rgbd_5frames: ATE (se3) %.4f m over %.3f m travelled; the estimate that never moves: %.4f m\n",
+              se3.ate_rmse, testing::distance_travelled(truth), zero_motion_ate);
   EXPECT_LT(se3.ate_rmse, 0.05);
+  // Issue 23: well below the estimate that never moves (measured 2026-12-24: 28.3 mm against 809 mm).
+  EXPECT_LT(se3.ate_rmse, 0.2 * zero_motion_ate);
 }
 
 // EuRoC V1_01, the first 40 stereo frames: the vehicle stands on the ground. A frozen estimate
