@@ -61,7 +61,8 @@ if(MSPIPE_BUILD_TESTS)
   set(_slam_run ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh)
   # Value gates (issue 23), each about 2x the error / 0.7-0.8x the fraction measured on 2026-12-24
   # (build/bin/mspipe run pipelines/P.yaml): a SLAM that is lost, frozen or far off fails them.
-  # A frozen estimate's ATE on these scenes is millimetres (ground-truth lengths 55-60 mm).
+  # A frozen estimate's ATE on these scenes is about 10.5-10.9 mm (the RMS of each run's aligned.tum
+  # about its mean; paths 55-60 mm), 30-200x the bounds.
   #   synthetic_slam (monocular, kinematic scale): ATE 0.180 mm, tracked_fraction_all 0.94
   #   synthetic_slam_stereo: ATE 0.189 mm, tracked 1.0;  synthetic_slam_rgbd: ATE 0.052 mm, tracked 1.0
   set(_slam_gates_synthetic_slam ate.ate_rmse_m<=0.00036 slam.tracked_fraction_all>=0.7)
