@@ -72,19 +72,3 @@ mspipe_pipeline_test(calib_aruco_markers calib_aruco_markers.yaml markers.marker
 # Measured 2026-12-24: fine fitness 0.932, inlier RMSE 4.06 mm (bun0 onto bun4, no initial guess).
 mspipe_pipeline_test(register_preop register_preop.yaml coarse.fitness fine.fitness fine.fitness>=0.7
   fine.inlier_rmse_mm<=8)
-# Issue 23: the segmentation pipelines' values, not only their keys. pipeline_segment_synthetic and
-# pipeline_track_synthetic (plugins/segmentation/CMakeLists.txt) check keys; these runs gate the values at
-# about 0.75x of those measured 2026-12-24 (`build/bin/mspipe run pipelines/P.yaml`): segment_synthetic
-# (30 frames, seed 5) colour-purity IoU 0.866, network mIoU 0.882, instrument IoU 0.983, bladder IoU 0.947;
-# track_synthetic (90 frames, seed 2) template tracked fraction 1.0. Move the gates into those key lists
-# (and drop these) when that file is next edited.
-if(TARGET mspipe_segmentation)
-  add_test(NAME pipeline_segment_synthetic_values
-    COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh $<TARGET_FILE:mspipe>
-            ${CMAKE_SOURCE_DIR}/pipelines/segment_synthetic.yaml ${CMAKE_BINARY_DIR}/pipeline_runs/segment_synthetic_values
-            colour.iou>=0.65 semantic.miou>=0.66 semantic.instrument_iou>=0.74 semantic.iou.bladder>=0.7)
-  add_test(NAME pipeline_track_synthetic_values
-    COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh $<TARGET_FILE:mspipe>
-            ${CMAKE_SOURCE_DIR}/pipelines/track_synthetic.yaml ${CMAKE_BINARY_DIR}/pipeline_runs/track_synthetic_values
-            template.tracked_fraction>=0.75)
-endif()

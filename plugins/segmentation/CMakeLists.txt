@@ -77,9 +77,11 @@ if(MSPIPE_BUILD_TESTS)
   gtest_discover_tests(mspipe_segment_images_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
   # Canned pipelines on the synthetic scene, with the metrics each must write.
-  set(SEGMENTATION_PIPELINE_KEYS_segment_synthetic colour.iou colour.precision semantic.miou semantic.instrument_iou
-      semantic.iou.bladder dynamic.mask_fraction track.mean_features)
-  set(SEGMENTATION_PIPELINE_KEYS_track_synthetic template.tracked_fraction template.detections template.losses)
+  # Bounds below the values of one run (segment_synthetic: colour IoU 0.866, network mean 0.882, instrument
+  # 0.983, bladder 0.947; track_synthetic: tracked fraction 1.0), which a broken stage would not meet.
+  set(SEGMENTATION_PIPELINE_KEYS_segment_synthetic colour.iou>=0.65 colour.precision semantic.miou>=0.66
+      semantic.instrument_iou>=0.74 semantic.iou.bladder>=0.7 dynamic.mask_fraction track.mean_features)
+  set(SEGMENTATION_PIPELINE_KEYS_track_synthetic template.tracked_fraction>=0.75 template.detections template.losses)
   foreach(name segment_synthetic track_synthetic)
     add_test(NAME pipeline_${name}
       COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh $<TARGET_FILE:mspipe>
