@@ -41,6 +41,9 @@ import torch.nn as nn
 import torch.nn.functional as F
 from PIL import Image
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from train_segmentation import read_list  # noqa: E402  (a sensors.record folder's file list)
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 LABELS_HEADER = os.path.join(ROOT, "core", "include", "mspipe", "payloads", "surgical_labels.hpp")
 MAPPINGS = os.path.join(ROOT, "plugins", "segmentation", "models", "datasets")
@@ -118,16 +121,6 @@ def load_endoscapes(folder, mapping_path, channels, known, size):
     for part, (imgs, lbls, vids, names) in split.items():
         out[part] = (torch.from_numpy(np.stack(imgs)), torch.from_numpy(np.stack(lbls)), vids, names)
     return out
-
-
-def read_list(folder, name):
-    entries = []
-    with open(os.path.join(folder, name + ".txt")) as f:
-        for line in f:
-            if line.startswith("#") or not line.strip():
-                continue
-            entries.append(os.path.join(folder, line.split()[1]))
-    return entries
 
 
 def load_recordings(folders, channels, labels, size):

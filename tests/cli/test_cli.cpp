@@ -13,6 +13,7 @@
 #include <functional>
 #include <sstream>
 #include <thread>
+#include "run_command.hpp"
 #include "scratch_dir.hpp"
 
 namespace fs = std::filesystem;
@@ -21,29 +22,13 @@ namespace {
 
 const fs::path kPlugins = MSPIPE_TEST_PLUGIN_ROOT;
 
-struct Result {
-  int code = -1;
-  std::string output;  // stdout and stderr
-};
-
-std::string quote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
+using Result = mspipe::testing::CommandResult;
+using mspipe::testing::shell_quote;
 
 // Runs mspipe with the test plugins on the path (unless `plugin_path` says otherwise).
 Result run_mspipe(const std::string& args, const std::string& plugin_path = (kPlugins / "testing").string()) {
-  const std::string cmd = "MSPIPE_PLUGIN_PATH=" + quote(plugin_path) + " " + quote(MSPIPE_BIN) + " " + args + " 2>&1";
-  Result r;
-  FILE* pipe = ::popen(cmd.c_str(), "r");
-  if (!pipe) return r;
-  char buf[4096];
-  std::size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0) r.output.append(buf, n);
-  const int status = ::pclose(pipe);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return mspipe::testing::run_command("MSPIPE_PLUGIN_PATH=" + shell_quote(plugin_path) + " " + shell_quote(MSPIPE_BIN) +
+                                      " " + args + " 2>&1");
 }
 
 fs::path temp_dir(const std::string& name) { return mspipe::testing::scratch_dir("cli-" + name); }
@@ -377,12 +362,12 @@ TEST(Cli, UnwritableOutputFolderIs65NamingTheFileAndTheReason) {
   // chmod is enough for a user; root writes anyway, so there the folder is made immutable.
   fs::permissions(out, fs::perms::owner_read | fs::perms::owner_exec);
   const bool root = ::geteuid() == 0;
-  if (root && std::system(("chattr +i " + quote(out.string()) + " 2>/dev/null").c_str()) != 0) {
+  if (root && std::system(("chattr +i " + shell_quote(out.string()) + " 2>/dev/null").c_str()) != 0) {
     fs::permissions(out, fs::perms::owner_all);
     GTEST_SKIP() << "running as root without chattr: cannot make a folder unwritable";
   }
   const Result r = run_mspipe("run " + file.string() + " --out " + out.string());
-  if (root) std::system(("chattr -i " + quote(out.string())).c_str());
+  if (root) std::system(("chattr -i " + shell_quote(out.string())).c_str());
   fs::permissions(out, fs::perms::owner_all);
   EXPECT_EQ(r.code, 65) << r.output;
   EXPECT_TRUE(contains(r.output, "cannot write into the output folder " + out.string() + ": cannot write " +

@@ -4,7 +4,6 @@
 // masks it writes for the Endoscapes2023 test videos against the masks drawn
 // by people.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cstdio>
@@ -19,6 +18,7 @@
 #include "dataset_labels.hpp"
 #include "label_table.hpp"
 #include "mspipe/payloads/surgical_labels.hpp"
+#include "run_command.hpp"
 #include "scratch_dir.hpp"
 #include "segmentation_metrics.hpp"
 
@@ -33,29 +33,12 @@ const fs::path kModels = kSource / "plugins" / "segmentation" / "models";
 // Below the pooled test-video IoU in docs/segmentation.md (0.663), with margin (see the last test).
 constexpr double kRealTestIouBound = 0.60;
 
-struct RunResult {
-  int code = -1;
-  std::string output;
-};
-
-std::string quote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
+using RunResult = testing::CommandResult;
+using testing::shell_quote;
 
 RunResult run_pipeline(const std::string& args, const fs::path& out) {
-  const std::string cmd = quote(MSPIPE_BIN) + " run " + quote(kPipeline.string()) + " --quiet --out " +
-                          quote(out.string()) + " " + args + " 2>&1";
-  RunResult r;
-  FILE* pipe = ::popen(cmd.c_str(), "r");
-  if (!pipe) return r;
-  char buf[4096];
-  std::size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0) r.output.append(buf, n);
-  const int status = ::pclose(pipe);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return testing::run_command(shell_quote(MSPIPE_BIN) + " run " + shell_quote(kPipeline.string()) + " --quiet --out " +
+                              shell_quote(out.string()) + " " + args + " 2>&1");
 }
 
 // A frame that looks a little like surgery: reddish mottled tissue and a grey shaft.
@@ -81,7 +64,7 @@ TEST(SegmentImagesPipeline, WritesAMaskAndALabelImagePerInputAtItsSize) {
   cv::Mat rgba;
   cv::cvtColor(fake_frame(854, 480, 3), rgba, cv::COLOR_BGR2BGRA);
   cv::imwrite((dir / "frame_c.png").string(), rgba);  // with alpha
-  const RunResult r = run_pipeline("--set images=" + quote(dir.string()) + " --set overlays=2", out);
+  const RunResult r = run_pipeline("--set images=" + shell_quote(dir.string()) + " --set overlays=2", out);
   ASSERT_EQ(r.code, 0) << r.output;
 
   std::set<int> allowed;
@@ -115,7 +98,7 @@ TEST(SegmentImagesPipeline, TwoImagesWithOneStemAreRefusedNotOverwritten) {
   const fs::path dir = testing::scratch_dir("segment-images-stem"), out = testing::scratch_dir("segment-stem-out");
   cv::imwrite((dir / "x.png").string(), fake_frame(64, 48, 1));
   cv::imwrite((dir / "x.jpg").string(), fake_frame(64, 48, 2));
-  const RunResult r = run_pipeline("--set images=" + quote(dir.string()), out);
+  const RunResult r = run_pipeline("--set images=" + shell_quote(dir.string()), out);
   EXPECT_EQ(r.code, 65) << r.output;
   EXPECT_NE(r.output.find("same output name 'x'"), std::string::npos) << r.output;
 }
@@ -123,24 +106,24 @@ TEST(SegmentImagesPipeline, TwoImagesWithOneStemAreRefusedNotOverwritten) {
 TEST(SegmentImagesPipeline, ABadModelOrTableIsRefusedNamingTheFile) {
   const fs::path dir = testing::scratch_dir("segment-images-bad"), out = testing::scratch_dir("segment-bad-out");
   cv::imwrite((dir / "f.png").string(), fake_frame(64, 48, 1));
-  const std::string images = " --set images=" + quote(dir.string());
+  const std::string images = " --set images=" + shell_quote(dir.string());
 
   const fs::path not_onnx = dir / "model.onnx";
   std::ofstream(not_onnx) << "this is not a network\n";
-  RunResult r = run_pipeline("--set model=" + quote(not_onnx.string()) + images, out);
+  RunResult r = run_pipeline("--set model=" + shell_quote(not_onnx.string()) + images, out);
   EXPECT_EQ(r.code, 65) << r.output;
   EXPECT_NE(r.output.find(not_onnx.string()), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("not an ONNX model"), std::string::npos) << r.output;
 
   const fs::path short_table = dir / "short.txt";
   std::ofstream(short_table) << "0 background 0 0 0\n1 instrument 0 255 0\n";
-  r = run_pipeline("--set label_table=" + quote(short_table.string()) + images, out);
+  r = run_pipeline("--set label_table=" + shell_quote(short_table.string()) + images, out);
   EXPECT_EQ(r.code, 65) << r.output;
   EXPECT_NE(r.output.find("gives 7 scores per pixel but the label table has 2 labels"), std::string::npos) << r.output;
 
   const fs::path misspelt = dir / "misspelt.txt";
   std::ofstream(misspelt) << "0 background 0 0 0\n1 instrumnet 0 255 0\n";
-  r = run_pipeline("--set label_table=" + quote(misspelt.string()) + images, out);
+  r = run_pipeline("--set label_table=" + shell_quote(misspelt.string()) + images, out);
   EXPECT_EQ(r.code, 65) << r.output;
   EXPECT_NE(r.output.find(misspelt.string() + ":2"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("did you mean 'instrument'"), std::string::npos) << r.output;
@@ -162,7 +145,7 @@ TEST(SegmentImagesPipeline, RealTestVideosReachTheDocumentedInstrumentIoU) {
     ++linked;
   }
   ASSERT_EQ(linked, 74);
-  const RunResult r = run_pipeline("--set images=" + quote(dir.string()) + " --set overlays=0", out);
+  const RunResult r = run_pipeline("--set images=" + shell_quote(dir.string()) + " --set overlays=0", out);
   ASSERT_EQ(r.code, 0) << r.output;
   const DatasetLabelMap map = read_dataset_label_map(kModels / "datasets" / "endoscapes2023.txt");
   MaskScore pooled;

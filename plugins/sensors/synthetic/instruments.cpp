@@ -72,6 +72,21 @@ void add_box(Geometry& g, const Eigen::Vector3d& c, const Eigen::Matrix3d& axes,
   }
 }
 
+// Two jaws (boxes of half extents `half`) opening by `opening` about the pivot,
+// in the plane of the shaft direction d and e1, each `offset` off the shaft's axis.
+void add_jaws(Geometry& g, const Eigen::Vector3d& pivot, const Eigen::Vector3d& d, const Eigen::Vector3d& e1,
+              const Eigen::Vector3d& e2, double opening, double jaw_length, double offset,
+              const Eigen::Vector3d& half) {
+  for (double s : {-1.0, 1.0}) {
+    const Eigen::Vector3d dj = std::cos(opening) * d + s * std::sin(opening) * e1;
+    Eigen::Matrix3d axes;
+    axes.col(0) = dj;
+    axes.col(1) = e2;
+    axes.col(2) = dj.cross(e2);
+    add_box(g, pivot + 0.5 * jaw_length * dj + s * offset * axes.col(2), axes, half, Geometry::kJaw);
+  }
+}
+
 }  // namespace
 
 Instruments::Instruments(int count, std::uint64_t seed, const Scene& scene, double clearance_m, double spread)
@@ -150,15 +165,7 @@ void add_instrument(Geometry& out, const Eigen::Vector3d& trocar, const Eigen::V
   // Two jaws opening and closing about the pivot, in the plane of d and e1.
   Eigen::Vector3d e1, e2;
   orthonormal_basis(d, e1, e2);
-  for (double s : {-1.0, 1.0}) {
-    const Eigen::Vector3d dj = std::cos(opening) * d + s * std::sin(opening) * e1;
-    Eigen::Matrix3d axes;
-    axes.col(0) = dj;
-    axes.col(1) = e2;
-    axes.col(2) = dj.cross(e2);
-    const Eigen::Vector3d centre = pivot + 0.5 * jaw_length * dj + s * 0.0012 * axes.col(2);
-    add_box(out, centre, axes, Eigen::Vector3d(0.5 * jaw_length, 0.0022, 0.0011), Geometry::kJaw);
-  }
+  add_jaws(out, pivot, d, e1, e2, opening, jaw_length, 0.0012, Eigen::Vector3d(0.5 * jaw_length, 0.0022, 0.0011));
 }
 
 namespace {
@@ -204,15 +211,8 @@ void add_realistic_instrument(Geometry& g, const Eigen::Vector3d& trocar, const 
     add_vertex(g, pivot + radius * (std::cos(a) * e1 + std::sin(a) * e2), d, Geometry::kShaft);
   }
   for (int k = 0; k < segments; ++k) g.triangles.emplace_back(centre, centre + 1 + k, centre + 1 + (k + 1) % segments);
-  for (double s : {-1.0, 1.0}) {
-    const Eigen::Vector3d dj = std::cos(opening) * d + s * std::sin(opening) * e1;
-    Eigen::Matrix3d axes;
-    axes.col(0) = dj;
-    axes.col(1) = e2;
-    axes.col(2) = dj.cross(e2);
-    const Eigen::Vector3d c = pivot + 0.5 * jaw_length * dj + s * 0.3 * radius * axes.col(2);
-    add_box(g, c, axes, Eigen::Vector3d(0.5 * jaw_length, 0.55 * radius, 0.28 * radius), Geometry::kJaw);
-  }
+  add_jaws(g, pivot, d, e1, e2, opening, jaw_length, 0.3 * radius,
+           Eigen::Vector3d(0.5 * jaw_length, 0.55 * radius, 0.28 * radius));
   // The cap is metal like the clevis (s = 0); jaws carry s < 0.
   for (int v = first_jaw; v < static_cast<int>(g.vertices.size()); ++v)
     push_uv(g.material[static_cast<std::size_t>(v)] == Geometry::kJaw ? -1.0f : 0.0f, 0.0f);

@@ -20,6 +20,23 @@ std::uint64_t splitmix64(std::uint64_t x) {
 }
 
 /// An independent random stream per (seed, frame, purpose): frames can be rendered in any order.
+// The ground truth of one pixel of triangle (a, b, c) at barycentric (w0, w1, w2):
+// a tissue pixel takes its nearest vertex's label; the mask is the instruments'
+// (the catheter is not one). `label` and `mask` may be null.
+void write_pixel_truth(std::uint8_t material, std::size_t a, std::size_t b, std::size_t c, float w0, float w1, float w2,
+                       const std::vector<std::uint16_t>& tissue_labels, int catheter_label, int instrument_label,
+                       std::uint8_t* label, std::uint8_t* mask) {
+  if (label) {
+    if (material == Geometry::kTissue) {
+      const std::size_t nearest = (w0 >= w1 && w0 >= w2) ? a : (w1 >= w2 ? b : c);
+      *label = static_cast<std::uint8_t>(tissue_labels[nearest]);
+    } else {
+      *label = static_cast<std::uint8_t>(material == Geometry::kCatheter ? catheter_label : instrument_label);
+    }
+  }
+  if (mask) *mask = material == Geometry::kShaft || material == Geometry::kJaw ? 255 : 0;
+}
+
 std::mt19937_64 stream_rng(std::uint64_t seed, std::uint64_t frame, std::uint64_t purpose) {
   return std::mt19937_64(splitmix64(splitmix64(splitmix64(seed) ^ frame) ^ (purpose * 0x632BE59BD9B4E019ull)));
 }
@@ -324,16 +341,8 @@ void SyntheticEndoscope::render_colour(const World& world, const Eigen::Isometry
         px[x] = cv::Vec3b(cv::saturate_cast<std::uint8_t>(albedo[0] * s + h),
                           cv::saturate_cast<std::uint8_t>(albedo[1] * s + h),
                           cv::saturate_cast<std::uint8_t>(albedo[2] * s + h));
-        if (lab) {
-          if (material == Geometry::kTissue) {
-            const std::size_t nearest = (w0 >= w1 && w0 >= w2) ? a : (w1 >= w2 ? b : c);
-            lab[x] = static_cast<std::uint8_t>(tissue_labels[nearest]);
-          } else {
-            lab[x] = static_cast<std::uint8_t>(material == Geometry::kCatheter ? catheter_label_ : instrument_label_);
-          }
-        }
-        // The mask is the instruments' (the catheter is not one).
-        if (msk) msk[x] = material == Geometry::kShaft || material == Geometry::kJaw ? 255 : 0;
+        write_pixel_truth(material, a, b, c, w0, w1, w2, tissue_labels, catheter_label_, instrument_label_,
+                          lab ? lab + x : nullptr, msk ? msk + x : nullptr);
       }
     }
   });
@@ -450,15 +459,8 @@ void SyntheticEndoscope::shade_pixels(const World& world, const Eigen::Isometry3
                           cv::saturate_cast<std::uint8_t>(albedo[1] * s + 255.0f * h),
                           cv::saturate_cast<std::uint8_t>(albedo[2] * s + 255.0f * h));
         if (spc) spc[x] = h;
-        if (lab) {
-          if (material == Geometry::kTissue) {
-            const std::size_t nearest = (w0 >= w1 && w0 >= w2) ? a : (w1 >= w2 ? b : c);
-            lab[x] = static_cast<std::uint8_t>(tissue_labels[nearest]);
-          } else {
-            lab[x] = static_cast<std::uint8_t>(material == Geometry::kCatheter ? catheter_label_ : instrument_label_);
-          }
-        }
-        if (msk) msk[x] = material == Geometry::kShaft || material == Geometry::kJaw ? 255 : 0;
+        write_pixel_truth(material, a, b, c, w0, w1, w2, tissue_labels, catheter_label_, instrument_label_,
+                          lab ? lab + x : nullptr, msk ? msk + x : nullptr);
       }
     }
   });
