@@ -202,6 +202,12 @@ struct RunState {
 };
 
 fs::path NodeRuntime::artifact_path(const std::string& file_name) const {
+  // Artifacts stay inside --out (the contract): never an absolute name or one that climbs out with "..".
+  const fs::path name = fs::path(file_name).lexically_normal();
+  if (name.is_absolute() || (!name.empty() && *name.begin() == "..")) {
+    throw ConfigError("artifact '" + file_name +
+                      "' is not inside the run's output folder (--out): give a relative name without '..'");
+  }
   const fs::path base = run_.options.out_dir.empty() ? fs::current_path() : run_.options.out_dir;
   return base / file_name;
 }
@@ -580,8 +586,8 @@ RunResult run_pipeline(const Pipeline& pipeline, const Registry& registry, const
       // After a failure the drops are its consequence: a warning would come before, and hide, the error.
       if (run.failure == RunResult::Status::kOk || run.failure_after_stop)
         n->warn(std::to_string(dropped) +
-              " items were dropped: one input ended while others still had items (streaming inputs are zipped, "
-              "one item from each per call)");
+                " items were dropped: one input ended while others still had items (streaming inputs are zipped, "
+                "one item from each per call)");
     }
     std::lock_guard<std::mutex> lock(n->metrics_mutex);
     for (auto& [k, v] : n->stage_metrics) m.emplace_back(name + "." + k, v);

@@ -50,11 +50,8 @@ class WriteMasksStage : public Stage {
   }
 
   void configure(const Params& p) override {
-    for (const char* key : {"masks_dir", "labels_dir", "overlays_dir"}) {
-      const fs::path dir = fs::path(p.text(key)).lexically_normal();
-      if (dir.is_absolute() || (!dir.empty() && *dir.begin() == ".."))
-        throw ConfigError(std::string(key) + ": '" + dir.string() + "' must be a folder inside the run's --out");
-    }
+    // Folders outside --out are refused here, before any data flows.
+    for (const char* key : {"masks_dir", "labels_dir", "overlays_dir"}) context().artifact_path(p.text(key));
     masks_dir_ = p.text("masks_dir");
     labels_dir_ = p.text("labels_dir");
     overlays_dir_ = p.text("overlays_dir");

@@ -15,7 +15,10 @@ class WriteCsv : public Stage {
         .input<Scalar>("in", "values")
         .param(ParamSpec::text("file", "values.csv").help("artifact name in the run's output folder"));
   }
-  void configure(const Params& p) override { file_ = p.text("file"); }
+  void configure(const Params& p) override {
+    file_ = p.text("file");
+    context().artifact_path(file_);  // refuses a name outside --out before any data flows
+  }
   Flow process(const Inputs& in, Outputs&) override {
     rows_.emplace_back(in.timestamp("in"), in.get<Scalar>(std::size_t{0})->value);
     return Flow::kContinue;

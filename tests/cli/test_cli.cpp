@@ -264,6 +264,26 @@ TEST(Cli, RunWritesOutputsAndSetOverrides) {
   EXPECT_TRUE(contains(bad.output, "no argument 'm' (did you mean 'n'?)")) << bad.output;
 }
 
+// Artifacts stay inside --out: a name that climbs out or is absolute is refused, at configure where the
+// stage checks it (util.write_csv) and at the latest when the stage asks for the path (test.collect).
+TEST(Cli, ArtifactsOutsideTheOutputFolderAreRefused) {
+  const fs::path dir = temp_dir("escape");
+  const fs::path out = dir / "a" / "b";
+  for (const std::string& name : {std::string("../../escaped.csv"), (dir / "escaped.csv").string()}) {
+    for (const char* sink : {"util.write_csv", "test.collect"}) {
+      const fs::path file = write(dir / "escape.yaml", std::string("mspipe: 1\nnodes:\n") +
+                                                           "  a: {type: test.counter, params: {count: 3}}\n"
+                                                           "  w: {type: " +
+                                                           sink + ", params: {file: " + shell_quote(name) +
+                                                           "}}\nedges:\n  - a.out -> w.in\n");
+      const Result r = run_mspipe("run " + file.string() + " --out " + out.string());
+      EXPECT_EQ(r.code, 78) << sink << " " << name << ": " << r.output;
+      EXPECT_TRUE(contains(r.output, "is not inside the run's output folder")) << r.output;
+      EXPECT_FALSE(fs::exists(dir / "escaped.csv")) << sink << " " << name;
+    }
+  }
+}
+
 TEST(Cli, ThrowingStageExits1NamingTheNode) {
   const fs::path dir = temp_dir("throw");
   const fs::path file = write(dir / "fail.yaml",
