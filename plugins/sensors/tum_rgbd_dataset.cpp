@@ -93,9 +93,17 @@ TumRgbdSequence::TumRgbdSequence(const fs::path& folder, const TumRgbdOptions& o
   std::vector<std::vector<std::pair<std::size_t, std::size_t>>> pairs(4);
   std::vector<std::vector<TimedFile>> others(4);
   std::vector<bool> present(4, false);
+  // A TUM RGB-D dataset without depth would run as RGB-only without a word: refuse it unless asked for.
+  const bool recording = fs::exists(folder / "metadata.yaml");
+  if (!fs::exists(folder / "depth.txt") &&
+      (options.depth == TumDepth::kRequired || (options.depth == TumDepth::kAuto && !recording))) {
+    throw DataError((folder / "depth.txt").string(),
+                    "missing: a TUM RGB-D folder lists its depth images there (set depth: none to replay the colour "
+                    "images alone)");
+  }
   for (int k = 0; k < 4; ++k) {
     const fs::path list = folder / names[k];
-    if (!fs::exists(list)) continue;
+    if (!fs::exists(list) || (k == 0 && options.depth == TumDepth::kNone)) continue;
     present[k] = true;
     others[k] = read_timed_list(list);
     if (!sorted_by_time(others[k])) throw DataError(list.string(), "timestamps are not in increasing order");

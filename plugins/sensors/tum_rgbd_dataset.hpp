@@ -30,7 +30,15 @@ std::vector<TimedFile> read_timed_list(const std::filesystem::path& list);
 std::vector<std::pair<std::size_t, std::size_t>> associate_by_time(const std::vector<double>& a,
                                                                    const std::vector<double>& b, double max_difference);
 
+/// Whether the folder must hold depth.txt.
+enum class TumDepth {
+  kAuto,      ///< required for a TUM RGB-D dataset; optional for a mspipe recording (metadata.yaml), which may be mono
+  kRequired,  ///< a folder without depth.txt is a data error
+  kNone,      ///< depth.txt is ignored: the colour images alone
+};
+
 struct TumRgbdOptions {
+  TumDepth depth = TumDepth::kAuto;
   double depth_scale = 5000.0;        ///< 16-bit depth units per metre
   double max_difference = 0.02;       ///< association tolerance, seconds
   std::optional<CameraModel> camera;  ///< intrinsics; else metadata.yaml, else TUM's defaults

@@ -11,6 +11,10 @@ class TumRgbdSource : public SequenceSource {
     StageSpec s =
         base_spec("sensors.tum_rgbd", "TUM RGB-D folder replay (rgb.txt/depth.txt), also what sensors.record writes");
     s.param(ParamSpec::path("path").help("folder holding rgb.txt and depth.txt"))
+        .param(ParamSpec::text("depth", "auto")
+                   .one_of({"auto", "required", "none"})
+                   .help("depth.txt: auto (required for a TUM dataset, optional for a sensors.record folder), "
+                         "required, or none (colour only)"))
         .param(ParamSpec::real("depth_scale", 5000).greater_than(0).unit("1/m").help("16-bit depth units per metre"))
         .param(ParamSpec::real("max_difference", 0.02).min(0).unit("s").help("rgb/depth association tolerance"));
     return add_intrinsics_params(s);
@@ -19,6 +23,8 @@ class TumRgbdSource : public SequenceSource {
  protected:
   std::unique_ptr<FrameSequence> open(const Params& p) override {
     TumRgbdOptions o;
+    const std::string depth = p.text("depth");
+    o.depth = depth == "required" ? TumDepth::kRequired : depth == "none" ? TumDepth::kNone : TumDepth::kAuto;
     o.depth_scale = p.real("depth_scale");
     o.max_difference = p.real("max_difference");
     o.camera = read_intrinsics(p);

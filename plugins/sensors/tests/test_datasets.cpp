@@ -201,4 +201,22 @@ TEST(TumRgbd, RealRgbdFramesThroughTumLists) {
   // Associated within the tolerance (4 ms apart); a tighter tolerance keeps nothing.
   o.max_difference = 0.001;
   EXPECT_THROW(TumRgbdSequence(dir, o), DataError);
+  o.max_difference = 0.02;
+  // depth: none replays the colour images alone.
+  o.depth = TumDepth::kNone;
+  const auto colour_only = TumRgbdSequence(dir, o).read(0);
+  ASSERT_TRUE(colour_only);
+  EXPECT_EQ(colour_only->kind(), Frame::Kind::kMono);
+  // Without depth.txt a TUM folder is refused (it would run RGB-only without a word), unless depth: none.
+  fs::remove(dir / "depth.txt");
+  o.depth = TumDepth::kAuto;
+  try {
+    TumRgbdSequence missing(dir, o);
+    ADD_FAILURE() << "a TUM folder without depth.txt was accepted";
+  } catch (const DataError& e) {
+    EXPECT_EQ(e.file(), (dir / "depth.txt").string());
+    EXPECT_NE(std::string(e.what()).find("set depth: none"), std::string::npos) << e.what();
+  }
+  o.depth = TumDepth::kNone;
+  EXPECT_EQ(TumRgbdSequence(dir, o).size(), 5u);
 }
