@@ -53,15 +53,33 @@ void FrameRecorder::add(const Frame& frame) {
     if (!cv::imwrite((temp_ / rel).string(), image)) throw Error("cannot write " + (temp_ / rel).string());
     entries << stamp << ' ' << rel << '\n';
   };
-  if (frame.image.empty()) throw DataError(frame.source.empty() ? "(frame)" : frame.source, "frame has no image");
+  const std::string name = frame.source.empty() ? "(frame " + std::to_string(frame.index) + ")" : frame.source;
+  if (frame.image.empty()) throw DataError(name, "frame has no image");
+  auto describe = [](const cv::Mat& m) {
+    return std::to_string(m.cols) + "x" + std::to_string(m.rows) + " with " + std::to_string(m.channels()) +
+           " channel(s) of depth " + std::to_string(m.depth());
+  };
+  // One recording, one image size and type: its metadata (and every reader) takes the first frame's.
+  if (count_ > 0 && (frame.image.size() != first_size_ || frame.image.type() != first_type_)) {
+    cv::Mat first(first_size_, first_type_);
+    throw DataError(name, "the image is " + describe(frame.image) + " but the recording's first frame was " +
+                              describe(first) + ": a recording holds frames of one size and type");
+  }
+  for (const auto& [what, m] : {std::pair<const char*, const cv::Mat*>{"depth", &frame.depth},
+                                {"right image", &frame.right},
+                                {"labels", &frame.labels},
+                                {"mask", &frame.mask}}) {
+    if (!m->empty() && m->size() != frame.image.size())
+      throw DataError(
+          name, std::string("its ") + what + " is " + describe(*m) + " but the image is " + describe(frame.image));
+  }
   // Lossless containers only: PNG for 8- and 16-bit images, TIFF for one float
   // channel, PFM for three (OpenCV 4.6's multi-channel float TIFF is lossy).
   auto ext_for = [&](const cv::Mat& m) -> std::string {
     if (m.depth() == CV_8U || m.depth() == CV_16U) return ".png";
     if (m.type() == CV_32FC1) return ".tiff";
     if (m.type() == CV_32FC3) return ".pfm";
-    throw DataError(frame.source.empty() ? "(frame)" : frame.source,
-                    "cannot record an image of OpenCV type " + std::to_string(m.type()) + " without loss");
+    throw DataError(name, "cannot record an image of OpenCV type " + std::to_string(m.type()) + " without loss");
   };
   write("rgb", frame.image, ext_for(frame.image));
   if (!frame.depth.empty()) {
@@ -77,6 +95,8 @@ void FrameRecorder::add(const Frame& frame) {
   write("labels", frame.labels, ext_for(frame.labels));
   write("mask", frame.mask, ext_for(frame.mask));
   if (count_ == 0) {
+    first_size_ = frame.image.size();
+    first_type_ = frame.image.type();
     meta_.camera = frame.camera;
     if (!frame.right.empty()) {
       meta_.camera_right = frame.camera_right;

@@ -46,6 +46,8 @@ class FrameRecorder {
   Trajectory poses_;
   RecordingMetadata meta_;
   std::size_t count_ = 0;
+  cv::Size first_size_;  ///< the first frame's image size and type: a recording holds one (its metadata says it)
+  int first_type_ = -1;
   bool finished_ = false;
 };
 

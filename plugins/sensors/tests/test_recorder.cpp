@@ -5,6 +5,8 @@
 #include <fstream>
 #include <random>
 
+#include <opencv2/imgproc.hpp>
+
 #include "frame_recorder.hpp"
 #include "mspipe/error.hpp"
 #include "scratch_dir.hpp"
@@ -111,6 +113,31 @@ TEST(Recorder, AbandonedRecordingLeavesNothingAndForeignFoldersAreKept) {
   rec.add(make_frame(0, false));
   EXPECT_THROW(rec.finish(), Error);
   EXPECT_TRUE(fs::exists(root / "precious" / "thesis.tex"));
+}
+
+// A recording holds frames of one size and type (its metadata and every reader take the first frame's):
+// a frame of another size or channel count, or a mask of another size than its image, is refused.
+TEST(Recorder, FramesOfAnotherSizeOrTypeAreRefused) {
+  const fs::path root = temp_dir("sizes");
+  FrameRecorder rec(root / "rec", {});
+  rec.add(make_frame(0, false));
+  Frame smaller = make_frame(1, false);
+  cv::resize(smaller.image, smaller.image, cv::Size(32, 24));
+  smaller.depth = smaller.labels = smaller.mask = cv::Mat();
+  try {
+    rec.add(smaller);
+    ADD_FAILURE() << "a 32x24 frame after a 64x48 one was recorded";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("the recording's first frame was 64x48"), std::string::npos) << e.what();
+  }
+  Frame grey = make_frame(2, false);
+  cv::cvtColor(grey.image, grey.image, cv::COLOR_BGR2GRAY);
+  EXPECT_THROW(rec.add(grey), DataError);
+  Frame bad_mask = make_frame(3, false);
+  bad_mask.mask = cv::Mat::zeros(10, 10, CV_8U);
+  EXPECT_THROW(rec.add(bad_mask), DataError);
+  rec.add(make_frame(4, false));  // a consistent frame is still taken
+  EXPECT_EQ(rec.frames(), 2u);
 }
 
 TEST(Recorder, TrailingSlashAndFloatImagesAndSparseMasks) {
