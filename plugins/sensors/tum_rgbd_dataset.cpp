@@ -22,10 +22,20 @@ std::vector<TimedFile> read_timed_list(const fs::path& list) {
   for_each_data_line(list, [&](const std::string& line, int number) {
     std::istringstream ss(line);
     TimedFile f;
-    std::string name;
-    if (!(ss >> f.timestamp >> name) || !std::isfinite(f.timestamp))
+    std::string stamp, name;
+    if (!(ss >> stamp >> name))
       throw DataError(list.string(), number, "expected 'timestamp filename', got '" + line + "'");
+    // The whole first column is the number ("12abc" is not 12 followed by a file name).
+    std::size_t used = 0;
+    try {
+      f.timestamp = std::stod(stamp, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != stamp.size() || !std::isfinite(f.timestamp))
+      throw DataError(list.string(), number, "the timestamp '" + stamp + "' is not a number");
     f.file = list.parent_path() / name;
+    f.line = number;
     out.push_back(std::move(f));
   });
   return out;
@@ -67,9 +77,15 @@ std::vector<double> times_of(const std::vector<TimedFile>& list) {
   return t;
 }
 
-bool sorted_by_time(const std::vector<TimedFile>& list) {
-  return std::is_sorted(list.begin(), list.end(),
-                        [](const TimedFile& x, const TimedFile& y) { return x.timestamp < y.timestamp; });
+// Throws DataError naming the first line whose timestamp goes back in time.
+void check_increasing(const std::vector<TimedFile>& list, const fs::path& file) {
+  for (std::size_t i = 1; i < list.size(); ++i) {
+    if (list[i].timestamp < list[i - 1].timestamp) {
+      throw DataError(file.string(), list[i].line,
+                      "timestamps must not decrease: " + std::to_string(list[i].timestamp) + " follows " +
+                          std::to_string(list[i - 1].timestamp) + " (line " + std::to_string(list[i - 1].line) + ")");
+    }
+  }
 }
 
 cv::Mat load(const fs::path& p, int flags) {
@@ -84,7 +100,8 @@ TumRgbdSequence::TumRgbdSequence(const fs::path& folder, const TumRgbdOptions& o
     : folder_(folder), options_(options) {
   if (!fs::is_directory(folder)) throw DataError(folder.string(), "no such dataset folder");
   rgb_ = read_timed_list(folder / "rgb.txt");
-  if (!sorted_by_time(rgb_)) throw DataError((folder / "rgb.txt").string(), "timestamps are not in increasing order");
+  if (rgb_.empty()) throw DataError((folder / "rgb.txt").string(), "lists no frames");
+  check_increasing(rgb_, folder / "rgb.txt");
   const std::vector<double> rgb_times = times_of(rgb_);
 
   std::vector<TimedFile> kept;
@@ -106,7 +123,7 @@ TumRgbdSequence::TumRgbdSequence(const fs::path& folder, const TumRgbdOptions& o
     if (!fs::exists(list) || (k == 0 && options.depth == TumDepth::kNone)) continue;
     present[k] = true;
     others[k] = read_timed_list(list);
-    if (!sorted_by_time(others[k])) throw DataError(list.string(), "timestamps are not in increasing order");
+    check_increasing(others[k], list);
     pairs[k] = associate_by_time(rgb_times, times_of(others[k]), options.max_difference);
     if (pairs[k].empty())
       throw DataError(list.string(),

@@ -20,6 +20,7 @@ namespace mspipe::sensors {
 struct TimedFile {
   double timestamp = 0;
   std::filesystem::path file;
+  int line = 0;  ///< its line in the list, for messages
 };
 
 /// Reads a TUM list file; throws DataError with file and line on malformed lines.

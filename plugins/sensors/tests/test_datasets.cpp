@@ -120,6 +120,34 @@ TEST(TumRgbd, MalformedListLineIsReportedWithItsLine) {
   } catch (const DataError& e) {
     EXPECT_EQ(e.line(), 3);
   }
+  // "12abc" is no timestamp (it used to read as 12 followed by the file name "abc").
+  std::ofstream(dir / "rgb.txt") << "1.0 rgb/1.png\n12abc rgb/2.png\n";
+  try {
+    read_timed_list(dir / "rgb.txt");
+    FAIL() << "no error";
+  } catch (const DataError& e) {
+    EXPECT_EQ(e.line(), 2);
+    EXPECT_NE(std::string(e.what()).find("the timestamp '12abc' is not a number"), std::string::npos) << e.what();
+  }
+  // Time going back is reported at its line; an empty rgb.txt is blamed on itself, not on depth.txt.
+  std::ofstream(dir / "rgb.txt") << "# t file\n2.0 rgb/1.png\n1.0 rgb/2.png\n";
+  std::ofstream(dir / "depth.txt") << "2.0 depth/1.png\n";
+  try {
+    TumRgbdSequence seq(dir, {});
+    FAIL() << "no error";
+  } catch (const DataError& e) {
+    EXPECT_EQ(e.file(), (dir / "rgb.txt").string());
+    EXPECT_EQ(e.line(), 3);
+    EXPECT_NE(std::string(e.what()).find("must not decrease"), std::string::npos) << e.what();
+  }
+  std::ofstream(dir / "rgb.txt") << "# nothing yet\n";
+  try {
+    TumRgbdSequence seq(dir, {});
+    FAIL() << "no error";
+  } catch (const DataError& e) {
+    EXPECT_EQ(e.file(), (dir / "rgb.txt").string());
+    EXPECT_NE(std::string(e.what()).find("lists no frames"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Images, FolderAndGlobWithNaturalOrderAndNameTimestamps) {
