@@ -201,6 +201,8 @@ class Parser {
         error(at(args),
               "'args' must be a map of name: {default: VALUE, help: TEXT}, got " + std::string(kind_name(args)));
       } else {
+        for (auto it = args.begin(); it != args.end(); ++it)
+          declared_args_.emplace(scalar_text(it->first), at(it->first));
         for (auto it = args.begin(); it != args.end(); ++it) {
           PipelineArg a;
           a.name = scalar_text(it->first);
@@ -286,8 +288,17 @@ class Parser {
       const std::string name = text.substr(open + 2, close - open - 2);
       out += text.substr(pos, open - pos);
       if (const PipelineArg* a = find_arg(name)) {
-        if (open == 0 && a->overridden) from_command_line = true;
+        if (open == 0 && a->overridden) {
+          from_command_line = true;
+          cli_arg_ = a->name;
+        }
         out += a->value;
+      } else if (const auto later = declared_args_.find(name); later != declared_args_.end()) {
+        // Declared, but not before this default (further down, or this very argument).
+        error(here, "argument '" + name + "' is not declared above this default (it is on line " +
+                        std::to_string(later->second.line) +
+                        "): a default can use only the arguments declared before it; move '" + name + "' up");
+        ok = false;
       } else {
         std::vector<std::string> names;
         for (const auto& arg : pipeline_.args) names.push_back(arg.name);
@@ -307,7 +318,10 @@ class Parser {
                                            std::string text, bool from_command_line) {
     const SourceLocation loc = at(node);
     auto bad = [&](const char* wanted) {
-      error(loc, "parameter '" + spec.name() + "' must be " + wanted + ", got '" + text + "'");
+      // Say which node, and when the value came from the command line, which --set gave it.
+      error(loc, (node_name_.empty() ? std::string() : "node '" + node_name_ + "': ") + "parameter '" + spec.name() +
+                     "' must be " + wanted + ", got '" + text + "'" +
+                     (from_command_line ? " (from --set " + cli_arg_ + "=" + text + ")" : std::string()));
       return std::nullopt;
     };
     switch (type) {
@@ -705,7 +719,9 @@ class Parser {
   std::string file_;
   std::unordered_map<std::string, int> index_;  // node name -> index in pipeline_.nodes
   std::vector<std::string> source_lines_;
-  std::string node_name_;  // the node whose parameters are being converted
+  std::string node_name_;                                // the node whose parameters are being converted
+  std::map<std::string, SourceLocation> declared_args_;  // every argument of 'args', where it is declared
+  std::string cli_arg_;  // the --set argument that the value being converted starts with
   // Inputs named by an edge that is wrong on its other end: not reported again as unconnected.
   std::set<std::pair<int, int>> attempted_inputs_;
   fs::path pipeline_dir_;

@@ -103,6 +103,15 @@ TEST(PipelineErrors, UnknownNodeKey) {
                       "unknown key of node 'a' 'parms' (did you mean 'params'?)");
 }
 
+// A wrong type names its node, and says which --set gave the value.
+TEST(PipelineErrors, WrongTypeNamesTheNodeAndTheSet) {
+  PipelineOverrides o;
+  o.set["n"] = "abc";
+  expect_single_error(
+      "mspipe: 1\nargs:\n  n: {default: 3}\nnodes:\n  a: {type: test.counter, params: {count: \"${n}\"}}\n", 5, 43,
+      "node 'a': parameter 'count' must be an integer, got 'abc' (from --set n=abc)", o);
+}
+
 TEST(PipelineErrors, UnknownParameterSuggests) {
   expect_single_error("mspipe: 1\nnodes:\n  a:\n    type: test.counter\n    params:\n      cuont: 3\n", 6, 7,
                       "stage test.counter has no parameter 'cuont' (did you mean 'count'?)");
@@ -311,10 +320,10 @@ TEST(Pipeline, ArgumentDefaultsUseEarlierArguments) {
   auto p = parse(yaml);
   ASSERT_FALSE(p.diags.has_errors()) << p.text();
   EXPECT_EQ(p.pipeline.nodes[0].params.path("dataset"), "/data/v1");
-  // A later argument is not visible (no loops possible).
+  // A later argument is not visible (no loops possible), and the message says so rather than "undefined".
   expect_single_error(
       "mspipe: 1\nargs:\n  a: {default: \"${b}\"}\n  b: {default: x}\nnodes:\n  n: {type: test.counter}\n", 3, 17,
-      "undefined argument '${b}'");
+      "argument 'b' is not declared above this default (it is on line 4)");
 }
 
 TEST(PipelineErrors, CycleFoundFromDownstreamNode) {

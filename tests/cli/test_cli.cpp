@@ -105,7 +105,8 @@ edges:
   const std::string f = file.string();
   EXPECT_TRUE(contains(r.output, f + ":3:18: error: unknown stage type 'test.countr' (did you mean 'test.counter'?)"))
       << r.output;
-  EXPECT_TRUE(contains(r.output, f + ":6:43: error: parameter 'gate_max_sum' must be a number, got 'lots'"))
+  EXPECT_TRUE(
+      contains(r.output, f + ":6:43: error: node 'sink': parameter 'gate_max_sum' must be a number, got 'lots'"))
       << r.output;
   EXPECT_TRUE(contains(r.output, f + ":8:5: error: edge refers to unknown node 'snk' (did you mean 'sink'?)"))
       << r.output;
