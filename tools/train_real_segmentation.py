@@ -342,7 +342,7 @@ def main():
     ap.add_argument("--no-real", action="store_true",
                     help="train on the synthetic recordings alone (validation and test stay real)")
     args = ap.parse_args()
-    epochs = args.epochs or (12 if args.quick else 70)
+    epochs = args.epochs or (12 if args.quick else 100)
     in_w, in_h = args.input or ((224, 128) if args.quick else (320, 192))
     in_hw = (in_h, in_w)
     # Stored at a size a little above the network input, so zoomed-in crops keep detail.

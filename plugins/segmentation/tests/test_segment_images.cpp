@@ -30,7 +30,7 @@ namespace fs = std::filesystem;
 const fs::path kSource = MSPIPE_SOURCE_DIR;
 const fs::path kPipeline = kSource / "pipelines" / "segment_images.yaml";
 const fs::path kModels = kSource / "plugins" / "segmentation" / "models";
-// Below the pooled test-video IoU in docs/segmentation.md (0.663), with margin (see the last test).
+// Below the pooled test-video IoU in docs/segmentation.md (0.717), with margin (see the last test).
 constexpr double kRealTestIouBound = 0.60;
 
 using RunResult = testing::CommandResult;
@@ -130,7 +130,7 @@ TEST(SegmentImagesPipeline, ABadModelOrTableIsRefusedNamingTheFile) {
 }
 
 // The masks the pipeline writes for the held-out test videos, scored against the people's masks. The bound sits
-// below the pooled IoU in docs/segmentation.md (0.663 there); the synthetic-only network (0.08 there), colour
+// below the pooled IoU in docs/segmentation.md (0.717 there); the synthetic-only network (0.08 there), colour
 // purity (0.25) or a broken stage fails it.
 TEST(SegmentImagesPipeline, RealTestVideosReachTheDocumentedInstrumentIoU) {
   const fs::path data = kSource / ".." / "shared" / "data" / "surgical_images" / "endoscapes_seg50";
