@@ -65,7 +65,7 @@ if(MSPIPE_BUILD_TESTS)
 endif()
 
 add_subdirectory(core)
-if(MSPIPE_SANITIZE MATCHES "address")
+if(MSPIPE_SANITIZE MATCHES "address|thread")
   # The runtime's default options and the suppressions of third-party leaks,
   # linked into every target made after this line (cmake/sanitizer_defaults.cpp
   # says why); after the core, whose exported target must not carry it.

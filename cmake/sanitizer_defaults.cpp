@@ -23,3 +23,21 @@ extern "C" const char* __lsan_default_suppressions() {
   // (about 260 KB per reconstruction; fixed upstream in PCL 1.14, PR #5832).
   return "leak:pcl::poisson::BSplineData\n";
 }
+
+#if defined(__SANITIZE_THREAD__)
+extern "C" const char* __tsan_default_options();
+extern "C" const char* __tsan_default_suppressions();
+
+extern "C" const char* __tsan_default_options() {
+  // Both threads' stacks for a lock-order report; a longer history so the
+  // earlier access of a race in a long SLAM run is still known.
+  return "second_deadlock_stack=1 history_size=4";
+}
+
+extern "C" const char* __tsan_default_suppressions() {
+  // Only the internals of Debian libraries built without ThreadSanitizer
+  // belong here (their own synchronisation is invisible to it), each with its
+  // reason; a race with one of our frames on the stack is a bug to fix.
+  return "";
+}
+#endif
