@@ -7,11 +7,14 @@
 #include <ctime>
 #include <iomanip>
 #include <iostream>
+#include <memory>
 #include <sstream>
+#include <variant>
 
 #include "mspipe/artifact.hpp"
 #include "mspipe/runtime/pipeline.hpp"
 #include "mspipe/runtime/registry.hpp"
+#include "mspipe/runtime/run_folder.hpp"
 #include "mspipe/runtime/runner.hpp"
 #include "mspipe/slam/feature_filter.hpp"
 #include "mspipe/version.hpp"
@@ -206,6 +209,15 @@ std::string utc_stamp() {
   return buf;
 }
 
+// runs/<pipeline>-<UTC time>, with -2, -3... when a run of the same second has it.
+fs::path default_out_folder(const std::string& pipeline_name) {
+  const fs::path base = fs::path("runs") / (pipeline_name + "-" + utc_stamp());
+  fs::path candidate = base;
+  std::error_code ec;
+  for (int n = 2; fs::exists(candidate, ec) && n < 1000; ++n) candidate = base.string() + "-" + std::to_string(n);
+  return candidate;
+}
+
 std::atomic<bool> g_stop{false};
 std::atomic<int> g_interrupts{0};
 
@@ -232,15 +244,51 @@ int cmd_run(const Cli& cli) {
   Pipeline pipeline;
   if (!load(cli, registry, pipeline)) return kConfig;
 
-  const fs::path out = cli.out.empty() ? fs::path("runs") / (pipeline.name + "-" + utc_stamp()) : fs::path(cli.out);
-  std::error_code ec;
-  fs::create_directories(out, ec);
-  if (ec) {
-    std::cerr << "mspipe: error: cannot create output folder " << out.string() << ": " << ec.message() << "\n";
+  const fs::path out = cli.out.empty() ? default_out_folder(pipeline.name) : fs::path(cli.out);
+  // Taken for the whole run: a second run into this folder is refused, the
+  // previous run's outputs and a killed run's leftovers are removed.
+  std::unique_ptr<RunFolder> folder;
+  try {
+    folder = std::make_unique<RunFolder>(out);
+  } catch (const Error& e) {
+    std::cerr << "mspipe: error: " << e.what() << "\n";
     return kData;
   }
+  // A run must not replace what it is about to read (a recording made by the
+  // previous run in this folder, say): refused before anything is removed.
+  for (const auto& node : pipeline.nodes) {
+    for (const auto& [param, value] : node.params.values()) {
+      std::vector<std::string> texts;
+      if (const auto* text = std::get_if<std::string>(&value)) texts.push_back(*text);
+      if (const auto* list = std::get_if<std::vector<std::string>>(&value)) texts = *list;
+      for (const auto& text : texts) {
+        if (text.empty() || text[0] != '/') continue;  // inputs are resolved to absolute paths; artifacts are relative
+        const std::string held = folder->previous_output_holding(text);
+        if (held.empty()) continue;
+        std::cerr << "mspipe: error: node '" << node.name << "', parameter '" << param << "': " << text << " is inside "
+                  << (out / held).string() << ", an output of the previous run in " << out.string()
+                  << ", which this run would replace: give another --out, or move it out of that folder\n";
+        return kData;
+      }
+    }
+  }
+  try {
+    folder->replace_previous_outputs();
+  } catch (const Error& e) {
+    std::cerr << "mspipe: error: " << e.what() << "\n";
+    return kData;
+  }
+  if (!cli.quiet && !folder->removed_outputs().empty())
+    std::cerr << "mspipe: replacing the outputs of the previous run in " << out.string() << " ("
+              << folder->removed_outputs().size() << " entries)\n";
+  if (!folder->removed_leftovers().empty())
+    std::cerr << "mspipe: warning: removed " << folder->removed_leftovers().size()
+              << " temporary leftover(s) of an interrupted run in " << out.string() << " (e.g. "
+              << folder->removed_leftovers().front() << ")\n";
   try {
     // The first write: an output folder that cannot be written is refused before any stage runs.
+    folder->record("pipeline.resolved.yaml");
+    folder->record("metrics.json");
     write_file_atomically(out / "pipeline.resolved.yaml", resolved_yaml(pipeline));
   } catch (const Error& e) {
     std::cerr << "mspipe: error: cannot write into the output folder " << out.string() << ": " << e.what() << "\n";
@@ -250,6 +298,7 @@ int cmd_run(const Cli& cli) {
   RunOptions options;
   options.sequential = cli.sequential;
   options.out_dir = out;
+  options.folder = folder.get();
   options.quiet = cli.quiet;
   options.stop = &g_stop;
   const bool tty = ::isatty(STDERR_FILENO) != 0;
@@ -274,6 +323,13 @@ int cmd_run(const Cli& cli) {
   RunResult result = run_pipeline(pipeline, registry, options);
   if (tty && !cli.quiet) std::cerr << "\n";
   write_file_atomically(out / "metrics.json", metrics_json(result.metrics));
+  if (const auto foreign = folder->foreign_entries(); !foreign.empty()) {
+    std::string names;
+    for (std::size_t i = 0; i < foreign.size() && i < 5; ++i) names += (i ? ", " : "") + foreign[i];
+    if (foreign.size() > 5) names += ", ... (" + std::to_string(foreign.size()) + " in all)";
+    std::cerr << "mspipe: warning: " << out.string() << " also holds " << names
+              << ", which this run did not write and no recorded run wrote (left as they are)\n";
+  }
 
   const std::string where = " (outputs in " + out.string() + ")";
   switch (result.status) {

@@ -9,6 +9,7 @@ add_library(mspipe_core SHARED
   src/params.cpp
   src/pipeline.cpp
   src/registry.cpp
+  src/run_folder.cpp
   src/runner.cpp
   src/stage.cpp
   src/text_lines.cpp

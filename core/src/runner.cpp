@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "mspipe/error.hpp"
+#include "mspipe/runtime/run_folder.hpp"
 
 namespace mspipe {
 
@@ -209,6 +210,7 @@ fs::path NodeRuntime::artifact_path(const std::string& file_name) const {
                       "' is not inside the run's output folder (--out): give a relative name without '..'");
   }
   const fs::path base = run_.options.out_dir.empty() ? fs::current_path() : run_.options.out_dir;
+  if (run_.options.folder) run_.options.folder->record(name);
   return base / file_name;
 }
 void NodeRuntime::info(const std::string& message) {

@@ -330,6 +330,111 @@ TEST(Cli, KilledMidWriteLeavesNoHalfWrittenArtifact) {
   EXPECT_TRUE(fs::exists(out / "pipeline.resolved.yaml"));  // written whole before the run started
 }
 
+// Issue 24: a killed run's hidden temporary files stayed for ever (a 46 MB
+// recording folder); the next run into the folder removes them.
+TEST(Cli, TheNextRunRemovesAKilledRunsLeftovers) {
+  const fs::path dir = temp_dir("kill-cleanup");
+  const fs::path file = write(dir / "slow.yaml",
+                              "mspipe: 1\nnodes:\n  a: {type: test.counter, params: {count: 3}}\n"
+                              "  w: {type: test.slow_writer, params: {file: report.txt, chunks: 100, chunk_ms: 50}}\n"
+                              "edges:\n  - a.out -> w.in\n");
+  const fs::path out = dir / "out";
+  const pid_t pid = spawn({"run", file.string(), "--out", out.string()}, dir / "log.txt");
+  ASSERT_TRUE(wait_for([&] { return fs::exists(out) && has_partial_file(out); }, 20)) << read(dir / "log.txt");
+  ::kill(pid, SIGKILL);
+  wait_exit(pid);
+  ASSERT_TRUE(has_partial_file(out));
+  const fs::path quick = write(dir / "quick.yaml",
+                               "mspipe: 1\nnodes:\n  a: {type: test.counter, params: {count: 3}}\n"
+                               "  c: {type: test.collect, params: {file: values.txt}}\nedges:\n  - a.out -> c.in\n");
+  const Result r = run_mspipe("run " + quick.string() + " --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(contains(r.output, "removed 1 temporary leftover(s) of an interrupted run")) << r.output;
+  EXPECT_FALSE(has_partial_file(out));
+  EXPECT_TRUE(contains(read(out / "pipeline.resolved.yaml"), "values.txt"));  // the new run's, not the killed one's
+}
+
+// Issue 24: two runs into one --out at once mixed their outputs (the resolved
+// pipeline of one, the metrics of the other). The second is refused.
+TEST(Cli, TwoRunsIntoOneFolderAtOnceTheSecondIsRefused) {
+  const fs::path dir = temp_dir("concurrent");
+  const fs::path file =
+      write(dir / "long.yaml",
+            "mspipe: 1\nnodes:\n  a: {type: test.counter, params: {count: 100000000, sleep_us: 200}}\n"
+            "  c: {type: test.collect, params: {file: first.txt}}\nedges:\n  - a.out -> c.in\n");
+  const fs::path other = write(dir / "other.yaml",
+                               "mspipe: 1\nnodes:\n  a: {type: test.counter, params: {count: 3}}\n"
+                               "  c: {type: test.collect, params: {file: second.txt}}\nedges:\n  - a.out -> c.in\n");
+  const fs::path out = dir / "out";
+  const pid_t pid = spawn({"run", file.string(), "--out", out.string()}, dir / "log.txt");
+  ASSERT_TRUE(wait_for([&] { return fs::exists(out / "pipeline.resolved.yaml"); }, 30)) << read(dir / "log.txt");
+  const Result second = run_mspipe("run " + other.string() + " --out " + out.string());
+  ::kill(pid, SIGINT);
+  EXPECT_EQ(wait_exit(pid), 130) << read(dir / "log.txt");
+  EXPECT_EQ(second.code, 65) << second.output;
+  EXPECT_TRUE(contains(
+      second.output, out.string() + ": the output folder is in use by another mspipe run (pid " + std::to_string(pid)))
+      << second.output;
+  EXPECT_FALSE(fs::exists(out / "second.txt"));
+  EXPECT_TRUE(contains(read(out / "pipeline.resolved.yaml"), "first.txt"));
+  EXPECT_TRUE(contains(read(out / "metrics.json"), "\"run.status\": \"interrupted\""));
+}
+
+// Issue 24: a second run into a used folder left the first run's artifacts
+// beside its own metrics. It replaces them whole, and leaves files that no run
+// wrote (naming them).
+TEST(Cli, ARunIntoAUsedFolderReplacesThePreviousRunsOutputsWhole) {
+  const fs::path dir = temp_dir("replace");
+  const fs::path out = dir / "out";
+  fs::create_directories(out);
+  write(out / "notes.txt", "the user's own file\n");
+  const fs::path first = write(dir / "first.yaml",
+                               "mspipe: 1\nnodes:\n  a: {type: test.counter, params: {count: 3}}\n"
+                               "  c: {type: test.collect, params: {file: values.txt}}\n"
+                               "  w: {type: test.slow_writer, params: {file: sub/first.txt, chunks: 1, chunk_ms: 0}}\n"
+                               "edges:\n  - a.out -> c.in\n  - a.out -> w.in\n");
+  const fs::path second = write(dir / "second.yaml",
+                                "mspipe: 1\nnodes:\n  a: {type: test.counter, params: {count: 3}}\n"
+                                "  w: {type: test.slow_writer, params: {file: second.txt, chunks: 1, chunk_ms: 0}}\n"
+                                "edges:\n  - a.out -> w.in\n");
+  Result r = run_mspipe("run " + first.string() + " --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  ASSERT_TRUE(fs::exists(out / "values.txt"));
+  ASSERT_TRUE(fs::exists(out / "sub" / "first.txt"));
+  EXPECT_TRUE(contains(r.output, "also holds notes.txt, which this run did not write")) << r.output;
+  r = run_mspipe("run " + second.string() + " --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(contains(r.output, "replacing the outputs of the previous run")) << r.output;
+  EXPECT_FALSE(fs::exists(out / "values.txt"));
+  EXPECT_FALSE(fs::exists(out / "sub"));
+  EXPECT_TRUE(fs::exists(out / "second.txt"));
+  EXPECT_TRUE(fs::exists(out / "notes.txt"));
+  EXPECT_TRUE(contains(read(out / "pipeline.resolved.yaml"), "second.txt"));
+}
+
+// A run must not replace what it reads: an input inside an output of the
+// previous run in its --out is refused before anything is removed.
+TEST(Cli, ARunThatReadsThePreviousRunsOutputIsRefusedBeforeRemovingIt) {
+  const fs::path dir = temp_dir("reads-previous");
+  const fs::path out = dir / "out";
+  const fs::path first = write(dir / "first.yaml",
+                               "mspipe: 1\nnodes:\n  a: {type: test.counter, params: {count: 3}}\n"
+                               "  c: {type: test.collect, params: {file: values.txt}}\nedges:\n  - a.out -> c.in\n");
+  Result r = run_mspipe("run " + first.string() + " --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const fs::path reader = write(dir / "reader.yaml",
+                                "mspipe: 1\nnodes:\n  a: {type: test.counter, params: {count: 3}}\n"
+                                "  p: {type: test.params, params: {dataset: " +
+                                    (out / "values.txt").string() + "}}\nedges:\n  - a.out -> p.in\n");
+  r = run_mspipe("run " + reader.string() + " --out " + out.string());
+  EXPECT_EQ(r.code, 65) << r.output;
+  EXPECT_TRUE(contains(r.output, "node 'p', parameter 'dataset': " + (out / "values.txt").string() + " is inside " +
+                                     (out / "values.txt").string() + ", an output of the previous run"))
+      << r.output;
+  EXPECT_TRUE(fs::exists(out / "values.txt"));
+  EXPECT_TRUE(contains(read(out / "pipeline.resolved.yaml"), "values.txt"));  // the first run's, untouched
+}
+
 TEST(Cli, InterruptStopsSourcesAndFlushesOutputs) {
   const fs::path dir = temp_dir("interrupt");
   const fs::path file =
@@ -391,8 +496,7 @@ TEST(Cli, UnwritableOutputFolderIs65NamingTheFileAndTheReason) {
   if (root) std::system(("chattr -i " + shell_quote(out.string())).c_str());
   fs::permissions(out, fs::perms::owner_all);
   EXPECT_EQ(r.code, 65) << r.output;
-  EXPECT_TRUE(contains(r.output, "cannot write into the output folder " + out.string() + ": cannot write " +
-                                     (out / "pipeline.resolved.yaml").string() + ": " +
+  EXPECT_TRUE(contains(r.output, out.string() + ": cannot write into this output folder: cannot create .mspipe-run: " +
                                      (root ? "Operation not permitted" : "Permission denied")))
       << r.output;
 }

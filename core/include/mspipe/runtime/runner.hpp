@@ -19,9 +19,15 @@
 
 namespace mspipe {
 
+class RunFolder;
+
 struct RunOptions {
   bool sequential = false;
   std::filesystem::path out_dir;  ///< created if missing
+  /// The taken output folder (`mspipe run`): every artifact name a stage asks
+  /// for is recorded in it, so the next run into the folder replaces it. Null
+  /// (tests, embedding): artifacts are written into out_dir unrecorded.
+  RunFolder* folder = nullptr;
   bool quiet = false;             ///< only warnings and errors
   /// Packets waiting on one input before its producer blocks (parallel mode).
   std::size_t queue_capacity = 16;
