@@ -343,6 +343,7 @@ bool Map::erase_keyframe(const KeyFramePtr& kf) {
   kf->children_.clear();
   kf->loop_edges.clear();
   kf->bad_ = true;
+  ++keyframes_erased_;
   keyframes_.erase(kf->id);
   database_.erase(kf->id);
   return true;

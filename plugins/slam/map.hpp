@@ -242,6 +242,8 @@ class Map {
   /// its pose relative to its parent. Refused (false) for the first keyframe
   /// and for keyframes marked not_erase.
   bool erase_keyframe(const KeyFramePtr& keyframe);
+  /// How many keyframes erase_keyframe() has culled in this map's life.
+  std::uint64_t keyframes_erased() const { return keyframes_erased_; }
 
   /// Live entities, ascending id.
   std::vector<KeyFramePtr> keyframes() const;
@@ -282,6 +284,7 @@ class Map {
   std::map<std::uint64_t, MapPointPtr> points_;
   KeyframeDatabase database_;
   std::atomic<std::uint64_t> next_keyframe_id_{0}, next_point_id_{0};
+  std::uint64_t keyframes_erased_ = 0;
   std::uint64_t max_keyframe_id_ = 0;
   std::uint64_t change_index_ = 0;
   MotionFieldPtr motion_field_;

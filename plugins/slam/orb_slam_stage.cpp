@@ -386,6 +386,7 @@ class OrbSlamStage : public Stage {
     ctx.metric("local_ba_runs", static_cast<double>(m.local_ba_runs));
     ctx.metric("local_ba_ms_mean",
                m.local_ba_runs > 0 ? m.local_ba_ms_total / static_cast<double>(m.local_ba_runs) : 0);
+    ctx.metric("keyframes_created", static_cast<double>(m.keyframes));
     ctx.metric("keyframes_culled", static_cast<double>(m.keyframes_culled));
     ctx.metric("rejected_mask", static_cast<double>(rejected_mask));
     for (std::size_t k = 0; k < rejected_totals_.size(); ++k)

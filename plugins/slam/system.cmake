@@ -23,7 +23,8 @@ list(APPEND SLAM_TEST_SOURCES
   tests/test_orb_matcher.cpp
   tests/test_kinematic_scale.cpp
   tests/test_slam_synthetic.cpp
-  tests/test_slam_real_data.cpp)
+  tests/test_slam_real_data.cpp
+  tests/test_slam_soak.cpp)
 
 # The committed vocabulary sits next to the plugin's install folder
 # (<prefix>/share/mspipe/slam/), and in the same place relative to the plugin

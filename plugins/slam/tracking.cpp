@@ -92,6 +92,22 @@ std::optional<Eigen::Isometry3d> Tracker::pose_of(const TrajectoryRecord& record
   return T * ref->T_cw();
 }
 
+void Tracker::rebase_records_on_live_keyframes() {
+  // A culled keyframe keeps its features and its images (1.2 MB at 640x480)
+  // while anything refers to it, and every frame tracked against it does:
+  // without this the memory grew by a keyframe's worth at every culling, about
+  // 250 KB per frame on a revisited path (the soak, docs/reliability.md).
+  // Only when something was culled since the last pass: the scan is over every frame.
+  if (map_.keyframes_erased() == records_rebased_at_erasures_) return;
+  records_rebased_at_erasures_ = map_.keyframes_erased();
+  for (TrajectoryRecord& r : records_) {
+    while (r.reference && r.reference->bad()) {
+      r.T_c_r = r.T_c_r * r.reference->T_c_parent;
+      r.reference = r.reference->parent();
+    }
+  }
+}
+
 FrameTrackingInfo Tracker::track(SlamFrame frame, const std::optional<Eigen::Isometry3d>& kinematics,
                                  double kinematic_sigma_m, const Frame* source) {
   kinematic_sigma_ = kinematic_sigma_m > 0 ? kinematic_sigma_m : options_.kinematic_noise_m;
@@ -184,6 +200,7 @@ FrameTrackingInfo Tracker::track(SlamFrame frame, const std::optional<Eigen::Iso
       }
     }
     records_.push_back(std::move(r));
+    rebase_records_on_live_keyframes();
 
     info.state = state_;
     info.has_pose = state_ == TrackingState::kOk && current_.has_pose();

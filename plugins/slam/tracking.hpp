@@ -154,6 +154,10 @@ class Tracker {
   /// T_cw of a record from its reference keyframe's current pose (map lock held);
   /// nullopt when it was not tracked.
   std::optional<Eigen::Isometry3d> pose_of(const TrajectoryRecord& record) const;
+  /// Re-expresses every record whose reference keyframe was culled relative
+  /// to that keyframe's first live ancestor (the same pose as pose_of()), so
+  /// the culled keyframe can be freed. Map lock held.
+  void rebase_records_on_live_keyframes();
 
   /// Scale applied to the SLAM's unit map: eq. 6.3 at initialisation, then the
   /// refinement (kinematics), or 1 / median depth (monocular, no kinematics),
@@ -218,6 +222,7 @@ class Tracker {
   std::vector<MapPointPtr> local_points_;
   int matches_inliers_ = 0;
   std::vector<TrajectoryRecord> records_;
+  std::uint64_t records_rebased_at_erasures_ = 0;  // Map::keyframes_erased() at the last rebase
   double scale_ = 0.0, initial_scale_ = 0.0;
   double scale_relative_std_ = 0.0;  // of the current kinematic scale
   double kinematic_sigma_ = 0.001;

@@ -137,6 +137,16 @@ inline double distance_travelled(const std::vector<Eigen::Isometry3d>& groundtru
   return d;
 }
 
+/// A path over the same place again and again (the soak, the boundedness
+/// test): the scene's frames 0 .. half-1 forwards, then back to 1, and again;
+/// a lap is 2 (half - 1) frames and no frame is shown twice in a row.
+/// Returns the scene frame to render as the k-th frame of the run.
+inline std::uint64_t revisiting_path_frame(std::uint64_t k, std::uint64_t half) {
+  const std::uint64_t last = half - 1, lap = 2 * last;
+  const std::uint64_t m = k % lap;
+  return m <= last ? m : lap - m;
+}
+
 /// Index of the frame where the map was first initialised (frames.size() if never).
 inline std::size_t first_initialized(const std::vector<FrameResult>& frames) {
   for (std::size_t i = 0; i < frames.size(); ++i)
