@@ -61,3 +61,14 @@ endif()
 add_executable(mspipe_bench_pipeline_validation pipeline_validation.cpp)
 target_link_libraries(mspipe_bench_pipeline_validation PRIVATE mspipe_core)
 target_compile_options(mspipe_bench_pipeline_validation PRIVATE ${MSPIPE_WARNINGS})
+
+# Soak: memory, time per frame and map size over 10,000 frames of a path that revisits (docs/reliability.md).
+if(TARGET mspipe_slam_lib)
+  add_executable(mspipe_bench_slam_soak slam_soak.cpp $<TARGET_OBJECTS:mspipe_sensors_synthetic>)
+  target_link_libraries(mspipe_bench_slam_soak PRIVATE mspipe_slam_lib ${PCL_COMMON_LIBRARIES})
+  target_include_directories(mspipe_bench_slam_soak PRIVATE ${CMAKE_SOURCE_DIR}/plugins/sensors/synthetic
+    ${CMAKE_SOURCE_DIR}/plugins/slam/tests)
+  target_include_directories(mspipe_bench_slam_soak SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  target_compile_options(mspipe_bench_slam_soak PRIVATE ${MSPIPE_WARNINGS})
+  target_compile_definitions(mspipe_bench_slam_soak PRIVATE MSPIPE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+endif()
