@@ -156,12 +156,45 @@ void check_options(const Cli& cli, bool takes_set, bool takes_run_flags, bool ta
   if (!takes_format && cli.format != "text") usage_error("--format belongs to 'graph'");
 }
 
-void load_registry(Registry& registry) { registry.load_folders(Registry::default_search_path()); }
+std::vector<std::string> load_registry_listing_problems(Registry& registry,
+                                                        std::vector<std::string>* conflicts = nullptr);
+
+// For run, validate, graph and inspect: a plugin file that cannot be loaded
+// (truncated, not a plugin, another ABI) is skipped with a warning naming it,
+// since the pipeline may not need it; a stage type offered twice is still
+// refused (69). Returns the skipped files' messages: a pipeline whose stage
+// type is missing while some were skipped fails with 69, not as a typo.
+std::vector<std::string> load_registry(Registry& registry) {
+  std::vector<std::string> conflicts;
+  const std::vector<std::string> problems = load_registry_listing_problems(registry, &conflicts);
+  if (!conflicts.empty()) throw PluginConflictError(conflicts.front());
+  std::vector<std::string> skipped;
+  for (const std::string& problem : problems) {
+    std::cerr << "mspipe: warning: skipped a plugin file: " << problem << "\n";
+    skipped.push_back(problem);
+  }
+  return skipped;
+}
+
+// After a pipeline failed to load: when its unknown stage types may be in a
+// skipped plugin file, that (69), not the pipeline (78), is the problem.
+bool missing_types_may_be_in_skipped_plugins(const Pipeline& pipeline, const std::vector<std::string>& skipped) {
+  if (skipped.empty()) return false;
+  std::string missing;
+  for (const auto& node : pipeline.nodes)
+    if (!node.stage && missing.find("'" + node.type + "'") == std::string::npos)
+      missing += (missing.empty() ? "'" : ", '") + node.type + "'";
+  if (missing.empty()) return false;
+  std::cerr << "mspipe: error: no loaded plugin offers stage type " << missing << ", and " << skipped.size()
+            << " plugin file(s) could not be loaded (above): fix or remove them\n";
+  return true;
+}
 
 // For `plugins`: every plugin file of the search path (the files
 // Registry::load_folders takes, in its order) loaded one by one, so a bad one
-// is named and the good ones are still listed. The problems, one per bad file.
-std::vector<std::string> load_registry_listing_problems(Registry& registry) {
+// is named and the good ones are still listed. The problems, one per bad file
+// (stage types offered twice also in `conflicts`).
+std::vector<std::string> load_registry_listing_problems(Registry& registry, std::vector<std::string>* conflicts) {
   std::vector<std::string> problems;
   for (const auto& folder : Registry::default_search_path()) {
     std::error_code ec;
@@ -176,6 +209,9 @@ std::vector<std::string> load_registry_listing_problems(Registry& registry) {
     for (const auto& f : files) {
       try {
         registry.load_file(f);
+      } catch (const PluginConflictError& e) {
+        problems.push_back(e.what());
+        if (conflicts) conflicts->push_back(e.what());
       } catch (const PluginError& e) {
         problems.push_back(e.what());
       }
@@ -240,9 +276,10 @@ int cmd_run(const Cli& cli) {
   sigaction(SIGTERM, &sa, nullptr);
   sigaction(SIGHUP, &sa, nullptr);  // a closed terminal: the same clean end, 129
   Registry registry;
-  load_registry(registry);
+  const std::vector<std::string> skipped = load_registry(registry);
   Pipeline pipeline;
-  if (!load(cli, registry, pipeline)) return kConfig;
+  if (!load(cli, registry, pipeline))
+    return missing_types_may_be_in_skipped_plugins(pipeline, skipped) ? kPlugin : kConfig;
 
   const fs::path out = cli.out.empty() ? default_out_folder(pipeline.name) : fs::path(cli.out);
   // Taken for the whole run: a second run into this folder is refused, the
@@ -362,9 +399,10 @@ int cmd_run(const Cli& cli) {
 int cmd_validate(const Cli& cli) {
   check_options(cli, true, false, false, false);
   Registry registry;
-  load_registry(registry);
+  const std::vector<std::string> skipped = load_registry(registry);
   Pipeline pipeline;
-  if (!load(cli, registry, pipeline)) return kConfig;
+  if (!load(cli, registry, pipeline))
+    return missing_types_may_be_in_skipped_plugins(pipeline, skipped) ? kPlugin : kConfig;
   std::cout << pipeline.file.string() << ": valid (" << pipeline.nodes.size() << " nodes, " << pipeline.edges.size()
             << " edges)\n";
   return kOk;
@@ -374,9 +412,10 @@ int cmd_graph(const Cli& cli) {
   check_options(cli, true, false, false, true);
   if (cli.format != "text" && cli.format != "dot") usage_error("--format is dot or text, got '" + cli.format + "'");
   Registry registry;
-  load_registry(registry);
+  const std::vector<std::string> skipped = load_registry(registry);
   Pipeline pipeline;
-  if (!load(cli, registry, pipeline)) return kConfig;
+  if (!load(cli, registry, pipeline))
+    return missing_types_may_be_in_skipped_plugins(pipeline, skipped) ? kPlugin : kConfig;
   std::cout << (cli.format == "dot" ? graph_dot(pipeline) : graph_text(pipeline));
   return kOk;
 }
@@ -507,7 +546,7 @@ int cmd_inspect(const Cli& cli) {
   check_options(cli, false, false, true, false);
   if (cli.positional.size() != 1) usage_error("'inspect' takes one stage type");
   Registry registry;
-  load_registry(registry);
+  const std::vector<std::string> skipped = load_registry(registry);
   const std::string& name = cli.positional[0];
   const StageType* t = registry.find(name);
   if (!t) {
@@ -521,6 +560,11 @@ int cmd_inspect(const Cli& cli) {
     for (const std::string& filter : feature_filter_names()) known.push_back(filter);
     std::cerr << "mspipe: error: unknown stage type or filter '" << name << "'" << did_you_mean(name, known)
               << " (see `mspipe plugins`)\n";
+    if (!skipped.empty()) {
+      std::cerr << "mspipe: error: " << skipped.size()
+                << " plugin file(s) could not be loaded (above): it may be in one of them\n";
+      return kPlugin;
+    }
     return kUsage;
   }
   const StageSpec& s = t->spec;

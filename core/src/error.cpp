@@ -21,6 +21,8 @@ DataError::DataError(const std::string& file, const std::string& reason) : DataE
 DataError::~DataError() = default;
 PluginError::PluginError(const std::string& what) : Error(what) {}
 PluginError::~PluginError() = default;
+PluginConflictError::PluginConflictError(const std::string& what) : PluginError(what) {}
+PluginConflictError::~PluginConflictError() = default;
 UsageError::UsageError(const std::string& what) : Error(what) {}
 UsageError::~UsageError() = default;
 

@@ -180,15 +180,50 @@ TEST(Cli, TruncatedPluginIsRefusedBeforeDlopenByEveryCommand) {
   const fs::path dir = temp_dir("cut-plugin");
   const std::string elf = read(kPlugins / "testing" / "mspipe_testing.so");
   write(dir / "mspipe_cut.so", elf.substr(0, elf.size() / 3));
+  // The truncated file offers the test stages: a pipeline using them cannot run (69, not a signal).
   const fs::path pipeline = write(temp_dir("cut-plugin-run") / "p.yaml",
-                                  "mspipe: 1\nnodes:\n  s: {type: util.signal, params: {count: 2}}\nedges: []\n");
+                                  "mspipe: 1\nnodes:\n  a: {type: test.counter, params: {count: 2}}\n"
+                                  "  c: {type: test.collect}\nedges:\n  - a.out -> c.in\n");
   const std::string out = (temp_dir("cut-plugin-out") / "out").string();
-  for (const std::string& command : {std::string("inspect util.signal"), "validate " + pipeline.string(),
-                                     "run " + pipeline.string() + " --out " + out}) {
+  for (const std::string& command : {std::string("inspect test.counter"), "validate " + pipeline.string(),
+                                     "graph " + pipeline.string(), "run " + pipeline.string() + " --out " + out}) {
     const Result r = run_mspipe(command, dir.string());
-    EXPECT_EQ(r.code, 69) << command << ": " << r.output;  // not a signal (-1)
+    EXPECT_EQ(r.code, 69) << command << ": " << r.output;
     EXPECT_TRUE(contains(r.output, (dir / "mspipe_cut.so").string() + ": truncated")) << command << ": " << r.output;
   }
+}
+
+// Issue 24: one bad file on MSPIPE_PLUGIN_PATH made every command fail with 69.
+// It is skipped with a warning naming it; a pipeline that does not need it runs.
+TEST(Cli, ABadPluginFileIsSkippedWhenThePipelineDoesNotNeedIt) {
+  const fs::path dir = bad_plugin_folder();
+  const fs::path pipeline = write(temp_dir("skip-bad-run") / "p.yaml",
+                                  "mspipe: 1\nnodes:\n  a: {type: test.counter, params: {count: 2}}\n"
+                                  "  c: {type: test.collect}\nedges:\n  - a.out -> c.in\n");
+  const std::string out = (temp_dir("skip-bad-out") / "out").string();
+  for (const std::string& command : {std::string("inspect test.counter"), "validate " + pipeline.string(),
+                                     "graph " + pipeline.string(), "run " + pipeline.string() + " --out " + out}) {
+    const Result r = run_mspipe(command, dir.string());
+    EXPECT_EQ(r.code, 0) << command << ": " << r.output;
+    EXPECT_TRUE(contains(r.output, "warning: skipped a plugin file: cannot load plugin " +
+                                       (dir / "mspipe_cut.so").string() + ": truncated"))
+        << command << ": " << r.output;
+    EXPECT_TRUE(contains(r.output, (dir / "mspipe_empty.so").string() + ": the file is empty")) << r.output;
+  }
+  // A stage type nobody offers while files were skipped: the plugins (69), not a typo (78).
+  const fs::path missing = write(temp_dir("skip-bad-missing") / "p.yaml",
+                                 "mspipe: 1\nnodes:\n  a: {type: test.counter}\n  x: {type: vendor.thing}\n"
+                                 "edges: []\n");
+  const Result r = run_mspipe("validate " + missing.string(), dir.string());
+  EXPECT_EQ(r.code, 69) << r.output;
+  EXPECT_TRUE(contains(r.output,
+                       "no loaded plugin offers stage type 'vendor.thing', and 3 plugin file(s) could not "
+                       "be loaded"))
+      << r.output;
+  // Two plugins offering one stage type stay refused: which one runs would be a guess.
+  const Result dup = run_mspipe("validate " + pipeline.string(), (kPlugins / "duplicate").string());
+  EXPECT_EQ(dup.code, 69) << dup.output;
+  EXPECT_TRUE(contains(dup.output, "is offered by two plugins")) << dup.output;
 }
 
 TEST(Cli, PluginsListsEveryStageType) {

@@ -50,6 +50,14 @@ class MSPIPE_API PluginError : public Error {
   ~PluginError() override;
 };
 
+/// A stage type offered by two plugins: which one a pipeline would get is
+/// ambiguous, so unlike a file that cannot be loaded it is never skipped.
+class MSPIPE_API PluginConflictError : public PluginError {
+ public:
+  explicit PluginConflictError(const std::string& what);
+  ~PluginConflictError() override;
+};
+
 /// Wrong use of the API by stage code (emitting on an undeclared port, reading
 /// a parameter with the wrong type). A bug in the stage, reported as a failure.
 class MSPIPE_API UsageError : public Error {
