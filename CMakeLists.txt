@@ -14,6 +14,8 @@ endif()
 option(MSPIPE_BUILD_TESTS "Build the tests" ON)
 option(MSPIPE_BUILD_BENCH "Build the benchmarks" ON)
 set(MSPIPE_SANITIZE "" CACHE STRING "Sanitizers to enable, e.g. address,undefined")
+# libFuzzer harnesses (fuzz/, scripts/fuzz.sh): clang only; builds target mspipe_fuzz.
+option(MSPIPE_FUZZ "Build the libFuzzer harnesses (clang)" OFF)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -21,6 +23,16 @@ if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
 endif()
 
+if(MSPIPE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "MSPIPE_FUZZ needs clang (CXX=clang++ CC=clang), not ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  if(NOT MSPIPE_SANITIZE)
+    set(MSPIPE_SANITIZE address,undefined)
+  endif()
+  # Coverage feedback in everything compiled (the core, the readers); a sanitizer report aborts the input.
+  add_compile_options(-fsanitize=fuzzer-no-link -fno-sanitize-recover=all)
+endif()
 if(MSPIPE_SANITIZE)
   add_compile_options(-fsanitize=${MSPIPE_SANITIZE} -fno-omit-frame-pointer)
   add_link_options(-fsanitize=${MSPIPE_SANITIZE})
@@ -74,6 +86,7 @@ if(MSPIPE_SANITIZE MATCHES "address|thread")
 endif()
 add_subdirectory(cli)
 add_subdirectory(plugins)
+add_subdirectory(fuzz)  # libFuzzer harnesses (MSPIPE_FUZZ) or their replay in CTest
 if(MSPIPE_BUILD_TESTS)
   add_subdirectory(tests)  # before core/tests: it defines the test stages
   add_subdirectory(core/tests)

@@ -7,6 +7,8 @@ packages=(
   build-essential cmake ninja-build ccache pkg-config git
   libeigen3-dev libopencv-dev libopencv-contrib-dev libpcl-dev libceres-dev
   libyaml-cpp-dev libboost-dev libboost-filesystem-dev libgtest-dev googletest
+  # scripts/fuzz.sh: clang and its libFuzzer/sanitizer runtimes (only recommended by clang-14)
+  clang libclang-rt-14-dev
 )
 
 missing=()

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <sstream>
 
 #include "mspipe/error.hpp"
@@ -26,6 +27,8 @@ const char* to_string(ParamType type) {
       return "real[]";
     case ParamType::kStringList:
       return "string[]";
+    case ParamType::kArtifact:
+      return "artifact";
   }
   return "?";
 }
@@ -101,6 +104,9 @@ ParamSpec ParamSpec::path(std::string name, std::string d) {
   return ParamSpec(std::move(name), ParamType::kPath, std::move(d));
 }
 ParamSpec ParamSpec::path(std::string name) { return ParamSpec(std::move(name), ParamType::kPath, {}); }
+ParamSpec ParamSpec::artifact(std::string name, std::string d) {
+  return ParamSpec(std::move(name), ParamType::kArtifact, std::move(d));
+}
 ParamSpec ParamSpec::integers(std::string name, std::vector<std::int64_t> d) {
   return ParamSpec(std::move(name), ParamType::kIntList, std::move(d));
 }
@@ -191,6 +197,7 @@ bool type_matches(ParamType type, const ParamValue& v) {
       return std::holds_alternative<double>(v);
     case ParamType::kString:
     case ParamType::kPath:
+    case ParamType::kArtifact:
       return std::holds_alternative<std::string>(v);
     case ParamType::kIntList:
       return std::holds_alternative<std::vector<std::int64_t>>(v);
@@ -218,6 +225,13 @@ std::optional<std::string> ParamSpec::check_element(const ParamValue& value) con
   if (auto i = std::get_if<std::int64_t>(&value)) return check_number(static_cast<double>(*i), std::to_string(*i));
   if (auto d = std::get_if<double>(&value)) return check_number(*d, format_number(*d));
   if (auto s = std::get_if<std::string>(&value)) {
+    if (type_ == ParamType::kArtifact && !s->empty()) {
+      // The contract: artifacts stay inside --out.
+      const std::filesystem::path name = std::filesystem::path(*s).lexically_normal();
+      if (name.is_absolute() || *name.begin() == "..")
+        return prefix + quote_if_needed(*s) +
+               " is not inside the run's output folder (--out): give a relative name without '..'";
+    }
     if (allowed_.empty() || std::find(allowed_.begin(), allowed_.end(), *s) != allowed_.end()) return std::nullopt;
     std::string list;
     for (std::size_t i = 0; i < allowed_.size(); ++i) list += (i ? ", " : "") + allowed_[i];
@@ -297,8 +311,8 @@ const std::vector<std::string>& Params::texts(const std::string& name) const {
 
 std::vector<std::string> validate_params(const std::vector<ParamSpec>& schema, const Params& params) {
   std::vector<std::string> problems;
-  for (const auto& [name, value] : params.values()) {
-    (void)value;
+  for (const auto& entry : params.values()) {
+    const std::string& name = entry.first;  // not a structured binding: C++17 lambdas cannot capture those (clang)
     if (std::none_of(schema.begin(), schema.end(), [&](const ParamSpec& p) { return p.name() == name; }))
       problems.push_back("unknown parameter '" + name + "'");
   }
