@@ -7,3 +7,5 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 build=${BUILD_DIR:-$root/build}
 cd "$build"
 ctest --output-on-failure --parallel "${JOBS:-2}" --timeout 900
+# Then every reader under libFuzzer for a bounded time (FUZZ_SECONDS each; scripts/fuzz.sh).
+"$root/scripts/fuzz.sh" "${FUZZ_SECONDS:-30}"

@@ -1,4 +1,5 @@
 #include "mspipe/io/calibration_yaml.hpp"
+#include <cstdint>
 
 #include <set>
 
@@ -17,15 +18,30 @@ cv::Mat read_matrix(const cv::FileStorage& fs, const std::filesystem::path& file
     cv::FileNode n = fs[key];
     if (n.empty()) continue;
     cv::Mat m;
+    if (n.isMap()) {
+      // OpenCV allocates rows x cols before it reads the data: a header of
+      // 65536 x 65536 would be 32 GB for a file of a few bytes (found by fuzzing).
+      const std::int64_t rows = n["rows"].isInt() ? static_cast<int>(n["rows"]) : 0;
+      const std::int64_t cols = n["cols"].isInt() ? static_cast<int>(n["cols"]) : 0;
+      const std::int64_t values = n["data"].isSeq() ? static_cast<std::int64_t>(n["data"].size()) : 0;
+      if (rows < 0 || cols < 0 || rows * cols > values)
+        throw DataError(file.string(), std::string("key '") + key + "': " + std::to_string(rows) + " x " +
+                                           std::to_string(cols) + " declared, but its data holds " +
+                                           std::to_string(values) + " values");
+    }
     try {
       n >> m;
     } catch (const cv::Exception&) {
     }
     if (m.empty() && n.isMap() && !n["data"].empty()) {  // a rows/cols/data map without the opencv-matrix tag
       std::vector<double> data;
-      n["data"] >> data;
-      const int rows = static_cast<int>(n["rows"]), cols = static_cast<int>(n["cols"]);
-      if (rows * cols == static_cast<int>(data.size())) m = cv::Mat(data, true).reshape(1, rows);
+      try {
+        n["data"] >> data;
+      } catch (const cv::Exception&) {
+      }
+      const std::int64_t rows = static_cast<int>(n["rows"]), cols = static_cast<int>(n["cols"]);
+      if (rows > 0 && rows * cols == static_cast<std::int64_t>(data.size()))
+        m = cv::Mat(data, true).reshape(1, static_cast<int>(rows));
     }
     if (m.empty() && n.isSeq()) {
       std::vector<double> data;

@@ -57,6 +57,9 @@ Trajectory read_euroc_groundtruth_csv(const fs::path& file) {
   return t;
 }
 
+void read_camera_keys(const cv::FileStorage& f, const fs::path& yaml, EurocCamera& cam);
+EurocCamera read_camera_list(const fs::path& folder, EurocCamera& cam);
+
 }  // namespace
 
 EurocCamera read_euroc_camera(const fs::path& folder) {
@@ -71,6 +74,17 @@ EurocCamera read_euroc_camera(const fs::path& folder) {
     throw DataError(yaml.string(), std::string("unreadable: ") + e.what());
   }
   if (!f.isOpened()) throw DataError(yaml.string(), "cannot open");
+  try {
+    read_camera_keys(f, yaml, cam);
+  } catch (const cv::Exception& e) {  // a key of the wrong kind (a map where numbers belong; found by fuzzing)
+    throw DataError(yaml.string(), std::string("unreadable: ") + e.what());
+  }
+  return read_camera_list(folder, cam);
+}
+
+namespace {
+
+void read_camera_keys(const cv::FileStorage& f, const fs::path& yaml, EurocCamera& cam) {
   const auto intr = read_numbers(f, "intrinsics", yaml, 4);
   const auto res = read_numbers(f, "resolution", yaml, 2);
   const auto tbs = read_numbers(f, "T_BS", yaml, 16);
@@ -90,7 +104,9 @@ EurocCamera read_euroc_camera(const fs::path& folder) {
   Eigen::Matrix4d T;
   for (int i = 0; i < 16; ++i) T(i / 4, i % 4) = tbs[i];
   cam.T_body_camera.matrix() = T;
+}
 
+EurocCamera read_camera_list(const fs::path& folder, EurocCamera& cam) {
   const fs::path csv = folder / "data.csv";
   for_each_data_line(csv, [&](const std::string& line, int number) {
     const auto comma = line.find(',');
@@ -111,6 +127,8 @@ EurocCamera read_euroc_camera(const fs::path& folder) {
   if (cam.timestamps_ns.empty()) throw DataError(csv.string(), "no frames listed");
   return cam;
 }
+
+}  // namespace
 
 EurocSequence::EurocSequence(const fs::path& root, const std::vector<std::string>& cameras) {
   if (cameras.empty() || cameras.size() > 2)

@@ -62,6 +62,8 @@ void write_recording_metadata(const fs::path& file, const RecordingMetadata& met
   out.commit();
 }
 
+static RecordingMetadata read_metadata_keys(const cv::FileStorage& fs, const fs::path& file);
+
 std::optional<RecordingMetadata> read_recording_metadata(const fs::path& folder) {
   const fs::path file = folder / "metadata.yaml";
   if (!fs::exists(file)) return std::nullopt;
@@ -72,6 +74,14 @@ std::optional<RecordingMetadata> read_recording_metadata(const fs::path& folder)
     throw DataError(file.string(), std::string("unreadable: ") + e.what());
   }
   if (!fs.isOpened()) throw DataError(file.string(), "cannot open");
+  try {
+    return read_metadata_keys(fs, file);
+  } catch (const cv::Exception& e) {  // a key of the wrong kind (a matrix without its type; found by fuzzing)
+    throw DataError(file.string(), std::string("unreadable: ") + e.what());
+  }
+}
+
+static RecordingMetadata read_metadata_keys(const cv::FileStorage& fs, const fs::path& file) {
   RecordingMetadata m;
   m.frames = static_cast<std::size_t>(static_cast<int>(fs["frames"]));
   if (!fs["depth_scale"].empty()) m.depth_scale = static_cast<double>(fs["depth_scale"]);
@@ -80,7 +90,8 @@ std::optional<RecordingMetadata> read_recording_metadata(const fs::path& folder)
     m.camera_right = read_camera(fs["camera_right"], file);
     cv::Mat T;
     fs["T_left_right"] >> T;
-    if (T.rows != 4 || T.cols != 4) throw DataError(file.string(), "T_left_right must be 4x4");
+    if (T.rows != 4 || T.cols != 4 || T.channels() != 1) throw DataError(file.string(), "T_left_right must be 4x4");
+    T.convertTo(T, CV_64F);  // an integer matrix read as doubles would be read past its end
     for (int i = 0; i < 16; ++i) m.T_left_right.matrix()(i / 4, i % 4) = T.at<double>(i / 4, i % 4);
   }
   for (const auto& n : fs["source"]) {

@@ -138,8 +138,9 @@ class Reader {
     return T;
   }
   /// A count that must fit in what is left of the file at `min_bytes_each`.
-  std::uint32_t count(std::size_t min_bytes_each, const char* what) {
-    const std::uint32_t n = u32();
+  std::uint32_t count(std::size_t min_bytes_each, const char* what) { return fits(u32(), min_bytes_each, what); }
+  /// `n` items of at least `min_bytes_each` must fit in what is left.
+  std::uint32_t fits(std::uint32_t n, std::size_t min_bytes_each, const char* what) {
     if (std::uint64_t{n} * min_bytes_each > end_ - pos_)
       fail(std::string("corrupt map file: ") + std::to_string(n) + " " + what + " cannot fit in the " +
            std::to_string(end_ - pos_) + " bytes left");
@@ -585,7 +586,11 @@ LoadedMap load_map(const std::string& path, Map& map, const BowVocabulary& vocab
     std::vector<std::pair<std::uint64_t, std::uint32_t>> observations;
   };
   std::vector<PendingPoint> points;
-  points.reserve(h.points);
+  // The header's count, before anything is reserved for it (a few bytes claiming 4e9 points; found by fuzzing):
+  // ids, position, normal, distances, descriptor, colour, counters.
+  r.context("map points");
+  points.reserve(
+      r.fits(static_cast<std::uint32_t>(h.points), 4 * 8 + 6 * 8 + 2 * 4 + kDescriptorBytes + 3 + 3 * 4, "map points"));
   std::set<std::pair<std::uint64_t, std::uint32_t>> observed;  // (keyframe, feature): one point each
   std::set<std::uint64_t> point_ids;
   for (std::uint64_t k = 0; k < h.points; ++k) {
