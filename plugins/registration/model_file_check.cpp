@@ -207,7 +207,8 @@ ModelFileCounts check_ply(Cursor& c) {
       // Version 1.0 only: VTK's reader segfaults on a garbled version ('1\xff.0', found by fuzzing).
       if (t.size() != 3 || (t[1] != "ascii" && t[1] != "binary_little_endian" && t[1] != "binary_big_endian") ||
           (t[2] != "1.0" && t[2] != "1"))
-        c.fail("bad PLY format line '" + printable(line) + "' (ascii, binary_little_endian or binary_big_endian, version 1.0)");
+        c.fail("bad PLY format line '" + printable(line) +
+               "' (ascii, binary_little_endian or binary_big_endian, version 1.0)");
       format = t[1];
     } else if (t[0] == "element") {
       const auto n = t.size() == 3 ? parse_count(t[2]) : std::nullopt;
