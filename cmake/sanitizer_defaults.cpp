@@ -25,6 +25,23 @@ extern "C" const char* __lsan_default_suppressions() {
 }
 
 #if defined(__SANITIZE_THREAD__)
+#include <dlfcn.h>
+
+namespace {
+// OpenCV's parallel_for_ runs on Debian's TBB, built without ThreadSanitizer:
+// how TBB hands work to its threads and waits for them is invisible, so every
+// parallel_for_ body (ours: the renderer's rows, ...) raced with its caller in
+// the reports (85 in the first frames of a SLAM run, all under parallel_for_).
+// OpenCV on one thread runs those bodies on the calling thread; what is
+// checked is our own threads (the runner's nodes, local mapping, loop
+// closing). Looked up at run time: not every target of this build links OpenCV.
+const bool opencv_single_threaded = [] {
+  using SetNumThreads = void (*)(int);
+  if (void* f = dlsym(RTLD_DEFAULT, "_ZN2cv13setNumThreadsEi")) reinterpret_cast<SetNumThreads>(f)(1);
+  return true;
+}();
+}  // namespace
+
 extern "C" const char* __tsan_default_options();
 extern "C" const char* __tsan_default_suppressions();
 
@@ -38,6 +55,10 @@ extern "C" const char* __tsan_default_suppressions() {
   // Only the internals of Debian libraries built without ThreadSanitizer
   // belong here (their own synchronisation is invisible to it), each with its
   // reason; a race with one of our frames on the stack is a bug to fix.
-  return "";
+  // GDAL (loaded by OpenCV's imgcodecs) takes two of its own CPL mutexes in
+  // both orders on one thread, in a stage's finish() where the run writes its
+  // PNGs: a lock-order report between GDAL's internal mutexes only (the frames
+  // between ours and CPLAcquireMutex are GDAL's and OpenCV's).
+  return "deadlock:libgdal.so\n";
 }
 #endif
