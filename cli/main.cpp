@@ -224,7 +224,9 @@ bool load(const Cli& cli, const Registry& registry, Pipeline& pipeline) {
   if (cli.positional.size() != 1) usage_error("'" + cli.command + "' takes one pipeline file");
   const fs::path file = cli.positional[0];
   std::error_code ec;
-  if (!fs::is_regular_file(file, ec)) usage_error("no pipeline file '" + file.string() + "'");
+  // Not only regular files: `mspipe validate <(generate)` reads a pipe.
+  if (!fs::exists(file, ec)) usage_error("no pipeline file '" + file.string() + "'");
+  if (fs::is_directory(file, ec)) usage_error("'" + file.string() + "' is a folder, not a pipeline file");
   Diagnostics diags;
   pipeline = load_pipeline(file, cli.overrides, registry, diags);
   diags.print(std::cerr);

@@ -6,6 +6,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <functional>
 #include <map>
@@ -347,6 +348,7 @@ class Parser {
         return ParamValue{v};
       }
       case ParamType::kString:
+      case ParamType::kArtifact:
         return ParamValue{std::move(text)};
       case ParamType::kPath: {
         if (text.empty()) return ParamValue{std::string()};
@@ -369,7 +371,8 @@ class Parser {
     }
     if (!is_list) {
       if (node.IsNull()) {
-        if (type == ParamType::kString || type == ParamType::kPath) return ParamValue{std::string()};
+        if (type == ParamType::kString || type == ParamType::kPath || type == ParamType::kArtifact)
+          return ParamValue{std::string()};
         error(loc, "parameter '" + spec.name() + "' has no value (expected " + to_string(type) + ")");
         return std::nullopt;
       }
@@ -762,16 +765,26 @@ Pipeline parse_pipeline(const std::string& text, const fs::path& file, const Pip
 
 Pipeline load_pipeline(const fs::path& file, const PipelineOverrides& overrides, const Registry& registry,
                        Diagnostics& diags) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) {
-    diags.error(file.string(), {}, "cannot read the pipeline file");
+  // With the reason (no such file, permission denied, a folder, an I/O
+  // error): "cannot read" alone leaves the user guessing.
+  auto unreadable = [&](int err) {
+    diags.error(file.string(), {},
+                "cannot read the pipeline file: " + std::string(err ? std::strerror(err) : "read error"));
     Pipeline p;
     p.file = file;
     return p;
-  }
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_pipeline(ss.str(), file, overrides, registry, diags);
+  };
+  errno = 0;
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return unreadable(errno);
+  std::error_code ec;
+  if (fs::is_directory(file, ec)) return unreadable(EISDIR);
+  std::string text;
+  char buf[65536];
+  errno = 0;
+  while (in.read(buf, sizeof buf) || in.gcount() > 0) text.append(buf, static_cast<std::size_t>(in.gcount()));
+  if (in.bad()) return unreadable(errno);
+  return parse_pipeline(text, file, overrides, registry, diags);
 }
 
 std::string resolved_yaml(const Pipeline& p) {

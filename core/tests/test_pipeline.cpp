@@ -1,5 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+#include <fstream>
+
 #include <sstream>
 
 #include "test_support.hpp"
@@ -392,6 +395,53 @@ TEST(PipelineErrors, TabInIndentationSaysSo) {
   EXPECT_FALSE(parse("mspipe: 1\ndescription: \"a\tb\"\nnodes:\n  a: {type: test.counter}\n  k: {type: "
                      "test.collect}\nedges:\n  - a.out -> k.in\n")
                    .diags.has_errors());
+}
+
+// Issue 24: an artifact name outside --out passed `mspipe validate` and failed
+// only once the run had started; artifact parameters are checked with the pipeline.
+TEST(PipelineErrors, AnArtifactOutsideTheOutputFolderIsAPipelineError) {
+  const std::string head = "mspipe: 1\nnodes:\n  a: {type: test.counter}\n  k: {type: test.collect, params: {file: ";
+  const std::string tail = "}}\nedges:\n  - a.out -> k.in\n";
+  for (const std::string bad : {"../../x.csv", "/tmp/x.csv", "sub/../../x.csv"})
+    expect_single_error(head + bad + tail, 4, 42,
+                        "parameter 'file' = " + bad +
+                            " is not inside the run's output folder (--out): give a relative name without '..'");
+  for (const std::string good : {"x.csv", "sub/x.csv", "sub/../x.csv", "''"})
+    EXPECT_FALSE(parse(head + good + tail).diags.has_errors()) << good;
+  // From --set, named as such.
+  PipelineOverrides o;
+  o.set["f"] = "../y.csv";
+  auto p = parse(
+      "mspipe: 1\nargs:\n  f: {default: x.csv}\nnodes:\n  a: {type: test.counter}\n"
+      "  k: {type: test.collect, params: {file: \"${f}\"}}\nedges:\n  - a.out -> k.in\n",
+      o);
+  EXPECT_NE(p.text().find("is not inside the run's output folder"), std::string::npos) << p.text();
+}
+
+// Issue 24: an unreadable pipeline file was reported without the reason.
+TEST(PipelineErrors, AnUnreadablePipelineFileSaysWhy) {
+  const std::filesystem::path dir = mspipe::testing::temp_dir("unreadable-pipeline");
+  Diagnostics diags;
+  load_pipeline(dir, {}, mspipe::testing::test_registry(), diags);  // a folder
+  ASSERT_TRUE(diags.has_errors());
+  EXPECT_NE(format_diagnostic(diags.sorted().front()).find("cannot read the pipeline file: Is a directory"),
+            std::string::npos)
+      << format_diagnostic(diags.sorted().front());
+  Diagnostics missing;
+  load_pipeline(dir / "none.yaml", {}, mspipe::testing::test_registry(), missing);
+  ASSERT_TRUE(missing.has_errors());
+  EXPECT_NE(
+      format_diagnostic(missing.sorted().front()).find("cannot read the pipeline file: No such file or directory"),
+      std::string::npos);
+  if (::geteuid() != 0) {  // root reads a file of mode 000
+    const auto file = dir / "p.yaml";
+    std::ofstream(file) << "mspipe: 1\n";
+    std::filesystem::permissions(file, std::filesystem::perms::none);
+    Diagnostics denied;
+    load_pipeline(file, {}, mspipe::testing::test_registry(), denied);
+    ASSERT_TRUE(denied.has_errors());
+    EXPECT_NE(format_diagnostic(denied.sorted().front()).find("Permission denied"), std::string::npos);
+  }
 }
 
 TEST(PipelineErrors, DeepNestingIsRefusedWithItsPosition) {

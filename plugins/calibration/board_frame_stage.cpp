@@ -49,7 +49,7 @@ class BoardFrameStage : public Stage {
         .param(ParamSpec::reals("base_to_hand", {}).length(0, 16).help("T_base_hand, 16 numbers row-major"))
         .param(ParamSpec::text("method", "plane").one_of({"plane", "umeyama"}).help("plane: thesis; umeyama: LSQ"))
         .param(ParamSpec::text("base_frame", "base").help("name of the arm's base frame"))
-        .param(ParamSpec::text("calibration_file", "board_frame.yaml").help("artifact: the transforms"));
+        .param(ParamSpec::artifact("calibration_file", "board_frame.yaml").help("artifact: the transforms"));
   }
 
   void configure(const Params& p) override {

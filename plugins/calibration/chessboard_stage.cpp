@@ -70,7 +70,7 @@ class ChessboardStage : public Stage {
                    .min(0)
                    .unit("%")
                    .help("quality gate on each reference difference"))
-        .param(ParamSpec::text("calibration_file", "calibration.yaml").help("artifact: the calibration YAML"));
+        .param(ParamSpec::artifact("calibration_file", "calibration.yaml").help("artifact: the calibration YAML"));
   }
 
   void configure(const Params& p) override {

@@ -70,7 +70,7 @@ class DotGridStage : public Stage {
         .param(ParamSpec::path("reference_left").optional().help("reference left intrinsics (3x3 text)"))
         .param(ParamSpec::path("reference_right").optional().help("reference right intrinsics (3x3 text)"))
         .param(ParamSpec::real("max_rms_px").optional().min(0).unit("px").help("quality gate on every RMS"))
-        .param(ParamSpec::text("calibration_file", "cameras.yaml").help("artifact: the calibration YAML"));
+        .param(ParamSpec::artifact("calibration_file", "cameras.yaml").help("artifact: the calibration YAML"));
   }
 
   void configure(const Params& p) override {

@@ -51,7 +51,7 @@ class DvrkSimulationStage : public Stage {
                    .range(1, 1000)
                    .help("frames averaged per board-marker pose (calibration view and each Tsai pose)"))
         .param(ParamSpec::integer("seeds", 10).range(1, 1000).help("seeds summarised (seed, seed + 1, ...)"))
-        .param(ParamSpec::text("tables_file", "dvrk_tables.txt").help("artifact: Tables 3.2-3.4 as text"));
+        .param(ParamSpec::artifact("tables_file", "dvrk_tables.txt").help("artifact: Tables 3.2-3.4 as text"));
   }
 
   void configure(const Params& p) override {

@@ -120,7 +120,7 @@ class HandEyeStage : public Stage {
         .param(ParamSpec::real("min_axis_spread_deg", 5.0).range(0, 89).unit("deg"))
         .param(ParamSpec::real("max_residual_mm").optional().min(0).unit("mm").help("quality gate (primary)"))
         .param(ParamSpec::text("transform_name", "handeye_left").help("key of X in the calibration file"))
-        .param(ParamSpec::text("calibration_file", "calibration.yaml").help("artifact"));
+        .param(ParamSpec::artifact("calibration_file", "calibration.yaml").help("artifact"));
   }
 
   void configure(const Params& p) override {

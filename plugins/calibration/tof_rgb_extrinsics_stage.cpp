@@ -64,7 +64,7 @@ class TofRgbExtrinsicsStage : public Stage {
         .param(ParamSpec::path("right_camera").help("right intrinsics"))
         .param(ParamSpec::integers("inner_corners", {9, 6}).length(2, 2).min(2).help("columns rows"))
         .param(ParamSpec::real("square_size", 0.002).greater_than(0).unit("m").help("checkerboard square"))
-        .param(ParamSpec::text("extrinsics_file", "tof_rgb_extrinsics.yaml").help("artifact"));
+        .param(ParamSpec::artifact("extrinsics_file", "tof_rgb_extrinsics.yaml").help("artifact"));
   }
 
   void configure(const Params& p) override {

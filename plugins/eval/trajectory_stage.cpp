@@ -64,8 +64,8 @@ class TrajectoryStage : public Stage {
                    .min(0)
                    .unit("m")
                    .help("quality gate: fail when the ATE RMSE exceeds this"))
-        .param(ParamSpec::text("aligned_file", "aligned.tum").help("artifact: the aligned estimate (TUM)"))
-        .param(ParamSpec::text("plot_file", "trajectory.png").help("artifact: top view and ATE over time (PNG)"));
+        .param(ParamSpec::artifact("aligned_file", "aligned.tum").help("artifact: the aligned estimate (TUM)"))
+        .param(ParamSpec::artifact("plot_file", "trajectory.png").help("artifact: top view and ATE over time (PNG)"));
   }
 
   void configure(const Params& p) override {

@@ -237,9 +237,9 @@ class ApplyStage : public Stage {
         .output<PointCloud>("cloud", "moved cloud")
         .param(ParamSpec::reals("points", {}).help("named points x y z ..., in the model's unit"))
         .param(ParamSpec::texts("point_names", {}).help("one name per point"))
-        .param(ParamSpec::text("transform_file", "transform.txt").help("artifact: the 4x4 transform; empty: none"))
+        .param(ParamSpec::artifact("transform_file", "transform.txt").help("artifact: the 4x4 transform; empty: none"))
         .param(
-            ParamSpec::text("ply_file", "registered.ply").help("artifact: the moved mesh (else cloud); empty: none"));
+            ParamSpec::artifact("ply_file", "registered.ply").help("artifact: the moved mesh (else cloud); empty: none"));
   }
   void configure(const Params& p) override {
     points_ = p.reals("points");

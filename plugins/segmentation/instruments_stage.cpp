@@ -35,7 +35,7 @@ class InstrumentsStage : public Stage {
         .param(ParamSpec::integer("close_px", 9).range(0, 101).unit("px").help("closing kernel, 0: none"))
         .param(ParamSpec::integer("min_area_px", 300).min(0).unit("px").help("smaller components are dropped"))
         .param(ParamSpec::flag("evaluate", false).help("score against the input frames' masks (ground truth)"))
-        .param(ParamSpec::text("overlay_file", "").help("artifact: first frame with the mask outline ('' none)"));
+        .param(ParamSpec::artifact("overlay_file", "").help("artifact: first frame with the mask outline ('' none)"));
   }
 
   void configure(const Params& p) override {

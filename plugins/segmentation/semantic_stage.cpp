@@ -48,7 +48,7 @@ class SemanticStage : public Stage {
         .param(ParamSpec::flag("evaluate", false).help("score against the frames' labels (ground truth)"))
         .param(ParamSpec::texts("instrument_labels", {"instrument", "saras_instrument"})
                    .help("labels that make up the instrument mask (evaluate)"))
-        .param(ParamSpec::text("overlay_file", "semantic_overlay.png").help("artifact ('' for none)"))
+        .param(ParamSpec::artifact("overlay_file", "semantic_overlay.png").help("artifact ('' for none)"))
         .param(ParamSpec::integer("overlay_frame", 0).min(0).help("index (in this stream) of the overlay's frame"));
   }
 

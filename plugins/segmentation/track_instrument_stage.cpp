@@ -38,7 +38,7 @@ class TrackInstrumentStage : public Stage {
         .param(ParamSpec::integer("lk_levels", 3).range(0, 8).help("pyramid levels"))
         .param(ParamSpec::real("max_flow_error_px", 1.0).greater_than(0).unit("px").help("forward-backward check"))
         .param(ParamSpec::integer("cloud_stride_px", 2).range(1, 64).unit("px").help("cloud subsampling"))
-        .param(ParamSpec::text("track_file", "instrument_track.csv").help("artifact ('' for none)"));
+        .param(ParamSpec::artifact("track_file", "instrument_track.csv").help("artifact ('' for none)"));
   }
 
   void configure(const Params& p) override {

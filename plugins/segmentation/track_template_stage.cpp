@@ -46,7 +46,7 @@ class TrackTemplateStage : public Stage {
         .param(ParamSpec::integer("lk_levels", 3).range(0, 8).help("pyramid levels"))
         .param(ParamSpec::real("max_flow_error_px", 1.0).greater_than(0).unit("px").help("forward-backward check"))
         .param(ParamSpec::integer("depth_window_px", 5).range(0, 100).unit("px").help("median depth half window"))
-        .param(ParamSpec::text("track_file", "track.csv").help("artifact ('' for none)"));
+        .param(ParamSpec::artifact("track_file", "track.csv").help("artifact ('' for none)"));
   }
 
   void configure(const Params& p) override {

@@ -43,9 +43,9 @@ class WriteMasksStage : public Stage {
             "outputs have the input's size and name; two inputs with one stem are a data error (nothing is "
             "overwritten). Folders are inside the run's --out. Metrics: frames_written, mask_fraction (mean).")
         .input<Frame>("frames", "frames with a mask (and labels)")
-        .param(ParamSpec::text("masks_dir", "masks").help("folder of the masks, inside --out"))
-        .param(ParamSpec::text("labels_dir", "labels").help("folder of the label images, inside --out ('' for none)"))
-        .param(ParamSpec::text("overlays_dir", "overlays").help("folder of the overlays, inside --out"))
+        .param(ParamSpec::artifact("masks_dir", "masks").help("folder of the masks, inside --out"))
+        .param(ParamSpec::artifact("labels_dir", "labels").help("folder of the label images, inside --out ('' for none)"))
+        .param(ParamSpec::artifact("overlays_dir", "overlays").help("folder of the overlays, inside --out"))
         .param(ParamSpec::integer("overlays", 5).min(0).help("how many frames (the first) get an overlay"));
   }
 

@@ -11,7 +11,7 @@ class Record : public Stage {
         .input<Frame>("frames", "frames to record")
         .input<CameraPose>("poses", "poses to write as groundtruth.txt", kPortOptional)
         .param(
-            ParamSpec::text("folder", "recording").help("folder name in the run's output folder (or an absolute path)"))
+            ParamSpec::artifact("folder", "recording").help("folder name in the run's output folder"))
         .param(ParamSpec::text("depth_format", "float")
                    .one_of({"float", "png16"})
                    .help("depth as 32-bit float TIFF metres (exact) or 16-bit PNG scaled by depth_scale"))

@@ -22,7 +22,7 @@ class ObjectErrorStage : public Stage {
             "carry a pixel. Artifact: tracking_file (time, tracked, error_mm, pixel_error, estimate and truth).")
         .input<TrackedObject>("object", "the estimate")
         .input<TrackedObject>("truth", "the ground truth, zipped")
-        .param(ParamSpec::text("tracking_file", "tracking.csv").help("artifact ('' for none)"));
+        .param(ParamSpec::artifact("tracking_file", "tracking.csv").help("artifact ('' for none)"));
   }
 
   void configure(const Params& p) override {

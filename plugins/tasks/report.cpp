@@ -35,7 +35,7 @@ void add_report_params(StageSpec& spec) {
                  .one_of({"", "success", "failure", "incomplete"})
                  .help("quality gate on the outcome; empty: none"))
       .param(ParamSpec::text("target_state", "").help("state path whose first entry is time_to_target_s"))
-      .param(ParamSpec::text("transitions_file", "transitions.csv").help("artifact: the transition log; empty: none"));
+      .param(ParamSpec::artifact("transitions_file", "transitions.csv").help("artifact: the transition log; empty: none"));
 }
 
 }  // namespace mspipe::tasks

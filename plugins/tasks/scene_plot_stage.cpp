@@ -31,7 +31,7 @@ class ScenePlotStage : public Stage {
         .input<RobotState>("robot", "the arm's states (e.g. tasks.closed_loop.robot)", kPortOptional)
         .input<TargetPoints>("targets", "the estimated targets", kPortLatched | kPortOptional)
         .input<TargetPoints>("groundtruth", "the true targets", kPortLatched | kPortOptional)
-        .param(ParamSpec::text("file", "scene.png").help("artifact name"))
+        .param(ParamSpec::artifact("file", "scene.png").help("artifact name"))
         .param(ParamSpec::text("target", "bladder_apex").help("the target point to mark"))
         .param(ParamSpec::text("title", "").help("above the panels; empty: the node's name"))
         .param(ParamSpec::integer("width", 1200).min(100).help("px"))

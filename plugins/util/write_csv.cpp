@@ -13,7 +13,7 @@ class WriteCsv : public Stage {
   static StageSpec spec() {
     return StageSpec("util.write_csv", "Writes a scalar stream to a CSV artifact (timestamp,value)")
         .input<Scalar>("in", "values")
-        .param(ParamSpec::text("file", "values.csv").help("artifact name in the run's output folder"));
+        .param(ParamSpec::artifact("file", "values.csv").help("artifact name in the run's output folder"));
   }
   void configure(const Params& p) override {
     file_ = p.text("file");

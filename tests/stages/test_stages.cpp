@@ -138,7 +138,7 @@ class Collect : public Stage {
   static StageSpec spec() {
     return StageSpec("test.collect", "Sink: count, sum and order checksum of a stream")
         .input<Scalar>("in", "stream")
-        .param(ParamSpec::text("file", "").help("artifact listing every value, one per line ('' for none)"))
+        .param(ParamSpec::artifact("file", "").help("artifact listing every value, one per line ('' for none)"))
         .param(ParamSpec::real("gate_max_sum").optional().help("quality gate on the sum"))
         .param(ParamSpec::integer("min_count", 0).min(0).help("finish throws with fewer items (as eval stages do)"));
   }
@@ -210,7 +210,7 @@ class SlowWriter : public Stage {
   static StageSpec spec() {
     return StageSpec("test.slow_writer", "Writes an artifact in slow chunks at end of stream")
         .input<Scalar>("in", "stream")
-        .param(ParamSpec::text("file", "slow.txt").help("artifact name"))
+        .param(ParamSpec::artifact("file", "slow.txt").help("artifact name"))
         .param(ParamSpec::integer("chunks", 20).min(1).help("number of chunks"))
         .param(ParamSpec::integer("chunk_ms", 100).min(0).unit("ms").help("pause after each chunk"));
   }

@@ -15,9 +15,9 @@
 
 namespace mspipe {
 
-enum class ParamType { kBool, kInt, kReal, kString, kPath, kIntList, kRealList, kStringList };
+enum class ParamType { kBool, kInt, kReal, kString, kPath, kIntList, kRealList, kStringList, kArtifact };
 
-/// "bool", "int", "real", "string", "path", "int[]", "real[]", "string[]".
+/// "bool", "int", "real", "string", "path", "int[]", "real[]", "string[]", "artifact".
 MSPIPE_API const char* to_string(ParamType type);
 
 using ParamValue = std::variant<std::monostate, bool, std::int64_t, double, std::string, std::vector<std::int64_t>,
@@ -40,6 +40,11 @@ class MSPIPE_API ParamSpec {
   /// A file or folder; relative values resolve against the pipeline's folder.
   static ParamSpec path(std::string name, std::string default_value);
   static ParamSpec path(std::string name);  ///< required
+  /// The name of a file or folder the stage writes inside the run's output
+  /// folder (--out): relative, without "..", not resolved against the
+  /// pipeline's folder. Checked with the pipeline (FILE:LINE:COL), so a name
+  /// that would write outside --out never reaches a run. Read with Params::text().
+  static ParamSpec artifact(std::string name, std::string default_value);
   static ParamSpec integers(std::string name, std::vector<std::int64_t> default_value);
   static ParamSpec reals(std::string name, std::vector<double> default_value);
   static ParamSpec texts(std::string name, std::vector<std::string> default_value);
