@@ -3,6 +3,7 @@
 # adjustment, pose graphs). Included by CMakeLists.txt.
 list(APPEND SLAM_LIBRARY_SOURCES
   two_view_initializer.cpp
+  multi_motion_initializer.cpp
   triangulation.cpp
   pnp_solver.cpp
   sim3.cpp
@@ -10,6 +11,7 @@ list(APPEND SLAM_LIBRARY_SOURCES
   pose_graph.cpp)
 list(APPEND SLAM_TEST_SOURCES
   tests/test_two_view_initializer.cpp
+  tests/test_multi_motion_initializer.cpp
   tests/test_triangulation.cpp
   tests/test_pnp_solver.cpp
   tests/test_sim3.cpp

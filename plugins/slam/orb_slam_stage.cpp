@@ -87,7 +87,9 @@ class OrbSlamStage : public Stage {
          "filtered frame), .tracked_fraction (frames "
          "tracked from the first initialisation on), .frames, .lost_frames, .keyframes, .map_points, .scale "
          "(total scale applied to the unit map: kinematic or 1/median depth; 1 for stereo/RGB-D), "
-         ".scale_initial (eq. 6.3), .initializations, .rejected_mask and .rejected.<filter> (features).")
+         ".scale_initial (eq. 6.3), .initializations, .rejected_mask and .rejected.<filter> (features), "
+         ".filter_degraded_frames (verdicts the stack overruled: .filter_semantic_only_frames kept the semantic "
+         "verdict alone, .filter_overruled_frames none), .filter_kept_by_degradation (features).")
         .input<Frame>("frames", "camera frames: mono, rectified stereo, or colour + depth (CV_32FC1 m)")
         .input<CameraPose>("kinematics", "the robot's camera pose per frame (T_world_camera), zipped with frames",
                            kPortOptional)
@@ -119,6 +121,11 @@ class OrbSlamStage : public Stage {
                    .range(0, 31)
                    .help("monocular initialisation: when level 0 gives fewer than init_min_matches, pyramid "
                          "levels 0 to this are matched between the views (0: level 0 only, as ORB-SLAM2)"))
+        .param(ParamSpec::integer("init_max_motions", TrackingOptions{}.init_max_motions)
+                   .range(1, 5)
+                   .help("monocular initialisation: rigid motions separated between the views; the tissue's is "
+                         "chosen by the arm's poses (kinematics), else by its spread over the view (1: one H/F "
+                         "RANSAC, as ORB-SLAM2)"))
         .param(ParamSpec::real("rgbd_baseline_m", 0.08)
                    .greater_than(0)
                    .max(10)
@@ -154,20 +161,20 @@ class OrbSlamStage : public Stage {
                    .greater_than(0)
                    .unit("s")
                    .help("breathing_model: refit with all samples this often"))
-        .param(ParamSpec::text("breathing_model_file", "breathing_model.yaml")
+        .param(ParamSpec::artifact("breathing_model_file", "breathing_model.yaml")
                    .help("artifact (breathing_model): rate, and each point's centre, direction, amplitude, phase"))
-        .param(ParamSpec::text("breathing_plot_file", "breathing_fit.png")
+        .param(ParamSpec::artifact("breathing_plot_file", "breathing_fit.png")
                    .help("artifact (breathing_model): measured against fitted motion of a few points (Fig. 7.1c)"))
         .param(ParamSpec::path("load_map_file", "")
                    .help("a .msmap file (save_map_file of an earlier run) to localise in instead of starting an "
                          "empty map; needs relocalization"))
-        .param(ParamSpec::text("save_map_file", "")
+        .param(ParamSpec::artifact("save_map_file", "")
                    .help("artifact: the map as a .msmap file a later run can localise in ('': not saved)"))
-        .param(ParamSpec::text("trajectory_file", "trajectory.tum").help("artifact: every frame (TUM)"))
-        .param(ParamSpec::text("keyframes_file", "keyframes.tum").help("artifact: keyframes (TUM)"))
-        .param(ParamSpec::text("map_file", "map.ply").help("artifact: the map (PLY)"))
-        .param(ParamSpec::text("tracking_file", "tracking.csv").help("artifact: per-frame state and counts"))
-        .param(ParamSpec::text("semantic_map_file", "semantic_map.ply")
+        .param(ParamSpec::artifact("trajectory_file", "trajectory.tum").help("artifact: every frame (TUM)"))
+        .param(ParamSpec::artifact("keyframes_file", "keyframes.tum").help("artifact: keyframes (TUM)"))
+        .param(ParamSpec::artifact("map_file", "map.ply").help("artifact: the map (PLY)"))
+        .param(ParamSpec::artifact("tracking_file", "tracking.csv").help("artifact: per-frame state and counts"))
+        .param(ParamSpec::artifact("semantic_map_file", "semantic_map.ply")
                    .help("artifact when the frames carry labels: the map points with their most frequent label, "
                          "coloured by Table 7.1 (thesis Fig. 7.8); the 'map' output then carries the labels too"));
     for (ParamSpec& p : FilterStackOptions::param_specs()) s.param(std::move(p));
@@ -187,6 +194,7 @@ class OrbSlamStage : public Stage {
     o.tracking.init_min_parallax_deg = p.real("init_min_parallax_deg");
     o.tracking.init_min_matches = static_cast<int>(p.integer("init_min_matches"));
     o.tracking.init_max_octave = static_cast<int>(p.integer("init_max_octave"));
+    o.tracking.init_max_motions = static_cast<int>(p.integer("init_max_motions"));
     o.tracking.max_frames_between_keyframes = static_cast<int>(p.integer("max_frames_between_keyframes"));
     o.tracking.kinematic_refinement = p.flag("kinematic_refinement");
     o.tracking.seed = static_cast<std::uint64_t>(p.integer("seed"));
@@ -394,6 +402,14 @@ class OrbSlamStage : public Stage {
     const FeatureFilterStack& stack = system_->filters();
     for (const FilterCount& c : stack.counts())
       if (stack.frames() > 0) ctx.metric("filter_ms_mean." + c.name, c.ms / static_cast<double>(stack.frames()));
+    if (!stack.empty()) {
+      // Frames whose verdict would have removed most features or the pose's support (filter_stack.hpp).
+      ctx.metric("filter_degraded_frames",
+                 static_cast<double>(stack.semantic_only_frames() + stack.overruled_frames()));
+      ctx.metric("filter_semantic_only_frames", static_cast<double>(stack.semantic_only_frames()));
+      ctx.metric("filter_overruled_frames", static_cast<double>(stack.overruled_frames()));
+      ctx.metric("filter_kept_by_degradation", static_cast<double>(stack.kept_by_degradation()));
+    }
     if (relocalizer_) {
       const RelocalizationStats rs = relocalizer_->stats();
       ctx.metric("relocalization_attempts", static_cast<double>(rs.attempts));

@@ -12,6 +12,7 @@
 #include "frame_pose.hpp"
 #include "hamming.hpp"
 #include "kinematic_scale.hpp"
+#include "multi_motion_initializer.hpp"
 #include "orb_matcher.hpp"
 #include "two_view_initializer.hpp"
 
@@ -43,6 +44,8 @@ std::string TrackingOptions::validate() const {
     why << "init_max_octave = " << init_max_octave << " is below the minimum 0";
   else if (init_ransac_iterations < 1)
     why << "init_ransac_iterations = " << init_ransac_iterations << " must be >= 1";
+  else if (init_max_motions < 1)
+    why << "init_max_motions = " << init_max_motions << " must be >= 1";
   else if (!(init_min_parallax_deg >= 0))
     why << "init_min_parallax_deg = " << init_min_parallax_deg << " must be >= 0";
   else if (init_min_triangulated < 8)
@@ -286,8 +289,16 @@ void Tracker::monocular_initialization(const std::optional<Eigen::Isometry3d>& k
   two_view.min_parallax_deg = options_.init_min_parallax_deg;
   two_view.min_triangulated = options_.init_min_triangulated;
   two_view.seed = options_.seed + current_.id;
-  const TwoViewResult result = initialize_two_view(x1, x2, current_.camera->K(), two_view);
-  if (!result.success) return;
+  MultiMotionOptions multi;
+  multi.two_view = two_view;
+  multi.max_motions = options_.init_max_motions;
+  std::optional<Eigen::Isometry3d> T_2_1_arm;  // x_2 = T x_1, from the arm's camera poses
+  if (init_->kinematics && kinematics) T_2_1_arm = kinematics->inverse() * *init_->kinematics;
+  const MultiMotionResult motions = initialize_two_view_multi_motion(
+      x1, x2, current_.camera->K(), cv::Size(current_.camera->model.width, current_.camera->model.height), multi,
+      T_2_1_arm);
+  if (!motions.success) return;
+  const TwoViewResult& result = motions.chosen;
 
   std::vector<int> matches(init_->matches.size(), -1);
   std::vector<Eigen::Vector3d> points(init_->matches.size(), Eigen::Vector3d::Zero());

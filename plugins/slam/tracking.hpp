@@ -52,7 +52,11 @@ struct TrackingOptions {
   /// matching both levels initialised earlier on breathing tissue, at the
   /// first pair with enough parallax, with worse maps (2.2 -> 5.7 mm).
   int init_max_octave = 1;
-  int init_ransac_iterations = 200;    ///< >= 1
+  int init_ransac_iterations = 200;  ///< >= 1
+  /// Rigid motions separated between the two views (multi_motion_initializer.hpp):
+  /// the tissue's is chosen by the arm's poses, else by its spread over the
+  /// view, beside instruments that move on their own; >= 1 (1: one H/F RANSAC).
+  int init_max_motions = 3;
   double init_min_parallax_deg = 1.0;  ///< >= 0
   int init_min_triangulated = 50;      ///< >= 8
   int init_min_map_points = 100;       ///< points left after the initial BA, else restart, >= 8

@@ -19,6 +19,9 @@ std::string FilterStackOptions::validate() const {
     return "min_object_outliers = " + std::to_string(min_object_outliers) + " is below the minimum 1";
   if (min_object_tested < 1)
     return "min_object_tested = " + std::to_string(min_object_tested) + " is below the minimum 1";
+  if (!(max_rejected_fraction > 0 && max_rejected_fraction <= 1))
+    return "max_rejected_fraction = " + format_option(max_rejected_fraction) + " is outside (0, 1]";
+  if (min_pose_support < 0) return "min_pose_support = " + std::to_string(min_pose_support) + " is below the minimum 0";
   return {};
 }
 
@@ -44,6 +47,15 @@ std::vector<ParamSpec> FilterStackOptions::param_specs() {
       ParamSpec::integer("filter_min_object_tested", d.min_object_tested)
           .min(1)
           .help("prior: tested features an object needs before geometry may clear it"),
+      ParamSpec::real("filter_max_rejected_fraction", d.max_rejected_fraction)
+          .greater_than(0)
+          .max(1)
+          .help("without a map (initialisation, tracking lost): largest share of a frame's features the filters "
+                "may reject; above it the semantic verdict alone, then none, is kept (counted in "
+                ".filter_degraded_frames); 1: no bound"),
+      ParamSpec::integer("filter_min_pose_support", d.min_pose_support)
+          .min(0)
+          .help("features with a map point the filters must leave for the pose; else degraded as above; 0: no bound"),
   };
 }
 
@@ -55,6 +67,8 @@ FilterStackOptions FilterStackOptions::from_params(const Params& p) {
   o.object_fraction = p.real("filter_object_fraction");
   o.min_object_outliers = static_cast<int>(p.integer("filter_min_object_outliers"));
   o.min_object_tested = static_cast<int>(p.integer("filter_min_object_tested"));
+  o.max_rejected_fraction = p.real("filter_max_rejected_fraction");
+  o.min_pose_support = static_cast<int>(p.integer("filter_min_pose_support"));
   return o;
 }
 
@@ -123,6 +137,7 @@ void FeatureFilterStack::run(const FeatureFilterInput& input, FeatureFilterInput
   if (dynamic.size() != n) dynamic.assign(n, 0);
   ++frames_;
   last_rejected_ = 0;
+  last_degradation_ = Degradation::kNone;
   if (filters_.empty()) return;
   bool geometric_started = false;
   for (std::size_t f : run_order_) {
@@ -197,12 +212,75 @@ void FeatureFilterStack::run(const FeatureFilterInput& input, FeatureFilterInput
       out[i] = on_moving || (combination_ == FilterCombination::kPrior && geo[i]);
     }
   }
+  degrade_if_needed(input, dynamic, out);
   for (std::size_t i = 0; i < n; ++i)
     if (out[i]) {
       dynamic[i] = 1;
       ++last_rejected_;
     }
   total_rejected_ += last_rejected_;
+}
+
+void FeatureFilterStack::degrade_if_needed(const FeatureFilterInput& input, const std::vector<std::uint8_t>& dynamic,
+                                           std::vector<std::uint8_t>& out) {
+  const std::size_t n = out.size();
+  const bool has_points = input.has_map_point.size() == n;
+  std::size_t available = 0, support = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (dynamic[i]) continue;  // rejected before the filters (a mask): not theirs to account for
+    ++available;
+    if (has_points && input.has_map_point[i]) ++support;
+  }
+  const auto min_support = static_cast<std::size_t>(options_.min_pose_support);
+  // What a verdict leaves: its new rejections, and whether the pose keeps its support and the share is kept.
+  struct Check {
+    std::size_t rejected = 0;
+    bool support_ok = true, share_ok = true;
+  };
+  auto check = [&](const std::vector<std::uint8_t>& verdict) {
+    Check c;
+    std::size_t support_left = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (dynamic[i]) continue;
+      if (verdict[i]) {
+        ++c.rejected;
+      } else if (has_points && input.has_map_point[i]) {
+        ++support_left;
+      }
+    }
+    c.support_ok = support < min_support || support_left >= min_support;
+    c.share_ok = options_.max_rejected_fraction >= 1.0 ||
+                 static_cast<double>(c.rejected) <= options_.max_rejected_fraction * static_cast<double>(available);
+    return c;
+  };
+  // With a map, what the tracker needs is the pose's support, whatever share
+  // of the features goes (instruments may well cover most of them); without
+  // one (initialisation, tracking lost), the share is all there is to bound.
+  const bool share_applies = support == 0;
+  const Check full = check(out);
+  if (full.support_ok && (!share_applies || full.share_ok)) return;
+  std::vector<std::uint8_t> semantic(n, 0);
+  bool any_semantic = false;
+  for (const auto& item : filters_) {
+    if (!item->semantic) continue;
+    any_semantic = true;
+    for (std::size_t i = 0; i < n; ++i) semantic[i] |= item->verdict.dynamic[i] ? 1 : 0;
+  }
+  // A network's masks do not depend on a motion estimate that moving features
+  // may have corrupted: the fallback before none.
+  const Check sem = check(semantic);
+  if (any_semantic && sem.support_ok && (!share_applies || sem.share_ok)) {
+    if (semantic == out) return;  // the verdict was the semantic one: it stands
+    out = std::move(semantic);
+    last_degradation_ = Degradation::kSemanticOnly;
+    ++semantic_only_frames_;
+    kept_by_degradation_ += full.rejected - std::min(full.rejected, sem.rejected);
+    return;
+  }
+  std::fill(out.begin(), out.end(), 0);
+  last_degradation_ = Degradation::kOverruled;
+  ++overruled_frames_;
+  kept_by_degradation_ += full.rejected;
 }
 
 }  // namespace mspipe::slam

@@ -15,6 +15,16 @@
 //    outliers); geometric outliers off the objects are dynamic too.
 // The per-object modes need exactly one semantic filter and at least one
 // geometric one; the geometric outliers are the union of the geometric filters.
+//
+// Filters never take the tracker below what it needs (graceful degradation):
+// when the combined verdict would leave fewer than `min_pose_support` features
+// with a map point where there were at least that many (or, without a map to
+// count them on: initialisation, tracking lost, would reject more than
+// `max_rejected_fraction` of the features still available), the stack first
+// falls back to the semantic verdict alone (a network's masks do not depend on
+// a motion estimate that the moving features may have corrupted), and when
+// that too is over the bound it rejects nothing in that frame. The degraded
+// frames are counted, so a run says how often its filters were overruled.
 #pragma once
 
 #include <cstdint>
@@ -36,13 +46,22 @@ struct FilterStackOptions {
   double object_fraction = 0.5;            ///< (0, 1]
   int min_object_outliers = 3;             ///< intersection: >= 1
   int min_object_tested = 5;               ///< prior: >= 1
+  /// Without a map (initialisation, tracking lost): largest share of the
+  /// available features one frame's verdict may reject, in (0, 1]; 1: no bound.
+  double max_rejected_fraction = 0.6;
+  /// Features with a map point the verdict must leave (when there were at
+  /// least this many), >= 0; 0 turns the bound off. 20: below it a pose is
+  /// barely constrained; on tuning seeds 3-5 (crossing instruments) 30 and 40
+  /// overruled correct verdicts (mean ATE 0.28-0.31 mm against 0.27 mm).
+  int min_pose_support = 20;
   /// Empty when valid, else a message naming the field, its value and the bound
   /// (the filter names and texts are checked when the stack is built).
   std::string validate() const;
 
   /// The stage parameters that configure a stack, for a SLAM stage's spec():
   /// filters, filter_params, filter_combination, filter_object_fraction,
-  /// filter_min_object_outliers, filter_min_object_tested.
+  /// filter_min_object_outliers, filter_min_object_tested,
+  /// filter_max_rejected_fraction, filter_min_pose_support.
   static std::vector<ParamSpec> param_specs();
   /// The options from a stage's Params declared with param_specs().
   static FilterStackOptions from_params(const Params& params);
@@ -83,6 +102,14 @@ class FeatureFilterStack {
   std::uint64_t last_rejected() const { return last_rejected_; }    ///< by the combination, last frame
   std::uint64_t total_rejected() const { return total_rejected_; }  ///< by the combination, every frame
   std::uint64_t frames() const { return frames_; }
+  /// How the last frame's verdict was kept (see the header comment).
+  enum class Degradation { kNone, kSemanticOnly, kOverruled };
+  Degradation last_degradation() const { return last_degradation_; }
+  /// Frames whose verdict fell back to the semantic one / was overruled.
+  std::uint64_t semantic_only_frames() const { return semantic_only_frames_; }
+  std::uint64_t overruled_frames() const { return overruled_frames_; }
+  /// Features the full verdict would have rejected but the degraded one kept.
+  std::uint64_t kept_by_degradation() const { return kept_by_degradation_; }
   const std::vector<std::string>& names() const { return names_; }
   /// Whether some filter reads the previous frame (FeatureFilterInfo::reads_previous).
   bool reads_previous() const { return reads_previous_; }
@@ -96,13 +123,18 @@ class FeatureFilterStack {
   FilterCombination combination_ = FilterCombination::kUnion;
   FilterStackOptions options_;
   bool reads_previous_ = false;
-  int semantic_ = -1;  // index of the semantic filter in per-object modes
+  int semantic_ = -1;                   // index of the semantic filter in per-object modes
   std::vector<std::size_t> run_order_;  // indexes into filters_: semantic ones first
   bool adds_suspicion_ = false;         // semantic and geometric filters both present
   /// Runs the filters on `input`; `writable`, when not null, is `input` itself,
   /// given up by the caller, where the semantic verdicts are added as suspicion.
   void run(const FeatureFilterInput& input, FeatureFilterInput* writable, std::vector<std::uint8_t>& dynamic);
   std::uint64_t last_rejected_ = 0, total_rejected_ = 0, frames_ = 0;
+  Degradation last_degradation_ = Degradation::kNone;
+  std::uint64_t semantic_only_frames_ = 0, overruled_frames_ = 0, kept_by_degradation_ = 0;
+  /// Applies the bounds to `out` (the combined verdict) in place.
+  void degrade_if_needed(const FeatureFilterInput& input, const std::vector<std::uint8_t>& dynamic,
+                         std::vector<std::uint8_t>& out);
 };
 
 }  // namespace mspipe::slam

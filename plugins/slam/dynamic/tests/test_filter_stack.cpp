@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "dynamic/epipolar_filter.hpp"
 #include "dynamic/filter_stack.hpp"
@@ -180,6 +181,124 @@ TEST(FeatureFilterStack, ObjectsWithoutGeometricEvidence) {
   EXPECT_EQ(prior, sem);
 }
 
+// Issue 23: filters must never take the tracker below what it needs. A
+// verdict that would leave the pose too few map points falls back to the
+// semantic one, and when that too is short, to none; the frames are counted.
+TEST(FeatureFilterStack, AVerdictRemovingThePosesSupportIsDegradedNotApplied) {
+  const auto& pair = *testing::shared_pairs(10)[1];
+  const std::size_t n = pair.input.keypoints.size();
+  // Semantic alone takes every map point: a mask over the whole view (a network gone wrong).
+  Frame covered = pair.current.frame;
+  covered.mask = cv::Mat(covered.mask.size(), CV_8UC1, cv::Scalar(255));
+  FeatureFilterInput all_masked = pair.input;
+  all_masked.frame = &covered;
+  std::vector<std::uint8_t> raw(n, 0), guarded;
+  SemanticFilter(SemanticOptions{}).classify(all_masked, raw);
+  ASSERT_GT(count(raw), static_cast<int>(0.9 * static_cast<double>(n)));
+  FeatureFilterStack alone(stack_options({"semantic"}, "union"));
+  alone.classify(all_masked, guarded);
+  EXPECT_EQ(count(guarded), 0);
+  EXPECT_EQ(alone.last_degradation(), FeatureFilterStack::Degradation::kOverruled);
+  EXPECT_EQ(alone.overruled_frames(), 1u);
+  EXPECT_EQ(alone.kept_by_degradation(), static_cast<std::uint64_t>(count(raw)));
+  EXPECT_EQ(alone.last_rejected(), 0u);
+
+  // Geometry takes most tissue map points (each displaced by 2 cm in its own
+  // direction: a motion estimate gone wrong), the network's masks are sane:
+  // the semantic verdict stays.
+  FeatureFilterInput displaced = pair.input;
+  int moved = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (pair.truth[i] == testing::kStatic && displaced.has_map_point[i] && i % 10 != 0) {
+      const double a = 2.399963 * static_cast<double>(i);  // golden-angle directions
+      displaced.map_point_world[i] += 0.02 * Eigen::Vector3d(std::cos(a), std::sin(a), 0.5 * std::cos(3 * a));
+      ++moved;
+    }
+  std::vector<std::uint8_t> sem(n, 0), full;
+  SemanticFilter(SemanticOptions{}).classify(displaced, sem);
+  int mapped_left_by_semantic = 0;
+  for (std::size_t i = 0; i < n; ++i) mapped_left_by_semantic += displaced.has_map_point[i] && !sem[i];
+  FilterStackOptions unbounded = stack_options({"semantic", "reprojection"}, "union");
+  unbounded.min_pose_support = 0;
+  unbounded.max_rejected_fraction = 1.0;
+  FeatureFilterStack(unbounded).classify(displaced, full);
+  int mapped_left_by_full = 0;
+  for (std::size_t i = 0; i < n; ++i) mapped_left_by_full += displaced.has_map_point[i] && !full[i];
+  ASSERT_LT(mapped_left_by_full, mapped_left_by_semantic / 2) << "reprojection did not take most map points";
+  FilterStackOptions o = stack_options({"semantic", "reprojection"}, "union");
+  o.min_pose_support = mapped_left_by_semantic;  // what the semantic verdict leaves, and more than the full one
+  std::vector<std::uint8_t> both;
+  FeatureFilterStack stack(o);
+  stack.classify(displaced, both);
+  EXPECT_EQ(stack.last_degradation(), FeatureFilterStack::Degradation::kSemanticOnly);
+  EXPECT_EQ(both, sem);
+  EXPECT_EQ(stack.semantic_only_frames(), 1u);
+  EXPECT_EQ(stack.kept_by_degradation(), static_cast<std::uint64_t>(count(full) - count(sem)));
+  EXPECT_GT(stack.counts()[1].frame, static_cast<std::uint64_t>(moved) / 2);  // what reprojection said, still counted
+}
+
+// With a map, a verdict that rejects most features but leaves the pose its
+// support stands (instruments may cover most of the view); without one
+// (initialisation), the share is bounded.
+TEST(FeatureFilterStack, TheShareBoundHoldsOnlyWithoutAMap) {
+  const auto& pair = *testing::shared_pairs(10)[1];
+  const std::size_t n = pair.input.keypoints.size();
+  std::vector<std::uint8_t> sem(n, 0);
+  SemanticFilter(SemanticOptions{}).classify(pair.input, sem);
+  ASSERT_GT(count(sem), 10);
+  FilterStackOptions o = stack_options({"semantic"}, "union");
+  o.min_pose_support = 0;
+  // A bound below what the verdict rejects.
+  o.max_rejected_fraction = 0.5 * static_cast<double>(count(sem)) / static_cast<double>(n);
+  std::vector<std::uint8_t> mapped;
+  FeatureFilterStack with_map(o);
+  with_map.classify(pair.input, mapped);
+  EXPECT_EQ(mapped, sem);
+  EXPECT_EQ(with_map.last_degradation(), FeatureFilterStack::Degradation::kNone);
+  FeatureFilterInput no_map = pair.input;
+  std::fill(no_map.has_map_point.begin(), no_map.has_map_point.end(), false);
+  std::vector<std::uint8_t> initialising;
+  FeatureFilterStack without_map(o);
+  without_map.classify(no_map, initialising);
+  EXPECT_EQ(count(initialising), 0);
+  EXPECT_EQ(without_map.last_degradation(), FeatureFilterStack::Degradation::kOverruled);
+}
+
+TEST(FeatureFilterStack, AVerdictLeavingThePoseTooFewPointsIsDegraded) {
+  const auto& pair = *testing::shared_pairs(10)[1];
+  const std::size_t n = pair.input.keypoints.size();
+  std::vector<std::uint8_t> sem(n, 0);
+  SemanticFilter(SemanticOptions{}).classify(pair.input, sem);
+  int mapped = 0, mapped_rejected = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    mapped += pair.input.has_map_point[i];
+    mapped_rejected += pair.input.has_map_point[i] && sem[i];
+  }
+  ASSERT_GT(mapped_rejected, 0);
+  FilterStackOptions o = stack_options({"semantic"}, "union");
+  o.max_rejected_fraction = 1.0;
+  // Exactly what the verdict leaves: kept.
+  o.min_pose_support = mapped - mapped_rejected;
+  std::vector<std::uint8_t> kept;
+  FeatureFilterStack at_bound(o);
+  at_bound.classify(pair.input, kept);
+  EXPECT_EQ(kept, sem);
+  EXPECT_EQ(at_bound.last_degradation(), FeatureFilterStack::Degradation::kNone);
+  // One more needed: overruled.
+  o.min_pose_support = mapped - mapped_rejected + 1;
+  std::vector<std::uint8_t> over;
+  FeatureFilterStack above(o);
+  above.classify(pair.input, over);
+  EXPECT_EQ(count(over), 0);
+  EXPECT_EQ(above.last_degradation(), FeatureFilterStack::Degradation::kOverruled);
+  // A frame that never had that support (few map points) is not held to it.
+  FeatureFilterInput few = pair.input;
+  std::fill(few.has_map_point.begin(), few.has_map_point.end(), false);
+  std::vector<std::uint8_t> unmapped;
+  FeatureFilterStack(o).classify(few, unmapped);
+  EXPECT_EQ(unmapped, sem);
+}
+
 TEST(FeatureFilterStack, ConfigurationErrorsNameTheProblem) {
   EXPECT_TRUE(FeatureFilterStack(stack_options({"none"}, "union")).empty());
   const std::string no_semantic = error_of([] { FeatureFilterStack(stack_options({"epipolar"}, "intersection")); });
@@ -220,10 +339,18 @@ TEST(FeatureFilterStack, StageParametersRoundTrip) {
   EXPECT_EQ(o.combination, "prior");
   EXPECT_DOUBLE_EQ(o.object_fraction, 0.6);
   EXPECT_EQ(o.min_object_tested, 5);
+  EXPECT_DOUBLE_EQ(o.max_rejected_fraction, FilterStackOptions{}.max_rejected_fraction);
+  EXPECT_EQ(o.min_pose_support, FilterStackOptions{}.min_pose_support);
   const FeatureFilterStack stack(o);
   EXPECT_EQ(stack.combination(), FilterCombination::kPrior);
   p.set("filter_combination", std::string("vote"));
   EXPECT_FALSE(validate_params(specs, p).empty());
+  FilterStackOptions bad;
+  bad.max_rejected_fraction = 0;
+  EXPECT_EQ(bad.validate(), "max_rejected_fraction = 0 is outside (0, 1]");
+  bad = FilterStackOptions{};
+  bad.min_pose_support = -1;
+  EXPECT_EQ(bad.validate(), "min_pose_support = -1 is below the minimum 0");
 }
 
 // The SLAM matches each frame to the previous one only for filters that read
