@@ -6,6 +6,7 @@ add_library(mspipe_core SHARED
   src/diagnostics.cpp
   src/error.cpp
   src/feature_filter.cpp
+  src/opencv_storage.cpp
   src/params.cpp
   src/pipeline.cpp
   src/registry.cpp

@@ -7,6 +7,7 @@
 
 #include "mspipe/artifact.hpp"
 #include "mspipe/error.hpp"
+#include "mspipe/io/opencv_storage.hpp"
 
 namespace mspipe {
 
@@ -81,11 +82,7 @@ cv::Mat K_of(const CameraModel& c) { return (cv::Mat_<double>(3, 3) << c.fx, 0, 
 
 Calibration read_calibration_file(const std::filesystem::path& file) {
   cv::FileStorage fs;
-  try {
-    if (!fs.open(file.string(), cv::FileStorage::READ)) throw DataError(file.string(), "cannot open calibration file");
-  } catch (const cv::Exception& e) {
-    throw DataError(file.string(), std::string("not a readable YAML/XML calibration: ") + e.what());
-  }
+  open_file_storage(fs, file);  // a DataError naming the file (and line) for what OpenCV cannot read
   Calibration cal;
   // A file without any camera key holds transforms only (a hand-eye, a board frame).
   bool has_camera = false;

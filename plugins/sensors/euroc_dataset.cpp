@@ -7,6 +7,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "mspipe/error.hpp"
+#include "mspipe/io/opencv_storage.hpp"
 #include "mspipe/io/text_lines.hpp"
 #include "mspipe/io/tum.hpp"
 
@@ -68,12 +69,7 @@ EurocCamera read_euroc_camera(const fs::path& folder) {
   const fs::path yaml = folder / "sensor.yaml";
   if (!fs::exists(yaml)) throw DataError(yaml.string(), "missing (is this an EuRoC/ASL camera folder?)");
   cv::FileStorage f;
-  try {
-    f.open(yaml.string(), cv::FileStorage::READ);
-  } catch (const cv::Exception& e) {
-    throw DataError(yaml.string(), std::string("unreadable: ") + e.what());
-  }
-  if (!f.isOpened()) throw DataError(yaml.string(), "cannot open");
+  open_file_storage(f, yaml);  // a DataError for what OpenCV cannot read
   try {
     read_camera_keys(f, yaml, cam);
   } catch (const cv::Exception& e) {  // a key of the wrong kind (a map where numbers belong; found by fuzzing)

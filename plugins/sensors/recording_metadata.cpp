@@ -4,6 +4,7 @@
 
 #include "mspipe/artifact.hpp"
 #include "mspipe/error.hpp"
+#include "mspipe/io/opencv_storage.hpp"
 
 namespace mspipe::sensors {
 
@@ -68,12 +69,7 @@ std::optional<RecordingMetadata> read_recording_metadata(const fs::path& folder)
   const fs::path file = folder / "metadata.yaml";
   if (!fs::exists(file)) return std::nullopt;
   cv::FileStorage fs;
-  try {
-    fs.open(file.string(), cv::FileStorage::READ);
-  } catch (const cv::Exception& e) {
-    throw DataError(file.string(), std::string("unreadable: ") + e.what());
-  }
-  if (!fs.isOpened()) throw DataError(file.string(), "cannot open");
+  open_file_storage(fs, file);  // a DataError for what OpenCV cannot read (an empty key threw std::length_error)
   try {
     return read_metadata_keys(fs, file);
   } catch (const cv::Exception& e) {  // a key of the wrong kind (a matrix without its type; found by fuzzing)

@@ -190,6 +190,42 @@ TEST(Calibration, ReadsOpenCvSampleIntrinsicsAndUndistorts) {
   EXPECT_THROW(read_calibration_file(kData / "images/templ.png"), DataError);
 }
 
+TEST(Calibration, AKeyStartingWithAColonIsADataErrorWithItsLine) {
+  // Found by fuzzing: OpenCV's YAML parser threw std::length_error (it steps
+  // back from the ':' past the start of an empty key) and the run died.
+  const fs::path file = temp_dir("calib-colon") / "cal.yaml";
+  std::ofstream(file)
+      << "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\ndistortion_coefficients: !!opencv-matrix\n"
+         "   rows: 1\n   :ols: 5\n   dt: d\n   data: [ 0., 0., 0., 0., 0. ]\n";
+  try {
+    read_calibration_file(file);
+    FAIL() << "no error";
+  } catch (const DataError& e) {
+    EXPECT_EQ(e.file(), file.string());
+    EXPECT_EQ(e.line(), 7);
+    EXPECT_NE(std::string(e.what()).find("key ':ols' starts with ':'"), std::string::npos) << e.what();
+  }
+  // In a flow map too; a ':' inside a quoted string or a value is no key.
+  std::ofstream(file) << "%YAML:1.0\nimage_width: 640\nm: { a: 1, :b: 2 }\n";
+  EXPECT_THROW(read_calibration_file(file), DataError);
+  std::ofstream(file) << "%YAML:1.0\nT: { a: \", :b\", c: 1 }\nnote: \"x, :y\"\nrms_px: 0.5\n";
+  EXPECT_DOUBLE_EQ(read_calibration_file(file).errors.at("rms_px"), 0.5);
+}
+
+TEST(TumRgbd, MetadataKeyStartingWithAColonIsADataError) {
+  const fs::path dir = temp_dir("tum-colon");
+  std::ofstream(dir / "rgb.txt") << "1.0 rgb/1.png\n";
+  std::ofstream(dir / "depth.txt") << "1.0 depth/1.png\n";
+  std::ofstream(dir / "metadata.yaml") << "%YAML:1.0\n---\nframes: 1\ncamera:\n   width: 64\n   :fy: 50.\n";
+  try {
+    TumRgbdSequence seq(dir, {});
+    FAIL() << "no error";
+  } catch (const DataError& e) {
+    EXPECT_EQ(e.file(), (dir / "metadata.yaml").string());
+    EXPECT_EQ(e.line(), 6);
+  }
+}
+
 TEST(TumRgbd, RealRgbdFramesThroughTumLists) {
   // slambook's 5 real RGB-D frames (16-bit depth, scale 1000) listed in TUM files.
   REQUIRE_DATA("slambook/rgbd_5frames");

@@ -1,0 +1,20 @@
+// Reading OpenCV FileStorage files (YAML, XML, JSON) that come from outside:
+// calibrations, a recording's metadata.yaml, EuRoC's sensor.yaml.
+#pragma once
+
+#include <filesystem>
+
+#include <opencv2/core/persistence.hpp>
+
+#include "mspipe/export.hpp"
+
+namespace mspipe {
+
+/// Opens `file` for reading into `fs`. Throws DataError naming the file (and
+/// the line, where there is one) when it cannot be read, instead of what
+/// OpenCV throws. A YAML key that starts with ':' is refused before OpenCV
+/// parses the file: its parser measures such a key backwards from the ':',
+/// reads before the key and throws std::length_error (found by fuzzing).
+MSPIPE_API void open_file_storage(cv::FileStorage& fs, const std::filesystem::path& file);
+
+}  // namespace mspipe
