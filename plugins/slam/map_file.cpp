@@ -275,6 +275,15 @@ MapFileHeader read_header(Reader& r, std::uint64_t size, std::uint64_t* next_kf,
   if (model > 2) r.fail("unknown distortion model " + std::to_string(model));
   c.distortion_model = static_cast<CameraModel::Distortion>(model);
   const std::uint32_t n = r.count(8, "distortion coefficients");
+  // As many coefficients as the model takes (make_slam_camera's rule; it threw
+  // std::invalid_argument for a header with 0, found by fuzzing).
+  if ((c.distortion_model == CameraModel::Distortion::kEquidistant && n != 4) ||
+      (c.distortion_model == CameraModel::Distortion::kRadialTangential && n != 4 && n != 5 && n != 8))
+    r.fail(std::string("corrupt map file: ") +
+           (c.distortion_model == CameraModel::Distortion::kEquidistant
+                ? "equidistant distortion needs 4"
+                : "radial-tangential distortion needs 4, 5 or 8") +
+           " coefficients, the header has " + std::to_string(n));
   for (std::uint32_t i = 0; i < n; ++i) c.distortion.push_back(r.f64());
   h.baseline_m = r.f64();
   h.th_depth_m = r.f64();
@@ -504,7 +513,12 @@ LoadedMap load_map(const std::string& path, Map& map, const BowVocabulary& vocab
   const MapFileHeader& h = out.header;
   check_expectations(path, h, expect, vocabulary);
 
-  SlamCamera camera = make_slam_camera(h.camera, h.baseline_m, 1.0);
+  SlamCamera camera;
+  try {
+    camera = make_slam_camera(h.camera, h.baseline_m, 1.0);
+  } catch (const std::invalid_argument& e) {  // a rule of make_slam_camera the header check does not repeat
+    throw DataError(path, std::string("corrupt map file: the header's camera: ") + e.what());
+  }
   camera.th_depth = h.th_depth_m;
   out.camera = std::make_shared<const SlamCamera>(camera);
   out.pyramid = std::make_shared<const ScalePyramid>(ScalePyramid::make(h.pyramid_levels, h.pyramid_factor));

@@ -315,6 +315,18 @@ TEST_F(MapFileTest, BadFilesGiveClearErrors) {
               contains(m, "keyframe 0 of"))
       << m;
 
+  // A radial-tangential camera without coefficients (found by fuzzing: make_slam_camera's
+  // std::invalid_argument escaped the loader). Byte 61: the distortion model, 62: the count.
+  ASSERT_EQ(bytes[62], '\0');
+  const std::string no_coefficients = (dir / "no_coefficients.msmap").string();
+  std::string rt = bytes;
+  rt[61] = 1;
+  write_bytes(no_coefficients, with_version(rt, static_cast<std::uint8_t>(bytes[8])));
+  m = load(no_coefficients);
+  EXPECT_TRUE(contains(m, no_coefficients) && contains(m, "radial-tangential distortion needs 4, 5 or 8") &&
+              contains(m, "the header has 0") && contains(m, "at byte 66"))
+      << m;
+
   MapLoadExpectations camera;
   CameraModel other = testing::test_renderer().camera();
   other.fx += 10;
