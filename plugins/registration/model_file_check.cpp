@@ -7,10 +7,12 @@
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
+#include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <optional>
 #include <sstream>
@@ -442,38 +444,102 @@ ModelFileCounts check_pcd(Cursor& c) {
 }
 
 // ---------------------------------------------------------------- OBJ
+// What VTK 9.1's vtkOBJReader (behind pcl::io::loadPolygonFile) does not
+// check, found by fuzzing and probed under valgrind:
+// - a texture coordinate index ('f 1/9 ...' with fewer 'vt' lines, 0, or a
+//   negative one reaching before the first) is written through into the
+//   heap (vtkDataArray::SetTuple2 past its end: the heap corruption ASan saw);
+//   a normal index past the 'vn' lines is read past the array (made-up normals);
+// - a number it cannot read as a float ('nan', '0x10', '1e39') becomes 0 or
+//   FLT_MAX without an error: made-up coordinates;
+// - a line longer than its fgets buffer (0x40000 bytes with the '\n') is split
+//   and its tail read as a statement of its own (a comment's tail a face).
+// Every reference is checked against the lines read so far (as the format
+// defines relative indices), every corner of a face has the same form.
+constexpr std::size_t kVtkObjLineBytes = 0x40000 - 1;
+
+// A number VTK's OBJ reader (istream >> float) reads as written: decimal, finite, within float range.
+bool is_obj_number(const std::string& s) {
+  if (!is_number(s) || s.find_first_not_of("0123456789+-.eE") != std::string::npos) return false;
+  const double v = std::strtod(s.c_str(), nullptr);
+  return std::isfinite(v) && std::fabs(v) <= static_cast<double>(std::numeric_limits<float>::max());
+}
+
+// One corner of an f, l or p statement: "v", "v/vt", "v//vn" or "v/vt/vn".
+struct ObjCorner {
+  long long v = 0, vt = 0, vn = 0;
+  bool has_vt = false, has_vn = false;
+};
+std::optional<ObjCorner> parse_corner(const std::string& token) {
+  std::vector<std::string> parts(1);
+  for (const char ch : token) {
+    if (ch == '/')
+      parts.emplace_back();
+    else
+      parts.back() += ch;
+  }
+  auto index = [](const std::string& s, long long& out) {
+    if (!is_integer(s) || s.size() > 19) return false;
+    out = std::strtoll(s.c_str(), nullptr, 10);
+    return true;
+  };
+  ObjCorner c;
+  if (parts.size() > 3 || !index(parts[0], c.v)) return std::nullopt;
+  c.has_vt = parts.size() == 2 || (parts.size() == 3 && !parts[1].empty());
+  c.has_vn = parts.size() == 3;
+  if (c.has_vt && !index(parts[1], c.vt)) return std::nullopt;
+  if (c.has_vn && !index(parts[2], c.vn)) return std::nullopt;
+  return c;
+}
+
 ModelFileCounts check_obj(Cursor& c) {
   static const char* known[] = {"v",   "vt",    "vn",       "vp",       "f",          "l",        "p",
                                 "g",   "o",     "s",        "usemtl",   "mtllib",     "maplib",   "usemap",
                                 "lod", "bevel", "c_interp", "d_interp", "shadow_obj", "trace_obj"};
   ModelFileCounts counts;
+  long long texture_coords = 0, normals = 0;
   std::string line;
   while (!c.at_end()) {
     const std::size_t at = c.pos();
     c.line(line);
+    if (c.pos() - at > kVtkObjLineBytes)
+      c.fail_at(at, "line of " + std::to_string(c.pos() - at) + " bytes: VTK's OBJ reader splits lines longer than " +
+                        std::to_string(kVtkObjLineBytes) + " bytes and reads the rest as another statement");
     text_line_only(c, at, line, "OBJ");
     const auto t = split(line);
     if (t.empty() || t[0][0] == '#') continue;
     if (std::find(std::begin(known), std::end(known), t[0]) == std::end(known))
       c.fail_at(at, "not an OBJ statement: '" + printable(line) + "'");
-    if (t[0] == "v" || t[0] == "vn") {
-      if (t.size() < 4) c.fail_at(at, t[0] + " needs 3 coordinates: '" + printable(line) + "'");
+    if (t[0] == "v" || t[0] == "vn" || t[0] == "vt") {
+      if (t[0] != "vt" && t.size() < 4) c.fail_at(at, t[0] + " needs 3 coordinates: '" + printable(line) + "'");
       for (std::size_t i = 1; i < t.size(); ++i)
-        if (!is_number(t[i])) c.fail_at(at, "'" + printable(t[i]) + "' is not a number");
+        if (!is_obj_number(t[i]))
+          c.fail_at(at, "'" + printable(t[i]) + "' is not a number VTK's OBJ reader reads as written " +
+                            "(decimal, within float range)");
       if (t[0] == "v") ++counts.vertices;
-    } else if (t[0] == "vt") {
-      for (std::size_t i = 1; i < t.size(); ++i)
-        if (!is_number(t[i])) c.fail_at(at, "'" + printable(t[i]) + "' is not a number");
+      if (t[0] == "vn") ++normals;
+      if (t[0] == "vt") ++texture_coords;
     } else if (t[0] == "f" || t[0] == "l" || t[0] == "p") {
       if (t.size() < (t[0] == "f" ? 4u : 2u)) c.fail_at(at, "too few corners: '" + printable(line) + "'");
+      const long long n = static_cast<long long>(counts.vertices);
+      // A reference must name a line read so far: k in 1..count, or -count..-1 counted back from the last.
+      auto check = [&](long long k, long long count, const char* what, const char* statement,
+                       const std::string& token) {
+        if (k == 0 || k > count || k < -count)
+          c.fail_at(at, std::string(what) + " reference " + std::to_string(k) + " out of range in '" +
+                            printable(token) + "' (" + std::to_string(count) + " '" + statement + "' lines so far)");
+      };
+      std::optional<ObjCorner> first;
       for (std::size_t i = 1; i < t.size(); ++i) {
-        // "v", "v/vt", "v//vn" or "v/vt/vn": the vertex index must name a vertex read so far.
-        const std::string idx = t[i].substr(0, t[i].find('/'));
-        if (!is_integer(idx)) c.fail_at(at, "bad vertex reference '" + printable(t[i]) + "'");
-        const long long k = std::strtoll(idx.c_str(), nullptr, 10);
-        const long long n = static_cast<long long>(counts.vertices);
-        if (k == 0 || k > n || k < -n)
-          c.fail_at(at, "vertex reference " + idx + " out of range (" + std::to_string(n) + " vertices so far)");
+        const auto corner = parse_corner(t[i]);
+        if (!corner) c.fail_at(at, "bad vertex reference '" + printable(t[i]) + "' (v, v/vt, v//vn or v/vt/vn)");
+        check(corner->v, n, "vertex", "v", t[i]);
+        if (corner->has_vt) check(corner->vt, texture_coords, "texture coordinate", "vt", t[i]);
+        if (corner->has_vn) check(corner->vn, normals, "normal", "vn", t[i]);
+        if (!first) first = corner;
+        if (corner->has_vt != first->has_vt || corner->has_vn != first->has_vn)
+          c.fail_at(at, "corners of different forms in one statement: '" + printable(t[1]) + "' and '" +
+                            printable(t[i]) + "'");
       }
       if (t[0] == "f") ++counts.faces;
     }
@@ -483,6 +549,22 @@ ModelFileCounts check_obj(Cursor& c) {
 }
 
 // ---------------------------------------------------------------- STL
+// VTK's STL reader does not go by the size: it reads a file as binary when 5 %
+// or more of its first 256 bytes are not text (vtksys DetectFileType), and
+// then allocates the triangle count of bytes 80-83, whatever the file's size
+// (6.5 GB for a 371-byte "solid" file with binary bytes in its name, found by
+// fuzzing). So a file is accepted only when VTK would read it the way it was
+// checked: binary of exactly 84 + 50 n bytes, or ASCII text throughout.
+bool vtk_reads_stl_as_binary(const std::string& d) {
+  const std::size_t n = std::min<std::size_t>(d.size(), 256);
+  std::size_t text = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto u = static_cast<unsigned char>(d[i]);
+    if ((u >= 0x20 && u <= 0x7f) || u == '\n' || u == '\r' || u == '\t') ++text;
+  }
+  return n > 0 && static_cast<double>(n - text) / static_cast<double>(n) >= 0.05;
+}
+
 ModelFileCounts check_stl(Cursor& c) {
   const std::string& d = c.data();
   ModelFileCounts counts;
@@ -490,6 +572,9 @@ ModelFileCounts check_stl(Cursor& c) {
     const std::uint64_t n = read_uint(d.data() + 80, 4, false);
     if (84 + 50 * n == d.size()) {
       if (n == 0) c.fail_file("binary STL without triangles");
+      if (!vtk_reads_stl_as_binary(d))
+        c.fail_file("binary STL by its size (" + std::to_string(n) +
+                    " triangles), but its first 256 bytes are text: VTK's reader would parse it as ASCII");
       counts.faces = n;
       counts.vertices = 3 * n;
       return counts;
@@ -504,6 +589,17 @@ ModelFileCounts check_stl(Cursor& c) {
                   " bytes, the file has " + std::to_string(d.size()) + ") nor an ASCII STL ('solid ...')");
     c.fail_file("not an STL file (" + std::to_string(d.size()) + " bytes, no 'solid' line)");
   }
+  for (std::size_t at = 0, end = 0; at < d.size(); at = end + 1) {
+    end = std::min(d.find('\n', at), d.size());
+    std::string text = d.substr(at, end - at);
+    if (!text.empty() && text.back() == '\r') text.pop_back();
+    text_line_only(c, at, text, "ASCII STL");
+  }
+  if (vtk_reads_stl_as_binary(d))
+    c.fail_file(
+        "ASCII STL whose first 256 bytes are 5 % or more non-ASCII: VTK's reader would read it as binary, "
+        "with the triangle count of bytes 80-83 (" +
+        (d.size() >= 84 ? std::to_string(read_uint(d.data() + 80, 4, false)) : std::string("past the end")) + ")");
   std::string line;
   c.line(line);
   auto expect = [&](const char* word) {
