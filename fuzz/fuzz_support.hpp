@@ -28,16 +28,18 @@ namespace fs = std::filesystem;
 /// This process's scratch folder (created on first use, removed at exit):
 /// two fuzzers, or a fuzzer and a test, never share files.
 inline const fs::path& scratch_dir() {
-  static const fs::path dir = [] {
+  // Never destroyed: a static path would be destroyed before the atexit
+  // handler registered while it was built runs, which then read freed memory.
+  static const fs::path* dir = [] {
     std::string templ = (fs::temp_directory_path() / "mspipe_fuzz_XXXXXX").string();
     if (!::mkdtemp(templ.data())) std::abort();
     std::atexit([] {
       std::error_code ec;
       fs::remove_all(scratch_dir(), ec);
     });
-    return fs::path(templ);
+    return new fs::path(templ);
   }();
-  return dir;
+  return *dir;
 }
 
 inline void write_file(const fs::path& path, const std::string& bytes) {
