@@ -11,12 +11,23 @@ args:
   cy: {default: 255.313989, help: principal point (px)}
   depth_scale: {default: 5000, help: 16-bit depth units per metre}
   parallel: {default: false, help: "local mapping in its own thread (true) or inline, deterministic (false)"}
+  filters: {default: none, help: "dynamic-feature filters: a comma-separated list (epipolar, reprojection, appearance, semantic), or none. none by default: on a real office recording with people walking every geometric filter ended worse than none (issue 23)"}
+  filter_params: {default: "[]", help: "FILTER.PARAM=VALUE list, e.g. [semantic.classes=person] with a network that labels people"}
+  network: {default: "", help: "ONNX segmentation model run on each frame before the SLAM (its labels feed the semantic filter); empty: none"}
+  network_labels: {default: "", help: "the network's label table (required with a network)"}
+  network_width: {default: 320, help: "the network's input width (px)"}
+  network_height: {default: 192, help: "the network's input height (px)"}
 nodes:
   tum:
     type: sensors.tum_rgbd
     params: {path: "${dataset}", depth_scale: "${depth_scale}", fx: "${fx}", fy: "${fy}", cx: "${cx}", cy: "${cy}"}
-  slam: {type: slam.orb, params: {mode: rgbd, parallel: "${parallel}"}}
+  segment:
+    type: segmentation.semantic
+    params: {model: "${network}", label_table: "${network_labels}", input_width: "${network_width}",
+             input_height: "${network_height}", overlay_file: ""}
+  slam: {type: slam.orb, params: {mode: rgbd, parallel: "${parallel}", filters: ["${filters}"], filter_params: "${filter_params}"}}
   ate: {type: eval.trajectory, params: {alignment: se3, groundtruth_file: "${groundtruth}"}}
 edges:
-  - tum.frames -> slam.frames
+  - tum.frames -> segment.frames
+  - segment.frames -> slam.frames
   - slam.trajectory -> ate.estimate

@@ -37,8 +37,14 @@ class SemanticStage : public Stage {
         .input<Frame>("frames", "BGR frames")
         .output<Frame>("frames", "the frames with `labels` set (8-bit table ids)")
         .output<LabelImage>("labels", "the label image with its table")
-        .param(ParamSpec::path("model").help("ONNX model file"))
-        .param(ParamSpec::path("label_table").help("label table file: id name red green blue per line"))
+        .param(
+            ParamSpec::path("model", "")
+                .help(
+                    "ONNX model file; '': no network, the frames pass through unlabelled (a pipeline argument can make "
+                    "the network optional)"))
+        .param(ParamSpec::path("label_table", "")
+                   .help("label table file: id name red green blue per line "
+                         "(required with a model)"))
         .param(ParamSpec::integer("input_width", 160).range(8, 4096).unit("px").help("network input width"))
         .param(ParamSpec::integer("input_height", 120).range(8, 4096).unit("px").help("network input height"))
         .param(ParamSpec::real("scale", 1.0 / 255.0).greater_than(0).help("input = (pixel - mean) * scale"))
@@ -53,6 +59,12 @@ class SemanticStage : public Stage {
   }
 
   void configure(const Params& p) override {
+    if (p.path("model").empty()) {
+      if (p.flag("evaluate")) throw ConfigError(context().node_name() + ": evaluate needs a model");
+      return;  // pass-through
+    }
+    if (p.path("label_table").empty())
+      throw ConfigError(context().node_name() + ": a model needs its label_table (the names of its output channels)");
     SemanticModelOptions o;
     o.input_width = static_cast<int>(p.integer("input_width"));
     o.input_height = static_cast<int>(p.integer("input_height"));
@@ -78,6 +90,10 @@ class SemanticStage : public Stage {
 
   Flow process(const Inputs& in, Outputs& out) override {
     const auto frame = in.get<Frame>("frames");
+    if (!segmenter_) {  // no network: the frames as they came, no labels
+      out.emit("frames", Frame(*frame), in.timestamp("frames"));
+      return Flow::kContinue;
+    }
     const std::string name = frame_name(frame->source, frame->index);
     if (frame->image.type() != CV_8UC3 && frame->image.type() != CV_8UC1 && frame->image.type() != CV_8UC4)
       throw DataError(name,
@@ -104,7 +120,7 @@ class SemanticStage : public Stage {
   }
 
   void finish(Outputs&) override {
-    if (!evaluate_ || evaluated_ == 0) return;
+    if (!segmenter_ || !evaluate_ || evaluated_ == 0) return;
     auto& ctx = context();
     const auto& table = segmenter_->table();
     std::ostringstream csv;

@@ -113,7 +113,18 @@ if(MSPIPE_BUILD_TESTS)
       ${CMAKE_SOURCE_DIR}/pipelines/medical_slam_euroc.yaml
       ${CMAKE_BINARY_DIR}/pipeline_runs/medical_slam_euroc_monocular_recording euroc.items>=40 slam.frames>=40
       slam.tracked_fraction ate.tracked_fraction -- --set mode=monocular --set alignment=sim3)
+  # --set network=...: the real-trained segmentation runs first and the semantic filter reads its labels (issue 23).
+  # Measured 2026-12-24: 40 frames segmented (54 ms each), tracked_fraction_all 1.0, ATE 1.12 mm; a network
+  # trained on surgery flags about half the features of this machine hall (20304 rejections), and the stack
+  # keeps the pose's support (filter_degraded_frames 0).
+  add_test(NAME pipeline_medical_slam_euroc_network
+    COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh --needs-data $<TARGET_FILE:mspipe>
+      ${CMAKE_SOURCE_DIR}/pipelines/medical_slam_euroc.yaml ${CMAKE_BINARY_DIR}/pipeline_runs/medical_slam_euroc_network
+      segment.items>=40 slam.tracked_fraction_all>=0.8 slam.rejected.semantic>=1 ate.ate_rmse_m<=0.002
+      slam.filter_degraded_frames
+      -- --set network=${CMAKE_SOURCE_DIR}/plugins/segmentation/models/endoscapes_unet.onnx
+      --set filters=semantic,epipolar)
   set_tests_properties(pipeline_medical_slam_euroc pipeline_medical_slam_euroc_monocular_recording
-                       PROPERTIES SKIP_RETURN_CODE 77)
+                       pipeline_medical_slam_euroc_network PROPERTIES SKIP_RETURN_CODE 77)
   set_tests_properties(pipeline_medical_slam_synthetic pipeline_medical_slam_euroc PROPERTIES TIMEOUT 600)
 endif()

@@ -93,7 +93,26 @@ MultiMotionResult initialize_two_view_multi_motion(const std::vector<cv::Point2f
           cb.push_back(b[j]);
           consensus.push_back(j);
         }
-      if (static_cast<int>(consensus.size()) >= options.two_view.min_triangulated && consensus.size() < a.size()) {
+      // Only when what the consensus leaves holds a second motion of its own:
+      // else the plain initialiser's refusal (too little parallax, a poor
+      // reconstruction) stands, as it would without other motions.
+      std::vector<cv::Point2f> ra, rb;
+      for (std::size_t j = 0; j < mask.size(); ++j)
+        if (!mask[j]) {
+          ra.push_back(a[j]);
+          rb.push_back(b[j]);
+        }
+      bool second_motion = false;
+      if (static_cast<int>(ra.size()) >= options.two_view.min_triangulated &&
+          static_cast<double>(ra.size()) >= options.min_motion_fraction * n) {
+        std::vector<std::uint8_t> rest_mask;
+        const cv::Mat F2 =
+            cv::findFundamentalMat(ra, rb, cv::FM_RANSAC, 1.5 * options.two_view.sigma_px, 0.999, rest_mask);
+        second_motion = !F2.empty() && std::count(rest_mask.begin(), rest_mask.end(), std::uint8_t{1}) >=
+                                           options.two_view.min_triangulated;
+      }
+      if (second_motion && static_cast<int>(consensus.size()) >= options.two_view.min_triangulated &&
+          consensus.size() < a.size()) {
         TwoViewResult again = initialize_two_view(ca, cb, K, two_view);
         if (again.success) {
           r = std::move(again);
