@@ -19,17 +19,9 @@ cv::Mat read_matrix(const cv::FileStorage& fs, const std::filesystem::path& file
     cv::FileNode n = fs[key];
     if (n.empty()) continue;
     cv::Mat m;
-    if (n.isMap()) {
-      // OpenCV allocates rows x cols before it reads the data: a header of
-      // 65536 x 65536 would be 32 GB for a file of a few bytes (found by fuzzing).
-      const std::int64_t rows = n["rows"].isInt() ? static_cast<int>(n["rows"]) : 0;
-      const std::int64_t cols = n["cols"].isInt() ? static_cast<int>(n["cols"]) : 0;
-      const std::int64_t values = n["data"].isSeq() ? static_cast<std::int64_t>(n["data"].size()) : 0;
-      if (rows < 0 || cols < 0 || rows * cols > values)
-        throw DataError(file.string(), std::string("key '") + key + "': " + std::to_string(rows) + " x " +
-                                           std::to_string(cols) + " declared, but its data holds " +
-                                           std::to_string(values) + " values");
-    }
+    // OpenCV allocates rows x cols before it reads the data: a header of
+    // 65536 x 65536, or 'rows: x', would be 32 or 64 GB (found by fuzzing).
+    check_matrix_node(n, file, key);
     try {
       n >> m;
     } catch (const cv::Exception&) {
@@ -134,6 +126,7 @@ Calibration read_calibration_file(const std::filesystem::path& file) {
     if (node.isReal() || node.isInt()) {
       cal.errors[name] = static_cast<double>(node);
     } else if (node.isMap() && !node["rows"].empty()) {
+      check_matrix_node(node, file, name);
       cv::Mat m;
       try {
         node >> m;

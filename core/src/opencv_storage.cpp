@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -112,6 +113,19 @@ void open_file_storage(cv::FileStorage& fs, const std::filesystem::path& file) {
   } catch (const std::exception& e) {  // what OpenCV's parsers let through (std::length_error, std::bad_alloc)
     throw DataError(file.string(), std::string("unreadable (OpenCV's parser failed: ") + e.what() + ")");
   }
+}
+
+void check_matrix_node(const cv::FileNode& node, const std::filesystem::path& file, const std::string& key) {
+  if (!node.isMap()) return;
+  for (const char* dim : {"rows", "cols"})
+    if (!node[dim].isInt())
+      throw DataError(file.string(),
+                      "key '" + key + "': " + dim + " must be an integer" + (node[dim].empty() ? " (missing)" : ""));
+  const std::int64_t rows = static_cast<int>(node["rows"]), cols = static_cast<int>(node["cols"]);
+  const std::int64_t values = node["data"].isSeq() ? static_cast<std::int64_t>(node["data"].size()) : 0;
+  if (rows < 0 || cols < 0 || rows * cols > values)
+    throw DataError(file.string(), "key '" + key + "': " + std::to_string(rows) + " x " + std::to_string(cols) +
+                                       " declared, but its data holds " + std::to_string(values) + " values");
 }
 
 }  // namespace mspipe

@@ -85,6 +85,7 @@ static RecordingMetadata read_metadata_keys(const cv::FileStorage& fs, const fs:
   if (!fs["camera_right"].empty()) {
     m.camera_right = read_camera(fs["camera_right"], file);
     cv::Mat T;
+    check_matrix_node(fs["T_left_right"], file, "T_left_right");  // before OpenCV allocates rows x cols
     fs["T_left_right"] >> T;
     if (T.rows != 4 || T.cols != 4 || T.channels() != 1) throw DataError(file.string(), "T_left_right must be 4x4");
     T.convertTo(T, CV_64F);  // an integer matrix read as doubles would be read past its end

@@ -210,6 +210,20 @@ TEST(Calibration, AKeyStartingWithAColonIsADataErrorWithItsLine) {
   EXPECT_THROW(read_calibration_file(file), DataError);
   std::ofstream(file) << "%YAML:1.0\nT: { a: \", :b\", c: 1 }\nnote: \"x, :y\"\nrms_px: 0.5\n";
   EXPECT_DOUBLE_EQ(read_calibration_file(file).errors.at("rms_px"), 0.5);
+  // 'rows: x' is 2147483647 rows to OpenCV (64 GB allocated, found by fuzzing); a named transform too.
+  for (const std::string key : {"D_left", "handeye_left"}) {
+    std::ofstream(file) << "%YAML:1.0\nimage_width: 640\nimage_height: 480\nK_left: !!opencv-matrix\n   rows: 3\n"
+                           "   cols: 3\n   dt: d\n   data: [ 500., 0., 320., 0., 500., 240., 0., 0., 1. ]\n"
+                        << key
+                        << ": !!opencv-matrix\n   rows: x 1\n   cols: 4\n   dt: d\n   data: [ 0., 0., 0., 0. ]\n";
+    try {
+      read_calibration_file(file);
+      FAIL() << "no error for " << key;
+    } catch (const DataError& e) {
+      EXPECT_NE(std::string(e.what()).find("key '" + key + "': rows must be an integer"), std::string::npos)
+          << e.what();
+    }
+  }
 }
 
 TEST(TumRgbd, MetadataKeyStartingWithAColonIsADataError) {

@@ -17,4 +17,11 @@ namespace mspipe {
 /// reads before the key and throws std::length_error (found by fuzzing).
 MSPIPE_API void open_file_storage(cv::FileStorage& fs, const std::filesystem::path& file);
 
+/// Before `node >> mat` for a map node (an opencv-matrix): its rows and cols
+/// must be non-negative integers and its data must hold rows x cols values.
+/// OpenCV allocates rows x cols before it reads the data, and takes a rows or
+/// cols that is not a number as 2147483647 (64 GB for 'rows: x', found by
+/// fuzzing). Throws DataError naming the file and `key`; other nodes pass.
+MSPIPE_API void check_matrix_node(const cv::FileNode& node, const std::filesystem::path& file, const std::string& key);
+
 }  // namespace mspipe
