@@ -8,6 +8,8 @@ description: >-
   trajectory, and 'ate_online' (se3) on the poses as they were tracked, frame by frame (what a robot acting
   during the run gets: before the end-of-run corrections).
 args:
+  realism: {default: ideal, help: "the scene: ideal (the tuned figures of docs/medical-slam.md) or realistic (docs/synthetic_scene.md)"}
+  init_max_motions: {default: 3, help: "monocular initialisation: rigid motions separated between the two views (1: one H/F RANSAC)"}
   frames: {default: 300, help: number of frames (30 per second)}
   seed: {default: 3, help: scene seed}
   instruments: {default: 2, help: moving instruments in the view}
@@ -25,7 +27,7 @@ args:
 nodes:
   scene:
     type: sensors.synthetic_endoscope
-    params: {realism: ideal, frames: "${frames}", seed: "${seed}", instruments: "${instruments}",
+    params: {realism: "${realism}", frames: "${frames}", seed: "${seed}", instruments: "${instruments}",
              instrument_clearance_m: "${instrument_clearance_m}", instrument_spread: "${instrument_spread}", breathing: "${breathing}",
              breathing_rate_hz: "${breathing_rate_hz}", breathing_amplitude_m: "${breathing_amplitude_m}",
              tof: false, gt_points: 0}
@@ -36,6 +38,7 @@ nodes:
   slam:
     type: slam.orb
     params: {mode: "${mode}", parallel: false, use_frame_mask: false, filters: ["${filters}"],
+             init_max_motions: "${init_max_motions}",
              breathing_model: "${breathing_model}",
              filter_combination: "${combination}", filter_params: "${filter_params}"}
   ate: {type: eval.trajectory, params: {alignment: se3, fail_above: "${max_ate_m}"}}
