@@ -498,6 +498,10 @@ ModelFileCounts check_obj(Cursor& c) {
                                 "lod", "bevel", "c_interp", "d_interp", "shadow_obj", "trace_obj"};
   ModelFileCounts counts;
   long long texture_coords = 0, normals = 0;
+  // Whether a face corner names a normal or texture coordinate other than its
+  // vertex's: only then does VTK copy vertices per corner; otherwise it hands
+  // the 'vn' array over as one normal per vertex (PCL then reads one per vertex).
+  bool per_corner = false;
   std::string line;
   while (!c.at_end()) {
     const std::size_t at = c.pos();
@@ -537,6 +541,12 @@ ModelFileCounts check_obj(Cursor& c) {
         if (corner->has_vt) check(corner->vt, texture_coords, "texture coordinate", "vt", t[i]);
         if (corner->has_vn) check(corner->vn, normals, "normal", "vn", t[i]);
         if (!first) first = corner;
+        const auto resolved = [](long long k, long long count) { return k < 0 ? count + k + 1 : k; };
+        if (t[0] == "f" &&
+            ((corner->has_vt && corner->vt != corner->v &&
+              resolved(corner->vt, texture_coords) != resolved(corner->v, n)) ||
+             (corner->has_vn && corner->vn != corner->v && resolved(corner->vn, normals) != resolved(corner->v, n))))
+          per_corner = true;
         if (corner->has_vt != first->has_vt || corner->has_vn != first->has_vn)
           c.fail_at(at, "corners of different forms in one statement: '" + printable(t[1]) + "' and '" +
                             printable(t[i]) + "'");
@@ -545,6 +555,11 @@ ModelFileCounts check_obj(Cursor& c) {
     }
   }
   if (counts.vertices == 0) c.fail_file("OBJ file without vertices ('v' lines)");
+  // Found by fuzzing: 4 'v', 1 'vn' and no face: PCL read normals past VTK's array.
+  if (!per_corner && normals > 0 && normals < static_cast<long long>(counts.vertices))
+    c.fail_file(std::to_string(normals) + " 'vn' lines for " + std::to_string(counts.vertices) +
+                " 'v' lines, and no face names its normals apart from its vertices: VTK would take them as one " +
+                "normal per vertex, and the reader would read past the last");
   return counts;
 }
 

@@ -225,6 +225,10 @@ TEST(ModelFileCheck, ObjReferencesAndNumbersVtkWouldMisreadAreRefused) {
   refused("huge.obj", "v 1e39 0 0\n", "'1e39' is not a number");
   refused("hex.obj", "vt 0x10 0\n", "'0x10' is not a number");
   refused("long.obj", "# " + std::string(300000, 'x') + "\nf 1 2 3\n", "long.obj:7: line of 300003 bytes");
+  // Fewer normals than vertices, taken by VTK as one per vertex (no face names them apart): read past their end.
+  EXPECT_NE(load_error(write("few_vn.obj", v)).find("1 'vn' lines for 4 'v' lines"), std::string::npos);
+  EXPECT_NE(load_error(write("few_vn_faces.obj", v + "f 1//1 2//2 3//3\n")).find("normal reference 2"),
+            std::string::npos);
   // What VTK reads as written still loads: relative indices, all three forms.
   EXPECT_EQ(load_error(write("all_ok.obj", v + "vt 1 1\nf 1/1/1 2/2/1 3/-1/-1\nf -1/1/1 -2/2/1 -3/-2/-1\n")), "");
   EXPECT_EQ(load_error(write("normals_ok.obj", v + "f 1//1 2//1 4//-1\n")), "");
