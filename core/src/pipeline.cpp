@@ -69,6 +69,12 @@ class Parser {
     std::istringstream lines(text);
     for (std::string line; std::getline(lines, line);) source_lines_.push_back(line);
     if (!check_text(text)) return std::move(pipeline_);
+    if (const SourceLocation hang = yaml_parser_hang_at(text); hang.line > 0) {
+      error(hang,
+            "a ',' here is not YAML (a list item separator outside a list); a pipeline file starts with "
+            "'mspipe: 1'");
+      return std::move(pipeline_);
+    }
     YAML::Node root;
     try {
       std::vector<YAML::Node> documents = YAML::LoadAll(text);
@@ -388,7 +394,8 @@ class Parser {
       bool from_cli = false;
       if (!substitute(node, text, from_cli)) return std::nullopt;
       try {
-        seq = YAML::Load(text);
+        // (text from --set or an argument: ",x" would make yaml-cpp loop for ever)
+        if (yaml_parser_hang_at(text).line == 0) seq = YAML::Load(text);
       } catch (const YAML::Exception&) {
         seq = YAML::Node();
       }

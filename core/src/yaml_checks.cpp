@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <map>
 #include <unordered_map>
 #include <vector>
@@ -92,6 +93,51 @@ bool check_yaml_structure(const YAML::Node& root, const std::string& file, Diagn
                           const std::string& duplicate_what) {
   StructureWalk w{file, diagnostics, duplicate_what, {}, {}};
   return w.walk(root);
+}
+
+SourceLocation yaml_parser_hang_at(const std::string& text) {
+  // Walks the start of each document (the file's start, and after each
+  // '---'): blank, comment and directive lines, then anchors, tags and one
+  // quoted scalar; a ',' there, outside any flow collection, is the shape.
+  int line = 1;
+  std::size_t i = 0;
+  bool at_start = true;
+  while (i < text.size()) {
+    const std::size_t end = std::min(text.find('\n', i), text.size());
+    std::size_t k = i;
+    if (text.compare(i, 3, "---") == 0 && (i + 3 == end || text[i + 3] == ' ' || text[i + 3] == '\t')) {
+      at_start = true;
+      k = i + 3;
+    } else if (text.compare(i, 3, "...") == 0) {
+      at_start = true;
+      k = end;
+    }
+    if (at_start) {
+      auto skip_blanks = [&] {
+        while (k < end && (text[k] == ' ' || text[k] == '\t' || text[k] == '\r')) ++k;
+      };
+      skip_blanks();
+      const bool empty = k == end || text[k] == '#' || (k == i && text[k] == '%');
+      if (!empty) {
+        // Anchors and tags, then at most one quoted scalar.
+        while (k < end && (text[k] == '&' || text[k] == '!')) {
+          while (k < end && text[k] != ' ' && text[k] != '\t' && text[k] != ',') ++k;
+          skip_blanks();
+        }
+        if (k < end && (text[k] == '"' || text[k] == '\'')) {
+          const char q = text[k++];
+          while (k < end && !(text[k] == q && (q == '\'' || text[k - 1] != '\\'))) ++k;
+          if (k < end) ++k;
+          skip_blanks();
+        }
+        if (k < end && text[k] == ',') return {line, static_cast<int>(k - i) + 1};
+        at_start = false;
+      }
+    }
+    i = end + 1;
+    ++line;
+  }
+  return {0, 0};
 }
 
 }  // namespace mspipe

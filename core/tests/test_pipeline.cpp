@@ -5,6 +5,7 @@
 
 #include <sstream>
 
+#include "mspipe/runtime/yaml_checks.hpp"
 #include "test_support.hpp"
 
 using namespace mspipe;
@@ -416,6 +417,40 @@ TEST(PipelineErrors, AnArtifactOutsideTheOutputFolderIsAPipelineError) {
       "  k: {type: test.collect, params: {file: \"${f}\"}}\nedges:\n  - a.out -> k.in\n",
       o);
   EXPECT_NE(p.text().find("is not inside the run's output folder"), std::string::npos) << p.text();
+}
+
+// Found by fuzzing: these made yaml-cpp 0.7 loop for ever, allocating without
+// bound (the 6-byte file ",edges"). Refused before yaml-cpp sees them.
+TEST(PipelineErrors, TextsThatHangYamlCppAreRefusedFirst) {
+  const std::vector<std::pair<std::string, SourceLocation>> hangs = {{",edges", {1, 1}},
+                                                                     {"  ,a", {1, 3}},
+                                                                     {"\n\n,x", {3, 1}},
+                                                                     {"#c\n,x", {2, 1}},
+                                                                     {"--- ,x", {1, 5}},
+                                                                     {"---\n,x", {2, 1}},
+                                                                     {"\"a\",b", {1, 4}},
+                                                                     {"&x ,y", {1, 4}},
+                                                                     {"!t ,y", {1, 4}},
+                                                                     {"'a' , b", {1, 5}},
+                                                                     {"mspipe: 1\n...\n,x", {3, 1}}};
+  for (const auto& [text, where] : hangs) {
+    const SourceLocation at = yaml_parser_hang_at(text);
+    EXPECT_EQ(at.line, where.line) << text;
+    EXPECT_EQ(at.column, where.column) << text;
+    expect_single_error(text, where.line, where.column, "a ',' here is not YAML");
+  }
+  // Commas where YAML has them are left to yaml-cpp.
+  for (const std::string ok :
+       {"mspipe: 1\n,a", "a, b", "a: [b, c]", "- ,a", "a: b ,c", "[a, b]", "{a: 1, b: 2}", "\"a, b\": c", "a: |\n ,x"})
+    EXPECT_EQ(yaml_parser_hang_at(ok).line, 0) << ok;
+  // A list value from --set goes through yaml-cpp too.
+  PipelineOverrides o;
+  o.set["l"] = ",x";
+  auto p = parse(
+      "mspipe: 1\nargs:\n  l: {default: \"[]\"}\nnodes:\n  a: {type: test.counter}\n"
+      "  p: {type: test.params, params: {dataset: /d, cameras: \"${l}\"}}\nedges:\n  - a.out -> p.in\n",
+      o);
+  EXPECT_NE(p.text().find("must be a list"), std::string::npos) << p.text();
 }
 
 // Issue 24: an unreadable pipeline file was reported without the reason.

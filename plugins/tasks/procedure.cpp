@@ -161,6 +161,10 @@ class Parser {
 
   std::optional<Procedure> parse(const std::string& text) {
     const std::size_t errors_before = diags_.error_count();
+    if (const SourceLocation hang = yaml_parser_hang_at(text); hang.line > 0) {
+      error(hang, "a ',' here is not YAML (a list item separator outside a list)");
+      return std::nullopt;
+    }
     YAML::Node root;
     try {
       std::vector<YAML::Node> docs = YAML::LoadAll(text);

@@ -32,4 +32,10 @@ MSPIPE_API const char* yaml_kind_name(const YAML::Node& node);
 MSPIPE_API bool check_yaml_structure(const YAML::Node& root, const std::string& file, Diagnostics& diagnostics,
                                      const std::string& duplicate_what = "key");
 
+/// Where a text would make yaml-cpp 0.7's parser loop for ever, allocating
+/// without bound (found by fuzzing: the 6-byte file ",edges"): a ',' at the
+/// start of a document's root, or right after its first quoted scalar,
+/// anchor or tag. {0, 0} when there is none. Call it before YAML::Load.
+MSPIPE_API SourceLocation yaml_parser_hang_at(const std::string& text);
+
 }  // namespace mspipe
