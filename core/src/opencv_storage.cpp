@@ -106,6 +106,12 @@ void open_file_storage(cv::FileStorage& fs, const std::filesystem::path& file) {
   if (text.compare(start, 5, "<?xml") != 0 && text.compare(start, 1, "{") != 0) check_yaml_keys(file, text);
   try {
     if (!fs.open(file.string(), cv::FileStorage::READ)) throw DataError(file.string(), "cannot open");
+    // Every reader looks keys up (fs["key"]), which OpenCV asserts on a root
+    // that is not a map (a list or a single value, found by fuzzing).
+    const cv::FileNode root = fs.root();
+    if (!root.isMap() && !root.isNone())
+      throw DataError(file.string(), std::string("its top level is ") + (root.isSeq() ? "a list" : "a single value") +
+                                         ", not keys and values (e.g. 'camera_matrix: ...')");
   } catch (const cv::Exception& e) {
     throw DataError(file.string(), std::string("unreadable: ") + e.what());
   } catch (const DataError&) {

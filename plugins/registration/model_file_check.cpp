@@ -196,7 +196,8 @@ ModelFileCounts check_ply(Cursor& c) {
   std::string format;
   std::vector<PlyElement> elements;
   bool ended = false;
-  while (c.line(line)) {
+  // `start`: where the header line began, for its line number in messages.
+  for (std::size_t start = c.pos(); c.line(line); start = c.pos()) {
     const std::size_t at = c.pos();
     text_line_only(c, at, line, "PLY header");
     const auto t = split(line);
@@ -209,15 +210,15 @@ ModelFileCounts check_ply(Cursor& c) {
       // Version 1.0 only: VTK's reader segfaults on a garbled version ('1\xff.0', found by fuzzing).
       if (t.size() != 3 || (t[1] != "ascii" && t[1] != "binary_little_endian" && t[1] != "binary_big_endian") ||
           (t[2] != "1.0" && t[2] != "1"))
-        c.fail("bad PLY format line '" + printable(line) +
-               "' (ascii, binary_little_endian or binary_big_endian, version 1.0)");
+        c.fail_at(start, "bad PLY format line '" + printable(line) +
+                             "' (ascii, binary_little_endian or binary_big_endian, version 1.0)");
       format = t[1];
     } else if (t[0] == "element") {
       const auto n = t.size() == 3 ? parse_count(t[2]) : std::nullopt;
-      if (!n) c.fail("bad PLY element line '" + printable(line) + "' (element NAME COUNT)");
+      if (!n) c.fail_at(start, "bad PLY element line '" + printable(line) + "' (element NAME COUNT)");
       elements.push_back({t[1], *n, {}});
     } else if (t[0] == "property") {
-      if (elements.empty()) c.fail("PLY property before any element");
+      if (elements.empty()) c.fail_at(start, "PLY property before any element");
       PlyProperty p;
       bool f = false;
       if (t.size() == 5 && t[1] == "list") {
@@ -225,18 +226,23 @@ ModelFileCounts check_ply(Cursor& c) {
         p.count_size = ply_type_size(t[2], cf);
         p.size = ply_type_size(t[3], f);
         p.name = t[4];
-        if (!p.count_size || cf || !p.size) c.fail("bad PLY list property '" + printable(line) + "'");
+        if (!p.count_size || cf || !p.size) c.fail_at(start, "bad PLY list property '" + printable(line) + "'");
       } else if (t.size() == 3) {
         p.size = ply_type_size(t[1], f);
         p.name = t[2];
-        if (!p.size) c.fail("unknown PLY property type '" + printable(t[1]) + "'");
+        if (!p.size) c.fail_at(start, "unknown PLY property type '" + printable(t[1]) + "'");
       } else {
-        c.fail("bad PLY property line '" + printable(line) + "'");
+        c.fail_at(start, "bad PLY property line '" + printable(line) + "'");
       }
       p.is_float = f;
+      // VTK's reader segfaults on 'x y x' (found by fuzzing): one name, one property.
+      for (const auto& q : elements.back().properties)
+        if (q.name == p.name)
+          c.fail_at(start, "PLY element '" + printable(elements.back().name) + "' declares property '" +
+                               printable(p.name) + "' twice");
       elements.back().properties.push_back(p);
     } else {
-      c.fail("unknown PLY header line '" + printable(line) + "'");
+      c.fail_at(start, "unknown PLY header line '" + printable(line) + "'");
     }
   }
   if (!ended) c.fail_file("PLY header without end_header (truncated or not a PLY file)");

@@ -97,6 +97,15 @@ TEST(ModelFileCheck, PlyClaimingBillionsOfVerticesFailsAtOnce) {
   EXPECT_NE(load_error(ascii).find("2000000000"), std::string::npos);
 }
 
+// Found by fuzzing: 'x y x' (a property declared twice, z missing) made VTK's PLY reader segfault.
+TEST(ModelFileCheck, APlyPropertyDeclaredTwiceIsRefused) {
+  const fs::path file = write("twice.ply",
+                              "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                              "property float x\nend_header\n0 0 0\n0.05 0 0\n0 0.05 0\n");
+  const std::string e = load_error(file);
+  EXPECT_NE(e.find("twice.ply:6: PLY element 'vertex' declares property 'x' twice"), std::string::npos) << e;
+}
+
 TEST(ModelFileCheck, TruncatedBinaryAndAsciiPlyAreRefused) {
   const auto pts = random_points(397);
   const std::string binary = ply_header("binary_little_endian", 397) + binary_xyz(pts);

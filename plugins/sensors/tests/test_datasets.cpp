@@ -226,6 +226,22 @@ TEST(Calibration, AKeyStartingWithAColonIsADataErrorWithItsLine) {
   }
 }
 
+// Found by fuzzing: a file whose top level is a list or a single value made
+// OpenCV assert (cv::Exception, exit 1) at the first key looked up.
+TEST(Calibration, ATopLevelThatIsNotAMapIsADataError) {
+  const fs::path file = temp_dir("calib-seq") / "cal.yaml";
+  std::ofstream(file) << "%YAML:1.0\n---\n- 1\n- 2\n";
+  try {
+    read_calibration_file(file);
+    FAIL() << "no error";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("its top level is a list, not keys and values"), std::string::npos)
+        << e.what();
+  }
+  std::ofstream(file) << "%YAML:1.0\n--- 42\n";  // OpenCV's parser refuses this one itself
+  EXPECT_THROW(read_calibration_file(file), DataError);
+}
+
 TEST(TumRgbd, MetadataKeyStartingWithAColonIsADataError) {
   const fs::path dir = temp_dir("tum-colon");
   std::ofstream(dir / "rgb.txt") << "1.0 rgb/1.png\n";
