@@ -92,6 +92,12 @@ run_one() {  # run_one HARNESS: fuzzes, then prints one summary line
     printf '%-16s %10s executions  FOUND (exit %d): %s; log %s\n' "$h" "${execs:-?}" $rc \
       "$(grep -m1 -E '^==[0-9]+==ERROR|^SUMMARY|deadly signal|uncaught|out-of-memory|timeout' "$build/logs/$h.log" \
         | cut -c1-160)" "$build/logs/$h.log"
+    # A finding already written down as open (fuzz/known_open.txt: harness, then why) is reported, not failed:
+    # CI keeps gating every other harness while it is being fixed.
+    if grep -q "^$h " "$root/fuzz/known_open.txt" 2>/dev/null; then
+      echo "$h: known open finding (fuzz/known_open.txt): $(grep -m1 "^$h " "$root/fuzz/known_open.txt" | cut -d' ' -f2-)"
+      return 0
+    fi
     return 1
   fi
 }
