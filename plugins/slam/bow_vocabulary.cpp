@@ -436,7 +436,10 @@ BowVocabulary BowVocabulary::load(const std::string& path) {
                               std::to_string(kVersion));
   if (descriptor_bytes != kDescriptorBytes)
     throw DataError(path, "descriptors of " + std::to_string(descriptor_bytes) + " bytes, expected 32 (ORB)");
-  if (num_nodes < 2 || num_words < 1 || num_words >= num_nodes || branching < 2 || depth < 1)
+  // Depth and branching within what training makes (found by fuzzing: a depth
+  // of 2^32-1 became a negative int and overflowed the level arithmetic).
+  if (num_nodes < 2 || num_words < 1 || num_words >= num_nodes || branching < 2 || branching > 1000 || depth < 1 ||
+      depth > 16)
     throw DataError(path, "inconsistent vocabulary header: " + std::to_string(num_nodes) + " nodes, " +
                               std::to_string(num_words) + " words, branching " + std::to_string(branching) +
                               ", depth " + std::to_string(depth));
