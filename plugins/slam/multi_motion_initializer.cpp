@@ -44,8 +44,6 @@ std::string MultiMotionOptions::validate() const {
     return "min_motion_fraction = " + std::to_string(min_motion_fraction) + " is outside (0, 1)";
   if (!(max_kinematic_rotation_deg > 0))
     return "max_kinematic_rotation_deg = " + std::to_string(max_kinematic_rotation_deg) + " must be greater than 0";
-  if (!(max_kinematic_direction_deg > 0))
-    return "max_kinematic_direction_deg = " + std::to_string(max_kinematic_direction_deg) + " must be greater than 0";
   if (!(min_view_coverage >= 0 && min_view_coverage <= 1))
     return "min_view_coverage = " + std::to_string(min_view_coverage) + " is outside [0, 1]";
   return {};

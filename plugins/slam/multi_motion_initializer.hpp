@@ -7,7 +7,8 @@
 // matches, then again on what its motion left, ...) and chooses the one that is
 // the camera's motion relative to the tissue:
 //  - with the arm's poses of both views (kinematics), the motion whose
-//    rotation and translation direction agree with the arm's relative pose;
+//    rotation is nearest the arm's relative rotation (the translation
+//    direction is only reported: at small parallax it is poorly constrained);
 //  - without, the motion whose inliers spread over the view (tissue fills the
 //    view around an instrument, an instrument is one compact region), and a
 //    map whose inliers sit on one compact region while another motion spreads
@@ -36,9 +37,6 @@ struct MultiMotionOptions {
   /// With kinematics: largest rotation (deg) between the chosen motion and the
   /// arm's relative pose, else refused (also when only one motion is found); > 0.
   double max_kinematic_rotation_deg = 3.0;
-  /// Reported, not used to choose: the translation direction of a two-view
-  /// motion is poorly constrained at small parallax; > 0.
-  double max_kinematic_direction_deg = 30.0;
   /// Without kinematics: the share of the view the chosen motion's inliers must
   /// cover (convex hull area over image area), in [0, 1]; a motion below it
   /// while another covers more is an object's, and refused.
