@@ -349,7 +349,10 @@ TEST(Cli, MalformedInputExits65AndGateExits3) {
   EXPECT_EQ(r.code, 3) << r.output;
 }
 
-TEST(Cli, KilledMidWriteLeavesNoHalfWrittenArtifact) {
+// A killed run leaves no half-written artifact; its hidden temporary files
+// (issue 24: a 46 MB recording folder stayed for ever) are removed by the next
+// run into the folder.
+TEST(Cli, KilledMidWriteLeavesNoHalfWrittenArtifactAndTheNextRunCleansUp) {
   const fs::path dir = temp_dir("kill");
   const fs::path file = write(dir / "slow.yaml",
                               "mspipe: 1\nnodes:\n  a: {type: test.counter, params: {count: 3}}\n"
@@ -363,22 +366,8 @@ TEST(Cli, KilledMidWriteLeavesNoHalfWrittenArtifact) {
   EXPECT_FALSE(fs::exists(out / "report.txt"));
   EXPECT_FALSE(fs::exists(out / "metrics.json"));
   EXPECT_TRUE(fs::exists(out / "pipeline.resolved.yaml"));  // written whole before the run started
-}
-
-// Issue 24: a killed run's hidden temporary files stayed for ever (a 46 MB
-// recording folder); the next run into the folder removes them.
-TEST(Cli, TheNextRunRemovesAKilledRunsLeftovers) {
-  const fs::path dir = temp_dir("kill-cleanup");
-  const fs::path file = write(dir / "slow.yaml",
-                              "mspipe: 1\nnodes:\n  a: {type: test.counter, params: {count: 3}}\n"
-                              "  w: {type: test.slow_writer, params: {file: report.txt, chunks: 100, chunk_ms: 50}}\n"
-                              "edges:\n  - a.out -> w.in\n");
-  const fs::path out = dir / "out";
-  const pid_t pid = spawn({"run", file.string(), "--out", out.string()}, dir / "log.txt");
-  ASSERT_TRUE(wait_for([&] { return fs::exists(out) && has_partial_file(out); }, 20)) << read(dir / "log.txt");
-  ::kill(pid, SIGKILL);
-  wait_exit(pid);
   ASSERT_TRUE(has_partial_file(out));
+
   const fs::path quick = write(dir / "quick.yaml",
                                "mspipe: 1\nnodes:\n  a: {type: test.counter, params: {count: 3}}\n"
                                "  c: {type: test.collect, params: {file: values.txt}}\nedges:\n  - a.out -> c.in\n");
