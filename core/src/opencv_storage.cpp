@@ -1,17 +1,25 @@
 #include "mspipe/io/opencv_storage.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
+#include <cmath>
+#include <cstdio>
 #include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <limits>
+#include <map>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include <opencv2/core.hpp>
+#include <yaml-cpp/yaml.h>
 
 #include "mspipe/error.hpp"
+#include "mspipe/runtime/yaml_checks.hpp"
 
 namespace mspipe {
 
@@ -35,61 +43,171 @@ std::string shown(const std::string& line) {
   return out;
 }
 
-// The key starting at `at` of `line` (up to its ':' and the rest of the word), for a message.
-std::string key_at(const std::string& line, std::size_t at) {
-  const std::size_t end = line.find_first_of(" \t,}", at + 1);
-  std::string key = line.substr(at, end == std::string::npos ? std::string::npos : end - at);
-  if (key.size() > 1 && key.back() == ':') key.pop_back();
-  return key;
-}
+// One YAML node as JSON for OpenCV's JSON parser. OpenCV 4.6's YAML parser
+// dies (SIGSEGV, std::length_error, reads before its buffer) on some bad
+// files (found by fuzzing), so YAML is parsed by yaml-cpp, which names line
+// and column, and OpenCV only ever sees the canonical JSON written here: keys
+// of the characters OpenCV's own writer allows, numbers it reads back exactly,
+// strings with the escapes every JSON reader knows.
+class JsonOfYaml {
+ public:
+  JsonOfYaml(const std::filesystem::path& file, std::size_t max_bytes) : file_(file), max_bytes_(max_bytes) {}
 
-// OpenCV's YAML parser (persistence_yml.cpp, parseKey) takes a key as the text
-// up to the first ':' and then steps back over the spaces before that ':'.
-// When the key is empty, a ':' first on its line (after the indentation and
-// any "- ") or after '{' or ',' inside a flow map, it steps back past the
-// key's start: a negative length (std::length_error), or a read before its
-// line buffer. Refused here, with the line.
-void check_yaml_keys(const std::filesystem::path& file, const std::string& text) {
-  std::vector<char> flow;  // open '{' and '[' (flow collections may span lines)
-  std::istringstream in(text);
-  std::string line;
-  for (int number = 1; std::getline(in, line); ++number) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    auto refuse = [&](std::size_t at) {
-      throw DataError(file.string(), number,
-                      "key '" + shown(key_at(line, at)) + "' starts with ':' (an empty key, which OpenCV's YAML " +
-                          "parser cannot read): '" + shown(line) + "'");
-    };
-    std::size_t i = line.find_first_not_of(' ');
-    while (i != std::string::npos && line[i] == '-' && i + 1 < line.size() && line[i + 1] == ' ')
-      i = line.find_first_not_of(' ', i + 1);
-    if (i == std::string::npos) continue;
-    if (line[i] == ':') refuse(i);
-    char quote = 0;
-    for (std::size_t j = i; j < line.size(); ++j) {
-      const char ch = line[j];
-      if (quote) {
-        if (ch == '\\' && quote == '"')
-          ++j;
-        else if (ch == quote)
-          quote = 0;
-        continue;
-      }
-      if (ch == '"' || ch == '\'') {
-        quote = ch;
-      } else if (ch == '#' && (j == 0 || line[j - 1] == ' ')) {
-        break;  // a comment to the end of the line
-      } else if (ch == '{' || ch == '[') {
-        flow.push_back(ch);
-      } else if ((ch == '}' || ch == ']') && !flow.empty()) {
-        flow.pop_back();
-      }
-      if ((ch == '{' || ch == ',') && !flow.empty() && flow.back() == '{') {
-        const std::size_t k = line.find_first_not_of(' ', j + 1);
-        if (k != std::string::npos && k > j + 1 && line[k] == ':') refuse(k);
+  std::string root(const YAML::Node& root) {
+    if (root.IsNull()) return "{}";
+    if (!root.IsMap())
+      throw DataError(file_.string(), line_of(root),
+                      std::string("its top level is ") + (root.IsSequence() ? "a list" : "a single value") +
+                          ", not keys and values (e.g. 'camera_matrix: ...')");
+    value(root, 0);
+    return std::move(out_);
+  }
+
+ private:
+  static int line_of(const YAML::Node& n) { return yaml_location(n).line; }
+
+  void put(const std::string& s) {
+    out_ += s;
+    // Aliases repeat what they name: a few lines can stand for gigabytes.
+    if (out_.size() > max_bytes_)
+      throw DataError(file_.string(), "expands to more than " + std::to_string(max_bytes_ >> 20) +
+                                          " MB of values (anchors and aliases repeated?)");
+  }
+
+  void string_value(const YAML::Node& n) {
+    std::string s = "\"";
+    for (const char ch : n.Scalar()) {
+      const auto u = static_cast<unsigned char>(ch);
+      if (ch == '"' || ch == '\\') {
+        s += '\\';
+        s += ch;
+      } else if (ch == '\n') {
+        s += "\\n";
+      } else if (ch == '\t') {
+        s += "\\t";
+      } else if (u < 0x20 || u == 0x7f) {
+        throw DataError(file_.string(), line_of(n), "a control character in the text '" + shown(n.Scalar()) + "'");
+      } else {
+        s += ch;
       }
     }
+    put(s + "\"");
   }
+
+  // A plain scalar that is a number becomes one; 'x', '1.5a', '0x10', 'nan' stay text, as in OpenCV.
+  void scalar(const YAML::Node& n) {
+    const std::string& t = n.Scalar();
+    static const std::regex integer("[-+]?[0-9]+"), real("[-+]?([0-9]+(\\.[0-9]*)?|\\.[0-9]+)([eE][-+]?[0-9]+)?");
+    static const std::regex special("[-+]?\\.(inf|Inf|INF)|\\.(nan|NaN|NAN)");
+    if (n.Tag() != "?" || t.empty() || t.size() > 64) return string_value(n);  // quoted or tagged: text
+    if (std::regex_match(t, special))
+      throw DataError(file_.string(), line_of(n), "'" + t + "' is not a finite number");
+    if (std::regex_match(t, integer)) {
+      errno = 0;
+      const long long v = std::strtoll(t.c_str(), nullptr, 10);
+      if (errno == 0 && v >= std::numeric_limits<int>::min() && v <= std::numeric_limits<int>::max())
+        return put(std::to_string(v));
+    } else if (!std::regex_match(t, real)) {
+      return string_value(n);
+    }
+    const double v = std::strtod(t.c_str(), nullptr);  // an integer beyond OpenCV's int is a real
+    if (!std::isfinite(v)) throw DataError(file_.string(), line_of(n), "'" + t + "' is beyond a double's range");
+    char buffer[40];
+    std::snprintf(buffer, sizeof buffer, "%.17g", v);
+    std::string s = buffer;
+    if (s.find_first_of(".e") == std::string::npos) s += ".0";  // OpenCV tells reals by '.' or 'e'
+    put(s);
+  }
+
+  void key(const YAML::Node& k) {
+    if (!k.IsScalar())
+      throw DataError(file_.string(), line_of(k), std::string("a key must be a word, not ") + yaml_kind_name(k));
+    const std::string& t = k.Scalar();
+    // OpenCV's writer allows these (and its readers' look-ups are by them); an
+    // empty key or one of other bytes is what made its YAML parser fail.
+    const bool valid = !t.empty() && t.size() <= 256 && std::all_of(t.begin(), t.end(), [](char ch) {
+      return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-' || ch == ' ';
+    });
+    if (!valid)
+      throw DataError(file_.string(), line_of(k),
+                      "key '" + shown(t) + "' is not a name OpenCV reads (letters, digits, '_', '-' and spaces)");
+    put("\"" + t + "\": ");
+  }
+
+  void value(const YAML::Node& n, int depth) {
+    if (depth > 64) throw DataError(file_.string(), line_of(n), "nested more than 64 levels deep");
+    switch (n.Type()) {
+      case YAML::NodeType::Map: {
+        put("{");
+        bool first = true;
+        // OpenCV knows a matrix by its tag (YAML) or its "type_id" key (JSON).
+        const std::string& tag = n.Tag();
+        for (const char* type : {"opencv-matrix", "opencv-nd-matrix"})
+          if (tag.size() >= std::strlen(type) && tag.compare(tag.size() - std::strlen(type), std::string::npos, type) == 0) {
+            put(std::string("\"type_id\": \"") + type + "\"");
+            first = false;
+          }
+        std::map<std::string, int> seen;  // key -> its line
+        for (const auto& kv : n) {
+          if (kv.second.IsNull()) continue;  // 'key:' with no value is no key, as OpenCV reads it
+          if (kv.first.IsScalar()) {
+            const auto [it, fresh] = seen.emplace(kv.first.Scalar(), line_of(kv.first));
+            if (!fresh)
+              throw DataError(file_.string(), line_of(kv.first),
+                              "key '" + shown(kv.first.Scalar()) + "' appears twice (first at line " +
+                                  std::to_string(it->second) + ")");
+          }
+          if (!first) put(", ");
+          first = false;
+          key(kv.first);
+          value(kv.second, depth + 1);
+        }
+        put("}");
+        return;
+      }
+      case YAML::NodeType::Sequence: {
+        put("[");
+        bool first = true;
+        for (const auto& item : n) {
+          if (!first) put(", ");
+          first = false;
+          if (item.IsNull())
+            put("\"\"");
+          else
+            value(item, depth + 1);
+        }
+        put("]");
+        return;
+      }
+      case YAML::NodeType::Scalar:
+        return scalar(n);
+      default:
+        return put("\"\"");
+    }
+  }
+
+  const std::filesystem::path& file_;
+  std::size_t max_bytes_;
+  std::string out_;
+};
+
+// `text` (YAML or JSON, without a byte-order mark) as the JSON OpenCV reads.
+std::string json_of_yaml(const std::filesystem::path& file, std::string text) {
+  // OpenCV's own files start with "%YAML:1.0", which is no YAML directive; the
+  // line is blanked (line numbers stay).
+  if (text.compare(0, 5, "%YAML") == 0) text.replace(0, std::min(text.find('\n'), text.size()), "");
+  if (const SourceLocation at = yaml_parser_hang_at(text); at.line > 0)
+    throw DataError(file.string(), at.line, "column " + std::to_string(at.column) + ": a ',' where a value belongs");
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    const SourceLocation at = yaml_location(e.mark);
+    const std::string where = at.column > 0 ? "column " + std::to_string(at.column) + ": " : "";
+    if (at.line > 0) throw DataError(file.string(), at.line, "not valid YAML: " + where + e.msg);
+    throw DataError(file.string(), "not valid YAML: " + e.msg);
+  }
+  return JsonOfYaml(file, 16 * text.size() + (1u << 20)).root(root);
 }
 
 }  // namespace
@@ -100,12 +218,15 @@ void open_file_storage(cv::FileStorage& fs, const std::filesystem::path& file) {
   std::ostringstream ss;
   ss << in.rdbuf();
   std::string text = ss.str();
-  // OpenCV reads by content: XML and JSON by their first bytes (after a BOM), YAML otherwise.
-  std::size_t start = text.compare(0, 3, "\xef\xbb\xbf") == 0 ? 3 : 0;
-  start = std::min(text.find_first_not_of(" \t\r\n", start), text.size());
-  if (text.compare(start, 5, "<?xml") != 0 && text.compare(start, 1, "{") != 0) check_yaml_keys(file, text);
+  // OpenCV reads XML by its first bytes (after a byte-order mark); YAML and JSON go through yaml-cpp.
+  if (text.compare(0, 3, "\xef\xbb\xbf") == 0) text.erase(0, 3);
+  const std::size_t start = std::min(text.find_first_not_of(" \t\r\n"), text.size());
+  const bool xml = text.compare(start, 5, "<?xml") == 0;
+  if (!xml) text = json_of_yaml(file, std::move(text));
   try {
-    if (!fs.open(file.string(), cv::FileStorage::READ)) throw DataError(file.string(), "cannot open");
+    if (xml ? !fs.open(file.string(), cv::FileStorage::READ)
+            : !fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_JSON))
+      throw DataError(file.string(), "cannot open");
     // Every reader looks keys up (fs["key"]), which OpenCV asserts on a root
     // that is not a map (a list or a single value, found by fuzzing).
     const cv::FileNode root = fs.root();

@@ -12,6 +12,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "mspipe/error.hpp"
+#include "mspipe/io/opencv_storage.hpp"
 
 namespace mspipe::calibration {
 namespace {
@@ -67,8 +68,9 @@ cv::Ptr<cv::aruco::DetectorParameters> detector_parameters(const ArucoOptions& o
   if (!options.detector_params.empty()) {
     const std::string file = options.detector_params.string();
     cv::FileStorage fs;
+    open_file_storage(fs, file);  // a DataError naming the file (and line) for what cannot be read
     try {
-      if (!fs.open(file, cv::FileStorage::READ) || !params->readDetectorParameters(fs.root()))
+      if (!params->readDetectorParameters(fs.root()))
         throw DataError(file, "cannot read ArUco detector parameters");
     } catch (const cv::Exception& e) {  // OpenCV's raw parser message names no file
       throw DataError(file, "not an OpenCV YAML/XML file of ArUco detector parameters (" + e.err + ")");
@@ -106,15 +108,17 @@ std::vector<MarkerDetection> detect_markers(const cv::Mat& image, const ArucoOpt
 CameraIntrinsics read_camera_intrinsics(const std::filesystem::path& file) {
   CameraIntrinsics c;
   cv::FileStorage fs;
-  try {  // OpenCV's raw parser message names no file: a DataError (exit 65) that does
-    if (!fs.open(file.string(), cv::FileStorage::READ)) throw DataError(file.string(), "cannot open the camera file");
+  open_file_storage(fs, file);  // a DataError naming the file (and line) for what cannot be read
+  try {  // OpenCV's messages name no file: a DataError (exit 65) that does
     for (const char* key : {"camera_matrix", "K_left", "M1", "K1"})
       if (!fs[key].empty()) {
+        check_matrix_node(fs[key], file, key);  // before OpenCV allocates rows x cols
         fs[key] >> c.K;
         break;
       }
     for (const char* key : {"distortion_coefficients", "D_left", "D1"})
       if (!fs[key].empty()) {
+        check_matrix_node(fs[key], file, key);
         fs[key] >> c.D;
         break;
       }

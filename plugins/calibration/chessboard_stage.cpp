@@ -15,6 +15,7 @@
 #include "chessboard_detection.hpp"
 #include "mspipe/artifact.hpp"
 #include "mspipe/io/calibration_yaml.hpp"
+#include "mspipe/io/opencv_storage.hpp"
 #include "mspipe/payloads/calibration.hpp"
 #include "mspipe/payloads/frame.hpp"
 #include "mspipe/plugin.hpp"
@@ -226,9 +227,9 @@ class ChessboardStage : public Stage {
   void compare_reference(const CameraCalibrationResult& left) {
     cv::FileStorage fs;
     cv::Mat K;
+    open_file_storage(fs, reference_);  // a DataError naming the file (and line) for what cannot be read
     try {
-      // OpenCV throws its raw parser message, naming no file, on a file that is not YAML/XML.
-      if (!fs.open(reference_, cv::FileStorage::READ)) throw DataError(reference_, "cannot open the reference");
+      check_matrix_node(fs["camera_matrix"], reference_, "camera_matrix");  // before OpenCV allocates rows x cols
       fs["camera_matrix"] >> K;
     } catch (const cv::Exception& e) {
       throw DataError(reference_, "not an OpenCV YAML/XML file with a 'camera_matrix' (" + e.err + ")");

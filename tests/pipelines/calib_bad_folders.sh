@@ -17,7 +17,7 @@ case $case_ in
     ;;
   garbage_reference)
     rm "$scratch/images/left_intrinsics.yml" && echo "garbage: [unclosed" > "$scratch/images/left_intrinsics.yml"
-    pattern="left_intrinsics.yml: not an OpenCV YAML/XML file"
+    pattern="left_intrinsics.yml:2: not valid YAML: column 1: end of sequence flow not found"
     ;;
   *) echo "unknown case $case_"; exit 2 ;;
 esac

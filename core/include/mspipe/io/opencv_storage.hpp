@@ -1,4 +1,4 @@
-// Reading OpenCV FileStorage files (YAML, XML, JSON) that come from outside:
+// Reading OpenCV FileStorage files (YAML, JSON, XML) that come from outside:
 // calibrations, a recording's metadata.yaml, EuRoC's sensor.yaml.
 #pragma once
 
@@ -10,11 +10,16 @@
 
 namespace mspipe {
 
-/// Opens `file` for reading into `fs`. Throws DataError naming the file (and
-/// the line, where there is one) when it cannot be read, instead of what
-/// OpenCV throws. A YAML key that starts with ':' is refused before OpenCV
-/// parses the file: its parser measures such a key backwards from the ':',
-/// reads before the key and throws std::length_error (found by fuzzing).
+/// Opens `file` for reading into `fs`. YAML (OpenCV's "%YAML:1.0" files
+/// included) and JSON are parsed by yaml-cpp and handed to OpenCV as canonical
+/// JSON: OpenCV 4.6's YAML parser crashes on some bad files (SIGSEGV, a
+/// negative key length; found by fuzzing). XML goes to OpenCV as it is.
+/// Throws DataError naming the file, and the line where there is one, for a
+/// file that is not valid YAML, a key that is empty, repeated or not a name
+/// (letters, digits, '_', '-', spaces: what OpenCV's writer allows), a
+/// non-finite number, a control character in a text, nesting beyond 64
+/// levels, or a top level that is not keys and values. A key without a value
+/// is left out, as OpenCV reads it.
 MSPIPE_API void open_file_storage(cv::FileStorage& fs, const std::filesystem::path& file);
 
 /// Before `node >> mat` for a map node (an opencv-matrix): its rows and cols
