@@ -1,5 +1,6 @@
 #include "euroc_dataset.hpp"
 
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -49,6 +50,12 @@ Trajectory read_euroc_groundtruth_csv(const fs::path& file) {
       }
     }
     if (v.size() < 8) throw DataError(file.string(), number, "expected at least 8 columns");
+    // stod reads 'nan' and 'inf'; a pose of them, or of a zero quaternion, is no pose (found by fuzzing).
+    for (std::size_t i = 0; i < 8; ++i)
+      if (!std::isfinite(v[i])) throw DataError(file.string(), number, "column " + std::to_string(i + 1) + " is not finite");
+    const double norm = Eigen::Vector4d(v[4], v[5], v[6], v[7]).norm();
+    if (std::abs(norm - 1.0) > 1e-2)
+      throw DataError(file.string(), number, "quaternion norm " + std::to_string(norm) + " is not 1");
     StampedPose p;
     p.timestamp = v[0] * 1e-9;
     p.T_world_camera.translation() = Eigen::Vector3d(v[1], v[2], v[3]);

@@ -97,6 +97,33 @@ TEST(Euroc, MissingFolderIsADataError) {
   }
 }
 
+TEST(Euroc, GroundTruthOfNonFiniteNumbersOrNoRotationIsADataErrorWithItsLine) {
+  // Found by fuzzing: std::stod reads 'nan' and 'inf', and a zero quaternion
+  // normalises to nothing; such rows became ground-truth poses of NaN.
+  const fs::path dir = temp_dir("euroc-gt");
+  fs::create_directories(dir / "mav0/cam0/data");
+  fs::create_directories(dir / "mav0/state_groundtruth_estimate0");
+  std::ofstream(dir / "mav0/cam0/sensor.yaml")
+      << "%YAML:1.0\nT_BS:\n  cols: 4\n  rows: 4\n  data: [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]\n"
+         "resolution: [10, 10]\nintrinsics: [1, 1, 5, 5]\n";
+  std::ofstream(dir / "mav0/cam0/data.csv") << "#timestamp [ns],filename\n100,a.png\n200,b.png\n";
+  for (const auto& [row, says] : std::vector<std::pair<std::string, std::string>>{
+           {"150,nan,0,0,1,0,0,0", "column 2 is not finite"},
+           {"150,0,0,0,inf,0,0,0", "column 5 is not finite"},
+           {"150,0,0,0,0,0,0,0", "quaternion norm 0.000000 is not 1"}}) {
+    std::ofstream(dir / "mav0/state_groundtruth_estimate0/data.csv")
+        << "#timestamp,p_x,p_y,p_z,q_w,q_x,q_y,q_z\n100,0,0,0,1,0,0,0\n" << row << "\n";
+    try {
+      EurocSequence seq(dir, {"cam0"});
+      (void)seq.groundtruth();
+      ADD_FAILURE() << "no error for " << row;
+    } catch (const DataError& e) {
+      EXPECT_EQ(e.line(), 3) << e.what();
+      EXPECT_NE(std::string(e.what()).find(says), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(TumRgbd, AssociationTakesBestPairsWithinTolerance) {
   const std::vector<double> rgb{0.00, 0.033, 0.066, 0.100};
   const std::vector<double> depth{0.005, 0.030, 0.031, 0.150};
@@ -190,9 +217,63 @@ TEST(Calibration, ReadsOpenCvSampleIntrinsicsAndUndistorts) {
   EXPECT_THROW(read_calibration_file(kData / "images/templ.png"), DataError);
 }
 
+TEST(Calibration, YamlIsReadByYamlCppAndWhatOpenCvCannotHoldIsRefusedWithItsLine) {
+  // OpenCV 4.6's YAML parser died of SIGSEGV on fuzzed calibration and EuRoC
+  // files: YAML reaches OpenCV only as the JSON yaml-cpp's tree is written to.
+  const fs::path file = temp_dir("calib-yamlcpp") / "cal.yaml";
+  const std::string camera =
+      "image_width: 640\nimage_height: 480\nK_left: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
+      "   data: [ 500.5, 0., 320., 0, 501.25e0, 240., 0., 0., 1. ]\n";
+  auto refused = [&](const std::string& text, int line, const std::string& says) {
+    std::ofstream(file) << text;
+    try {
+      read_calibration_file(file);
+      ADD_FAILURE() << "no error for: " << text;
+    } catch (const DataError& e) {
+      EXPECT_EQ(e.file(), file.string());
+      EXPECT_EQ(e.line(), line) << e.what();
+      EXPECT_NE(std::string(e.what()).find(says), std::string::npos) << e.what();
+    }
+  };
+  // Numbers come through exactly, integers or not; the tag-less matrix too; a key without value is absent.
+  std::ofstream(file) << "%YAML:1.0\n---\n" << camera << "rms_px: 0.125\nnote:\nname: \"a \\\"quoted\\\" text\"\n";
+  Calibration cal = read_calibration_file(file);
+  ASSERT_EQ(cal.cameras.size(), 1u);
+  EXPECT_EQ(cal.cameras[0].fx, 500.5);
+  EXPECT_EQ(cal.cameras[0].fy, 501.25);
+  EXPECT_EQ(cal.cameras[0].cx, 320.0);
+  EXPECT_EQ(cal.errors.at("rms_px"), 0.125);
+  EXPECT_EQ(cal.errors.count("note"), 0u);
+  // JSON, which OpenCV also writes, is read the same way.
+  std::ofstream(file) << "{\"image_width\": 640, \"image_height\": 480, \"K_left\": {\"type_id\": \"opencv-matrix\", "
+                         "\"rows\": 3, \"cols\": 3, \"dt\": \"d\", \"data\": [500, 0, 320, 0, 500, 240, 0, 0, 1]}}\n";
+  EXPECT_EQ(read_calibration_file(file).cameras.at(0).cy, 240.0);
+  refused("%YAML:1.0\n" + camera + "image_width: 800\n", 9, "key 'image_width' appears twice (first at line 2)");
+  refused("%YAML:1.0\n" + camera + "rms_px: .nan\n", 9, "'.nan' is not a finite number");
+  refused("%YAML:1.0\n" + camera + "rms_px: 1e999\n", 9, "beyond a double's range");
+  refused("%YAML:1.0\n" + camera + "name: \"a\\x01b\"\n", 9, "a control character");
+  refused("%YAML:1.0\nimage_width: 640\n  bad indent: 1\n", 3, "not valid YAML");
+  refused("%YAML:1.0\nimage_width: 640\nx: " + std::string(70, '[') + std::string(70, ']') + "\n", 3, "nested more than 64");
+  refused("%YAML:1.0\n- 1\n- 2\n", 2, "its top level is a list");
+  // A few aliases of aliases would be gigabytes of values.
+  std::string laughs = "a: &a [1, 1, 1, 1, 1, 1, 1, 1, 1, 1]\n";
+  for (char c = 'b'; c <= 'j'; ++c)
+    laughs += std::string(1, c) + ": &" + c + " [*" + char(c - 1) + ", *" + char(c - 1) + ", *" + char(c - 1) + ", *" +
+              char(c - 1) + ", *" + char(c - 1) + ", *" + char(c - 1) + ", *" + char(c - 1) + ", *" + char(c - 1) +
+              ", *" + char(c - 1) + ", *" + char(c - 1) + "]\n";
+  std::ofstream(file) << laughs;
+  try {
+    read_calibration_file(file);
+    ADD_FAILURE() << "no error";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("MB of values"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Calibration, AKeyStartingWithAColonIsADataErrorWithItsLine) {
   // Found by fuzzing: OpenCV's YAML parser threw std::length_error (it steps
-  // back from the ':' past the start of an empty key) and the run died.
+  // back from the ':' past the start of an empty key) and the run died. YAML
+  // is now parsed by yaml-cpp; a key OpenCV could not hold is refused there.
   const fs::path file = temp_dir("calib-colon") / "cal.yaml";
   std::ofstream(file)
       << "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\ndistortion_coefficients: !!opencv-matrix\n"
@@ -203,7 +284,7 @@ TEST(Calibration, AKeyStartingWithAColonIsADataErrorWithItsLine) {
   } catch (const DataError& e) {
     EXPECT_EQ(e.file(), file.string());
     EXPECT_EQ(e.line(), 7);
-    EXPECT_NE(std::string(e.what()).find("key ':ols' starts with ':'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("key ':ols' is not a name OpenCV reads"), std::string::npos) << e.what();
   }
   // In a flow map too; a ':' inside a quoted string or a value is no key.
   std::ofstream(file) << "%YAML:1.0\nimage_width: 640\nm: { a: 1, :b: 2 }\n";
