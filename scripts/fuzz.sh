@@ -10,7 +10,10 @@
 #   scripts/fuzz.sh [SECONDS_PER_HARNESS] [HARNESS...]
 #
 # FUZZ_BUILD_DIR (default build-fuzz), JOBS (build, default 2), FUZZ_JOBS
-# (harnesses at once, default 2). fuzz_pipeline validates against the plugins
+# (harnesses at once, default 2), FUZZ_SEED (default 1: libFuzzer mutates in
+# the same order on every machine, so a CI run from a fresh clone repeats the
+# start of what a longer local run from an empty build-fuzz/corpus went
+# through; 0 for a random order, to explore). fuzz_pipeline validates against the plugins
 # of the ordinary build (BUILD_DIR, default build/: scripts/build.sh first).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -80,6 +83,7 @@ run_one() {  # run_one HARNESS: fuzzes, then prints one summary line
   for d in "$root/fuzz/seeds/$h" "$root/fuzz/regressions/$h" "$build/inputs/$h"; do [ -d "$d" ] && dirs+=("$d"); done
   local rc=0
   MSPIPE_FUZZ_PLUGIN_DIR=$plugins "$build/bin/fuzz_$h" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+    -seed="${FUZZ_SEED:-1}" -reload=0 \
     -max_len=$max_len -print_final_stats=1 -artifact_prefix="$build/crashes/$h-" "${dirs[@]}" \
     > "$build/logs/$h.log" 2>&1 || rc=$?
   local execs rate
