@@ -6,6 +6,12 @@
 
 namespace mspipe {
 
+std::string trimmed(const std::string& text) {
+  const auto begin = text.find_first_not_of(" \t\r\n");
+  if (begin == std::string::npos) return {};
+  return text.substr(begin, text.find_last_not_of(" \t\r\n") - begin + 1);
+}
+
 void for_each_data_line(const std::filesystem::path& file,
                         const std::function<void(const std::string& text, int number)>& on_line) {
   std::ifstream in(file);
@@ -14,10 +20,9 @@ void for_each_data_line(const std::filesystem::path& file,
   int number = 0;
   while (std::getline(in, line)) {
     ++number;
-    const auto begin = line.find_first_not_of(" \t\r");
-    if (begin == std::string::npos || line[begin] == '#') continue;
-    const auto end = line.find_last_not_of(" \t\r");
-    on_line(line.substr(begin, end - begin + 1), number);
+    const std::string text = trimmed(line);
+    if (text.empty() || text[0] == '#') continue;
+    on_line(text, number);
   }
 }
 

@@ -207,6 +207,10 @@ ModelFileCounts check_ply(Cursor& c) {
       break;
     }
     if (t[0] == "format") {
+      // Once, before the elements: VTK's reader freed a wild pointer on a second format line and
+      // elements declared twice (found by fuzzing).
+      if (!format.empty()) c.fail_at(start, "a second PLY format line '" + printable(line) + "'");
+      if (!elements.empty()) c.fail_at(start, "the PLY format line comes after an element");
       // Version 1.0 only: VTK's reader segfaults on a garbled version ('1\xff.0', found by fuzzing).
       if (t.size() != 3 || (t[1] != "ascii" && t[1] != "binary_little_endian" && t[1] != "binary_big_endian") ||
           (t[2] != "1.0" && t[2] != "1"))
@@ -216,6 +220,8 @@ ModelFileCounts check_ply(Cursor& c) {
     } else if (t[0] == "element") {
       const auto n = t.size() == 3 ? parse_count(t[2]) : std::nullopt;
       if (!n) c.fail_at(start, "bad PLY element line '" + printable(line) + "' (element NAME COUNT)");
+      for (const auto& e : elements)
+        if (e.name == t[1]) c.fail_at(start, "PLY element '" + printable(t[1]) + "' declared twice");
       elements.push_back({t[1], *n, {}});
     } else if (t[0] == "property") {
       if (elements.empty()) c.fail_at(start, "PLY property before any element");

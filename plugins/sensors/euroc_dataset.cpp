@@ -4,6 +4,7 @@
 #include <fstream>
 #include <sstream>
 
+#include <Eigen/SVD>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -29,12 +30,6 @@ std::vector<double> read_numbers(const cv::FileStorage& f, const char* key, cons
   return v;
 }
 
-std::string trim(std::string s) {
-  const auto b = s.find_first_not_of(" \t\r");
-  const auto e = s.find_last_not_of(" \t\r");
-  return b == std::string::npos ? std::string() : s.substr(b, e - b + 1);
-}
-
 // Body-frame ground truth (EuRoC's data.csv: t[ns], p xyz, q wxyz, ...), as
 // camera-to-world of the body.
 Trajectory read_euroc_groundtruth_csv(const fs::path& file) {
@@ -52,7 +47,8 @@ Trajectory read_euroc_groundtruth_csv(const fs::path& file) {
     if (v.size() < 8) throw DataError(file.string(), number, "expected at least 8 columns");
     // stod reads 'nan' and 'inf'; a pose of them, or of a zero quaternion, is no pose (found by fuzzing).
     for (std::size_t i = 0; i < 8; ++i)
-      if (!std::isfinite(v[i])) throw DataError(file.string(), number, "column " + std::to_string(i + 1) + " is not finite");
+      if (!std::isfinite(v[i]))
+        throw DataError(file.string(), number, "column " + std::to_string(i + 1) + " is not finite");
     const double norm = Eigen::Vector4d(v[4], v[5], v[6], v[7]).norm();
     if (std::abs(norm - 1.0) > 1e-2)
       throw DataError(file.string(), number, "quaternion norm " + std::to_string(norm) + " is not 1");
@@ -63,6 +59,28 @@ Trajectory read_euroc_groundtruth_csv(const fs::path& file) {
     t.poses.push_back(p);
   });
   return t;
+}
+
+// T_BS as a rigid transform: finite, last row 0 0 0 1, a rotation to within
+// what printed digits lose (1e-3), then made an exact rotation (nearest by
+// SVD) where it is not one already (found by fuzzing: a T_BS with a 2 on its
+// diagonal made every ground-truth pose a scaling).
+Eigen::Matrix4d rigid_body_camera(Eigen::Matrix4d T, const fs::path& yaml) {
+  if (!T.allFinite()) throw DataError(yaml.string(), "'T_BS' holds a number that is not finite");
+  if ((T.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > 1e-9)
+    throw DataError(yaml.string(), "'T_BS' is not a rigid transform: its last row must be 0 0 0 1");
+  const Eigen::Matrix3d R = T.topLeftCorner<3, 3>();
+  const double off = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  if (off > 1e-3 || R.determinant() <= 0)
+    throw DataError(yaml.string(),
+                    "'T_BS' is not a rigid transform: its rotation part is not a rotation (R^T R differs "
+                    "from I by " +
+                        std::to_string(off) + ", determinant " + std::to_string(R.determinant()) + ")");
+  if (off > 1e-9) {
+    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(R, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    T.topLeftCorner<3, 3>() = svd.matrixU() * svd.matrixV().transpose();
+  }
+  return T;
 }
 
 void read_camera_keys(const cv::FileStorage& f, const fs::path& yaml, EurocCamera& cam);
@@ -106,7 +124,7 @@ void read_camera_keys(const cv::FileStorage& f, const fs::path& yaml, EurocCamer
   if (!f["rate_hz"].empty()) cam.rate_hz = static_cast<double>(f["rate_hz"]);
   Eigen::Matrix4d T;
   for (int i = 0; i < 16; ++i) T(i / 4, i % 4) = tbs[i];
-  cam.T_body_camera.matrix() = T;
+  cam.T_body_camera.matrix() = rigid_body_camera(T, yaml);
 }
 
 EurocCamera read_camera_list(const fs::path& folder, EurocCamera& cam) {
@@ -125,7 +143,7 @@ EurocCamera read_camera_list(const fs::path& folder, EurocCamera& cam) {
     if (!cam.timestamps_ns.empty() && ns <= cam.timestamps_ns.back())
       throw DataError(csv.string(), number, "timestamps must increase");
     cam.timestamps_ns.push_back(ns);
-    cam.images.push_back(folder / "data" / trim(line.substr(comma + 1)));
+    cam.images.push_back(folder / "data" / trimmed(line.substr(comma + 1)));
   });
   if (cam.timestamps_ns.empty()) throw DataError(csv.string(), "no frames listed");
   return cam;

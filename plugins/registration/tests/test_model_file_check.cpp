@@ -106,6 +106,20 @@ TEST(ModelFileCheck, APlyPropertyDeclaredTwiceIsRefused) {
   EXPECT_NE(e.find("twice.ply:6: PLY element 'vertex' declares property 'x' twice"), std::string::npos) << e;
 }
 
+// Found by fuzzing: a second format line and elements declared twice made VTK's PLY reader free a wild pointer.
+TEST(ModelFileCheck, APlyHeaderWithTwoFormatsOrAnElementTwiceIsRefused) {
+  const std::string vertex = "element vertex 3\nproperty float x\nproperty float y\nproperty float z\n";
+  const std::string rows = "end_header\n0 0 0\n0.05 0 0\n0 0.05 0\n";
+  std::string e =
+      load_error(write("format2.ply", "ply\nformat ascii 1.0\n" + vertex + "format binary_little_endian 1.0\n" + rows));
+  EXPECT_NE(e.find("format2.ply:7: a second PLY format line 'format binary_little_endian 1.0'"), std::string::npos)
+      << e;
+  e = load_error(write("late.ply", "ply\n" + vertex + "format ascii 1.0\n" + rows));
+  EXPECT_NE(e.find("late.ply:6: the PLY format line comes after an element"), std::string::npos) << e;
+  e = load_error(write("element2.ply", "ply\nformat ascii 1.0\n" + vertex + vertex + rows));
+  EXPECT_NE(e.find("element2.ply:7: PLY element 'vertex' declared twice"), std::string::npos) << e;
+}
+
 TEST(ModelFileCheck, TruncatedBinaryAndAsciiPlyAreRefused) {
   const auto pts = random_points(397);
   const std::string binary = ply_header("binary_little_endian", 397) + binary_xyz(pts);

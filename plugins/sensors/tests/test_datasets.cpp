@@ -107,12 +107,13 @@ TEST(Euroc, GroundTruthOfNonFiniteNumbersOrNoRotationIsADataErrorWithItsLine) {
       << "%YAML:1.0\nT_BS:\n  cols: 4\n  rows: 4\n  data: [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]\n"
          "resolution: [10, 10]\nintrinsics: [1, 1, 5, 5]\n";
   std::ofstream(dir / "mav0/cam0/data.csv") << "#timestamp [ns],filename\n100,a.png\n200,b.png\n";
-  for (const auto& [row, says] : std::vector<std::pair<std::string, std::string>>{
-           {"150,nan,0,0,1,0,0,0", "column 2 is not finite"},
-           {"150,0,0,0,inf,0,0,0", "column 5 is not finite"},
-           {"150,0,0,0,0,0,0,0", "quaternion norm 0.000000 is not 1"}}) {
+  for (const auto& [row, says] :
+       std::vector<std::pair<std::string, std::string>>{{"150,nan,0,0,1,0,0,0", "column 2 is not finite"},
+                                                        {"150,0,0,0,inf,0,0,0", "column 5 is not finite"},
+                                                        {"150,0,0,0,0,0,0,0", "quaternion norm 0.000000 is not 1"}}) {
     std::ofstream(dir / "mav0/state_groundtruth_estimate0/data.csv")
-        << "#timestamp,p_x,p_y,p_z,q_w,q_x,q_y,q_z\n100,0,0,0,1,0,0,0\n" << row << "\n";
+        << "#timestamp,p_x,p_y,p_z,q_w,q_x,q_y,q_z\n100,0,0,0,1,0,0,0\n"
+        << row << "\n";
     try {
       EurocSequence seq(dir, {"cam0"});
       (void)seq.groundtruth();
@@ -122,6 +123,36 @@ TEST(Euroc, GroundTruthOfNonFiniteNumbersOrNoRotationIsADataErrorWithItsLine) {
       EXPECT_NE(std::string(e.what()).find(says), std::string::npos) << e.what();
     }
   }
+}
+
+TEST(Euroc, ABodyCameraTransformThatIsNoRigidMotionIsADataError) {
+  // Found by fuzzing: a T_BS with a 2 on its diagonal made every ground-truth pose a scaling.
+  const fs::path dir = temp_dir("euroc-tbs");
+  fs::create_directories(dir / "mav0/cam0/data");
+  std::ofstream(dir / "mav0/cam0/data.csv") << "#timestamp [ns],filename\n100,a.png\n";
+  auto sensor = [&](const std::string& data) {
+    std::ofstream(dir / "mav0/cam0/sensor.yaml") << "%YAML:1.0\nT_BS:\n  cols: 4\n  rows: 4\n  data: [" << data
+                                                 << "]\nresolution: [10, 10]\nintrinsics: [1, 1, 5, 5]\n";
+  };
+  for (const auto& [data, says] : std::vector<std::pair<std::string, std::string>>{
+           {"1,0,0,0, 0,1,0,0, 0,0,2,0, 0,0,0,1", "its rotation part is not a rotation"},
+           {"1,0,0,0, 0,1,0,0, 0,0,-1,0, 0,0,0,1",
+            "its rotation part is not a rotation (R^T R differs from I by 0.000000, determinant -1.000000)"},
+           {"1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,1,1", "its last row must be 0 0 0 1"}}) {
+    sensor(data);
+    try {
+      EurocSequence seq(dir, {"cam0"});
+      ADD_FAILURE() << "no error for " << data;
+    } catch (const DataError& e) {
+      EXPECT_NE(std::string(e.what()).find("sensor.yaml: 'T_BS' is not a rigid transform: " + says), std::string::npos)
+          << e.what();
+    }
+  }
+  // Six printed digits are a rotation to 1e-6: read, and made an exact one.
+  sensor("0.707107,-0.707107,0,0.1, 0.707107,0.707107,0,0, 0,0,1,0, 0,0,0,1");
+  const Eigen::Matrix3d R = read_euroc_camera(dir / "mav0/cam0").T_body_camera.linear();
+  EXPECT_LT((R.transpose() * R - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+  EXPECT_NEAR(R(0, 0), 0.707107, 1e-6);
 }
 
 TEST(TumRgbd, AssociationTakesBestPairsWithinTolerance) {
@@ -253,7 +284,8 @@ TEST(Calibration, YamlIsReadByYamlCppAndWhatOpenCvCannotHoldIsRefusedWithItsLine
   refused("%YAML:1.0\n" + camera + "rms_px: 1e999\n", 9, "beyond a double's range");
   refused("%YAML:1.0\n" + camera + "name: \"a\\x01b\"\n", 9, "a control character");
   refused("%YAML:1.0\nimage_width: 640\n  bad indent: 1\n", 3, "not valid YAML");
-  refused("%YAML:1.0\nimage_width: 640\nx: " + std::string(70, '[') + std::string(70, ']') + "\n", 3, "nested more than 64");
+  refused("%YAML:1.0\nimage_width: 640\nx: " + std::string(70, '[') + std::string(70, ']') + "\n", 3,
+          "nested more than 64");
   refused("%YAML:1.0\n- 1\n- 2\n", 2, "its top level is a list");
   // A few aliases of aliases would be gigabytes of values.
   std::string laughs = "a: &a [1, 1, 1, 1, 1, 1, 1, 1, 1, 1]\n";

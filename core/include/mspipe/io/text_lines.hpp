@@ -10,6 +10,9 @@
 
 namespace mspipe {
 
+/// `text` without the spaces, tabs, '\r' and '\n' at its two ends.
+MSPIPE_API std::string trimmed(const std::string& text);
+
 /// Calls `on_line(text, number)` for each line of `file` that is not blank and
 /// does not start with '#' (after leading white space, which is removed, as is
 /// trailing white space and '\r'); `number` is 1-based. Throws DataError when
