@@ -22,6 +22,7 @@
 
 #include "breathing_model.hpp"
 #include "dynamic/filter_stack.hpp"
+#include "mspipe/statistics.hpp"
 #include "synthetic_filter_input.hpp"
 
 using namespace mspipe;
@@ -39,11 +40,6 @@ double cpu_ms() {
   timespec ts{};
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
   return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
-}
-
-double percentile(std::vector<double> v, double q) {
-  std::sort(v.begin(), v.end());
-  return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
 }
 
 struct Config {

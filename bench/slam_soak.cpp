@@ -30,18 +30,14 @@
 #include <opencv2/imgproc.hpp>
 
 #include "loop_closer.hpp"
+#include "mspipe/statistics.hpp"
 #include "relocalizer.hpp"
 #include "slam_test_support.hpp"
 
 namespace {
 
+using mspipe::percentile;
 using mspipe::slam::SensorMode;
-
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5)];
-}
 
 double rss_mb() {
   std::ifstream in("/proc/self/status");

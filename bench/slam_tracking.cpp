@@ -11,20 +11,16 @@
 #include <string>
 #include <vector>
 
+#include "mspipe/statistics.hpp"
 #include "slam_test_support.hpp"
 
 namespace {
 
+using mspipe::percentile;
 using mspipe::slam::FrameResult;
 using mspipe::slam::SensorMode;
 using mspipe::slam::SlamOptions;
 using mspipe::slam::SlamSystem;
-
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5)];
-}
 
 void run(const char* name, SensorMode mode, bool stereo_scene, bool kinematics, int frames) {
   namespace t = mspipe::slam::testing;

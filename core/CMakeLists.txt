@@ -13,6 +13,7 @@ add_library(mspipe_core SHARED
   src/run_folder.cpp
   src/runner.cpp
   src/stage.cpp
+  src/statistics.cpp
   src/text_lines.cpp
   src/yaml_checks.cpp
   src/tum.cpp)

@@ -13,6 +13,7 @@
 #include <set>
 
 #include "mspipe/error.hpp"
+#include "mspipe/io/text_lines.hpp"
 #include "mspipe/runtime/diagnostics.hpp"
 
 namespace mspipe {
@@ -203,13 +204,6 @@ std::vector<std::string> feature_filter_problems() {
 
 namespace {
 
-std::string trim(const std::string& s) {
-  const auto first = s.find_first_not_of(" \t\r\n");
-  if (first == std::string::npos) return {};
-  const auto last = s.find_last_not_of(" \t\r\n");
-  return s.substr(first, last - first + 1);
-}
-
 std::string unquote(const std::string& s) {
   if (s.size() >= 2 && (s.front() == '"' || s.front() == '\'') && s.back() == s.front())
     return s.substr(1, s.size() - 2);
@@ -232,41 +226,13 @@ std::string unknown_filter(const std::string& name) {
          registered_list();
 }
 
-// One scalar of `type` from text; nullopt with `error` set when it does not parse.
+// One scalar of `type` from text (the pipeline's reading); nullopt with `error` set when it does not parse.
 std::optional<ParamValue> parse_scalar(ParamType type, const std::string& text, std::string& error) {
-  switch (type) {
-    case ParamType::kBool: {
-      std::string t = text;
-      std::transform(t.begin(), t.end(), t.begin(), [](unsigned char c) { return std::tolower(c); });
-      if (t == "true" || t == "yes" || t == "on" || t == "1") return ParamValue{true};
-      if (t == "false" || t == "no" || t == "off" || t == "0") return ParamValue{false};
-      error = "must be true or false, got '" + text + "'";
-      return std::nullopt;
-    }
-    case ParamType::kInt: {
-      errno = 0;
-      char* end = nullptr;
-      const long long v = std::strtoll(text.c_str(), &end, 10);
-      if (text.empty() || *end != '\0' || errno == ERANGE) {
-        error = "must be an integer, got '" + text + "'";
-        return std::nullopt;
-      }
-      return ParamValue{static_cast<std::int64_t>(v)};
-    }
-    case ParamType::kReal: {
-      errno = 0;
-      char* end = nullptr;
-      const double v = std::strtod(text.c_str(), &end);
-      if (text.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(v)) {
-        error = "must be a number, got '" + text + "'";
-        return std::nullopt;
-      }
-      return ParamValue{v};
-    }
-    default:
-      // Built in place: GCC 12 warns falsely (-Wfree-nonheap-object) on a moved temporary here.
-      return std::optional<ParamValue>(std::in_place, std::in_place_type<std::string>, unquote(text));
-  }
+  const bool is_text = type == ParamType::kString || type == ParamType::kPath || type == ParamType::kArtifact;
+  std::string wanted;
+  if (auto v = parse_param_scalar(type, is_text ? unquote(text) : text, &wanted)) return v;
+  error = "must be " + wanted + ", got '" + text + "'";
+  return std::nullopt;
 }
 
 std::optional<ParamValue> parse_value(ParamType type, const std::string& raw, std::string& error) {
@@ -278,7 +244,7 @@ std::optional<ParamValue> parse_value(ParamType type, const std::string& raw, st
       error = "list '" + raw + "' has no closing ']'";
       return std::nullopt;
     }
-    inner = trim(inner.substr(1, inner.size() - 2));
+    inner = trimmed(inner.substr(1, inner.size() - 2));
   }
   const ParamType element = type == ParamType::kIntList    ? ParamType::kInt
                             : type == ParamType::kRealList ? ParamType::kReal
@@ -291,7 +257,7 @@ std::optional<ParamValue> parse_value(ParamType type, const std::string& raw, st
     while (true) {
       const std::size_t comma = inner.find(',', start);
       const std::string item =
-          trim(inner.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+          trimmed(inner.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
       auto v = parse_scalar(element, item, error);
       if (!v) {
         error = "list element " + error;
@@ -325,7 +291,7 @@ std::vector<std::string> parse_feature_filter_names(const std::vector<std::strin
     while (true) {
       const std::size_t comma = element.find(',', start);
       const std::string name =
-          trim(element.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+          trimmed(element.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
       if (name == "none") {
         none = true;
       } else if (!name.empty()) {
@@ -358,17 +324,17 @@ std::vector<FeatureFilterSelection> parse_feature_filter_params(const std::vecto
   std::vector<std::string> problems;
   std::set<std::string> assigned;  // "name.param" already set by a text
   for (const std::string& raw : filter_params) {
-    const std::string text = trim(raw);
+    const std::string text = trimmed(raw);
     auto problem = [&](const std::string& what) { problems.push_back("filter_params '" + text + "': " + what); };
     const std::size_t eq = text.find('=');
-    const std::string key = trim(text.substr(0, eq));
+    const std::string key = trimmed(text.substr(0, eq));
     const std::size_t dot = key.find('.');
     if (eq == std::string::npos || dot == std::string::npos || dot == 0 || dot + 1 == key.size()) {
       problem("expected FILTER.PARAM=VALUE, e.g. epipolar.threshold_px=1.5");
       continue;
     }
     const std::string filter = key.substr(0, dot), param = key.substr(dot + 1);
-    const std::string value_text = trim(text.substr(eq + 1));
+    const std::string value_text = trimmed(text.substr(eq + 1));
     const FeatureFilterInfo* info = nullptr;
     try {
       info = find_feature_filter(filter);

@@ -1,7 +1,10 @@
 #include "mspipe/params.hpp"
 
 #include <algorithm>
+#include <cctype>
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <sstream>
 
@@ -67,6 +70,44 @@ std::string format_list(const std::vector<T>& v, F f) {
 }
 
 }  // namespace
+
+std::optional<ParamValue> parse_param_scalar(ParamType type, const std::string& text, std::string* wanted) {
+  auto refuse = [&](const char* what) -> std::optional<ParamValue> {
+    if (wanted) *wanted = what;
+    return std::nullopt;
+  };
+  switch (type) {
+    case ParamType::kBool: {
+      std::string t = text;
+      std::transform(t.begin(), t.end(), t.begin(), [](unsigned char c) { return std::tolower(c); });
+      if (t == "true" || t == "yes" || t == "on") return ParamValue{true};
+      if (t == "false" || t == "no" || t == "off") return ParamValue{false};
+      return refuse("true or false");
+    }
+    case ParamType::kInt: {
+      errno = 0;
+      char* end = nullptr;
+      const long long v = std::strtoll(text.c_str(), &end, 10);
+      if (text.empty() || *end != '\0' || errno == ERANGE) return refuse("an integer");
+      return ParamValue{static_cast<std::int64_t>(v)};
+    }
+    case ParamType::kReal: {
+      errno = 0;
+      char* end = nullptr;
+      const double v = std::strtod(text.c_str(), &end);
+      if (text.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(v))
+        return refuse("a number");  // "nan" is not one either
+      return ParamValue{v};
+    }
+    case ParamType::kString:
+    case ParamType::kPath:
+    case ParamType::kArtifact:
+      // Built in place: GCC 12 warns falsely (-Wfree-nonheap-object) on a moved temporary here.
+      return std::optional<ParamValue>(std::in_place, std::in_place_type<std::string>, text);
+    default:
+      return refuse(to_string(type));
+  }
+}
 
 std::string format_value(const ParamValue& value) {
   struct Visitor {

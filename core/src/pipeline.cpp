@@ -15,6 +15,7 @@
 #include <sstream>
 #include <unordered_map>
 
+#include "mspipe/io/text_lines.hpp"
 #include "mspipe/runtime/yaml_checks.hpp"
 #include "mspipe/version.hpp"
 
@@ -40,13 +41,6 @@ bool is_identifier(const std::string& s) {
 }
 
 const char* kind_name(const YAML::Node& n) { return yaml_kind_name(n); }
-
-std::string trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t");
-  if (b == std::string::npos) return {};
-  const auto e = s.find_last_not_of(" \t");
-  return s.substr(b, e - b + 1);
-}
 
 std::string scalar_text(const YAML::Node& n) {
   if (n.IsScalar()) return n.Scalar();
@@ -332,26 +326,12 @@ class Parser {
       return std::nullopt;
     };
     switch (type) {
-      case ParamType::kBool: {
-        std::string t = text;
-        std::transform(t.begin(), t.end(), t.begin(), [](unsigned char c) { return std::tolower(c); });
-        if (t == "true" || t == "yes" || t == "on") return ParamValue{true};
-        if (t == "false" || t == "no" || t == "off") return ParamValue{false};
-        return bad("true or false");
-      }
-      case ParamType::kInt: {
-        errno = 0;
-        char* end = nullptr;
-        const long long v = std::strtoll(text.c_str(), &end, 10);
-        if (text.empty() || *end != '\0' || errno == ERANGE) return bad("an integer");
-        return ParamValue{static_cast<std::int64_t>(v)};
-      }
+      case ParamType::kBool:
+      case ParamType::kInt:
       case ParamType::kReal: {
-        errno = 0;
-        char* end = nullptr;
-        const double v = std::strtod(text.c_str(), &end);
-        if (text.empty() || *end != '\0' || errno == ERANGE) return bad("a number");
-        return ParamValue{v};
+        std::string wanted;
+        if (auto v = parse_param_scalar(type, text, &wanted)) return v;
+        return bad(wanted.c_str());
       }
       case ParamType::kString:
       case ParamType::kArtifact:
@@ -558,14 +538,14 @@ class Parser {
       auto split = [](const std::string& endpoint, std::string& node, std::string& port) {
         const auto dot = endpoint.find('.');
         if (dot == std::string::npos) return false;
-        node = trim(endpoint.substr(0, dot));
-        port = trim(endpoint.substr(dot + 1));
+        node = trimmed(endpoint.substr(0, dot));
+        port = trimmed(endpoint.substr(dot + 1));
         return !node.empty() && !port.empty();
       };
       PipelineEdge edge;
       edge.location = loc;
-      if (arrow == std::string::npos || !split(trim(text.substr(0, arrow)), edge.from_node, edge.from_port) ||
-          !split(trim(text.substr(arrow + 2)), edge.to_node, edge.to_port)) {
+      if (arrow == std::string::npos || !split(trimmed(text.substr(0, arrow)), edge.from_node, edge.from_port) ||
+          !split(trimmed(text.substr(arrow + 2)), edge.to_node, edge.to_port)) {
         error(loc, "malformed edge '" + text + "': write 'node.port -> node.port'");
         continue;
       }

@@ -12,6 +12,7 @@
 
 #include "mspipe/error.hpp"
 #include "mspipe/runtime/run_folder.hpp"
+#include "mspipe/statistics.hpp"
 
 namespace mspipe {
 
@@ -385,13 +386,6 @@ void run_parallel(RunState& run) {
   for (auto& t : threads) t.join();
 }
 
-double percentile(std::vector<float> v, double q) {
-  if (v.empty()) return 0.0;
-  const std::size_t k = std::min(v.size() - 1, static_cast<std::size_t>(std::ceil(q * v.size())) - (q > 0 ? 1 : 0));
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
-  return v[k];
-}
-
 std::string json_escape(const std::string& s) {
   std::string out;
   for (char c : s) {
@@ -580,8 +574,11 @@ RunResult run_pipeline(const Pipeline& pipeline, const Registry& registry, const
     // Items: what a source produced, or how many times a node processed.
     const auto items = n->is_source ? n->items.load() : static_cast<std::uint64_t>(n->times_ms.size());
     m.emplace_back(name + ".items", static_cast<double>(items));
-    m.emplace_back(name + ".time_ms_median", percentile(n->times_ms, 0.5));
-    m.emplace_back(name + ".time_ms_p95", percentile(n->times_ms, 0.95));
+    if (!n->times_ms.empty()) {  // a node that never ran has no time to give
+      const std::vector<double> times(n->times_ms.begin(), n->times_ms.end());
+      m.emplace_back(name + ".time_ms_median", percentile(times, 0.5));
+      m.emplace_back(name + ".time_ms_p95", percentile(times, 0.95));
+    }
     m.emplace_back(name + ".finish_ms", n->finish_ms);
     if (const std::uint64_t dropped = n->received - n->consumed; dropped > 0 && config_problems.empty()) {
       m.emplace_back(name + ".dropped_items", static_cast<double>(dropped));

@@ -4,6 +4,7 @@ add_executable(mspipe_core_tests
   test_runner.cpp
   test_artifact.cpp
   test_run_folder.cpp
+  test_statistics.cpp
   $<TARGET_OBJECTS:mspipe_test_stages>)
 target_link_libraries(mspipe_core_tests PRIVATE mspipe_core GTest::gtest_main mspipe_test_support)
 target_include_directories(mspipe_core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

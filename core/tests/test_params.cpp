@@ -77,3 +77,32 @@ TEST(Params, FormatValue) {
   EXPECT_EQ(format_value(ParamValue{true}), "true");
   EXPECT_EQ(format_value(ParamValue{0.25}), "0.25");
 }
+
+TEST(ParamText, OneReadingForEverySourceOfText) {
+  // Pipelines, --set, filter parameters and procedure files read scalars
+  // through this one function (they disagreed on "1"/"0" and on "nan").
+  using mspipe::ParamType;
+  using mspipe::ParamValue;
+  using mspipe::parse_param_scalar;
+  for (const char* t : {"true", "Yes", "ON"}) EXPECT_EQ(parse_param_scalar(ParamType::kBool, t), ParamValue{true}) << t;
+  for (const char* t : {"false", "no", "Off"})
+    EXPECT_EQ(parse_param_scalar(ParamType::kBool, t), ParamValue{false}) << t;
+  std::string wanted;
+  for (const char* t : {"1", "0", "", "maybe"}) {
+    EXPECT_FALSE(parse_param_scalar(ParamType::kBool, t, &wanted)) << t;
+    EXPECT_EQ(wanted, "true or false");
+  }
+  EXPECT_EQ(parse_param_scalar(ParamType::kInt, "-42"), ParamValue{std::int64_t{-42}});
+  for (const char* t : {"2.5", "12abc", "", "99999999999999999999"}) {
+    EXPECT_FALSE(parse_param_scalar(ParamType::kInt, t, &wanted)) << t;
+    EXPECT_EQ(wanted, "an integer");
+  }
+  EXPECT_EQ(parse_param_scalar(ParamType::kReal, "1.5e-3"), ParamValue{1.5e-3});
+  for (const char* t : {"nan", "inf", "-Infinity", "1e999", "1.5x", ""}) {
+    EXPECT_FALSE(parse_param_scalar(ParamType::kReal, t, &wanted)) << t;
+    EXPECT_EQ(wanted, "a number");
+  }
+  EXPECT_EQ(parse_param_scalar(ParamType::kString, " a b "), ParamValue{std::string(" a b ")});
+  EXPECT_EQ(parse_param_scalar(ParamType::kPath, "x/y.png"), ParamValue{std::string("x/y.png")});
+  EXPECT_FALSE(parse_param_scalar(ParamType::kRealList, "[1, 2]"));
+}

@@ -82,10 +82,10 @@ class ChessboardStage : public Stage {
     options_.fix_k3 = p.flag("fix_k3");
     options_.zero_tangential = p.flag("zero_tangential");
     options_.stereo_refine_intrinsics = p.flag("stereo_refine_intrinsics");
-    if (const auto problem = options_.validate()) throw ConfigError(context().node_name() + ": " + *problem);
+    if (const auto problem = options_.validate()) throw ConfigError(*problem);
     if (p.has("left")) left_files_ = list_files(p.path("left"));
     if (p.has("right")) {
-      if (!p.has("left")) throw ConfigError(context().node_name() + ": 'right' is set but 'left' is not");
+      if (!p.has("left")) throw ConfigError("'right' is set but 'left' is not");
       right_files_ = list_files(p.path("right"));
       // The data, not the pipeline, is wrong: a folder with views missing on one side (exit 65).
       if (right_files_.size() != left_files_.size()) {
@@ -114,7 +114,7 @@ class ChessboardStage : public Stage {
     auto& ctx = context();
     if (!from_frames_) {
       if (left_files_.empty()) {
-        throw ConfigError(ctx.node_name() + ": no views: connect 'frames' or set 'left' (and 'right')");
+        throw ConfigError("no views: connect 'frames' or set 'left' (and 'right')");
       }
       for (std::size_t i = 0; i < left_files_.size(); ++i) {
         add_view(read(left_files_[i]), left_files_[i].filename().string(), left_);

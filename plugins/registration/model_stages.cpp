@@ -44,7 +44,7 @@ class LoadModelStage : public Stage {
     options_.file_unit = p.text("unit");
     options_.output_unit = p.text("output_unit");
     options_.frame = p.text("frame");
-    if (path_.empty()) throw ConfigError("node '" + context().node_name() + "': 'model' is empty");
+    if (path_.empty()) throw ConfigError("'model' is empty");
   }
   Flow process(const Inputs&, Outputs& out) override {
     auto mesh = std::make_shared<TriangleMesh>(load_model(path_, options_));
@@ -120,12 +120,12 @@ class VisibleSurfaceStage : public Stage {
     camera_.width = static_cast<int>(p.integers("size")[0]);
     camera_.height = static_cast<int>(p.integers("size")[1]);
     camera_.depth_tolerance = p.real("depth_tolerance");
-    if (const auto problem = camera_.validate()) throw ConfigError(context().node_name() + ": " + *problem);
+    if (const auto problem = camera_.validate()) throw ConfigError(*problem);
     poisson_depth_ = static_cast<int>(p.integer("poisson_depth"));
     poisson_.depth = std::max(2, poisson_depth_);
     poisson_.point_weight = p.real("poisson_point_weight");
     poisson_.trim_distance = p.real("poisson_trim");
-    if (const auto problem = poisson_.validate()) throw ConfigError(context().node_name() + ": " + *problem);
+    if (const auto problem = poisson_.validate()) throw ConfigError(*problem);
   }
   Flow process(const Inputs& in, Outputs& out) override {
     auto mesh = in.get<TriangleMesh>("mesh");
@@ -186,7 +186,7 @@ class DepthToCloudStage : public Stage {
     o_.use_mask = p.flag("use_mask");
     o_.output_unit = p.text("output_unit");
     pose_to_output_ = unit_factor(p.text("pose_unit"), o_.output_unit);
-    if (const auto problem = o_.validate()) throw ConfigError(context().node_name() + ": " + *problem);
+    if (const auto problem = o_.validate()) throw ConfigError(*problem);
   }
   Flow process(const Inputs& in, Outputs& out) override {
     const auto frame = in.get<Frame>("frame");
@@ -238,14 +238,14 @@ class ApplyStage : public Stage {
         .param(ParamSpec::reals("points", {}).help("named points x y z ..., in the model's unit"))
         .param(ParamSpec::texts("point_names", {}).help("one name per point"))
         .param(ParamSpec::artifact("transform_file", "transform.txt").help("artifact: the 4x4 transform; empty: none"))
-        .param(
-            ParamSpec::artifact("ply_file", "registered.ply").help("artifact: the moved mesh (else cloud); empty: none"));
+        .param(ParamSpec::artifact("ply_file", "registered.ply")
+                   .help("artifact: the moved mesh (else cloud); empty: none"));
   }
   void configure(const Params& p) override {
     points_ = p.reals("points");
     names_ = p.texts("point_names");
     if (points_.size() % 3 != 0 || points_.size() / 3 != names_.size())
-      throw ConfigError(context().node_name() + ": 'points' needs 3 numbers per name in 'point_names'");
+      throw ConfigError("'points' needs 3 numbers per name in 'point_names'");
     transform_file_ = p.text("transform_file");
     ply_file_ = p.text("ply_file");
   }

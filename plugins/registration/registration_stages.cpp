@@ -95,7 +95,7 @@ class PreprocessStage : public Stage {
     output_unit_ = p.text("output_unit");
     options_.estimate_normals = p.text("normals") == "estimate";
     if (voxel_mm_ == 0 && normal_radius_mm_ == 0)
-      throw ConfigError(context().node_name() + ": set voxel_mm or normal_radius_mm (normals need a radius)");
+      throw ConfigError("set voxel_mm or normal_radius_mm (normals need a radius)");
   }
   Flow process(const Inputs& in, Outputs& out) override {
     PointCloud input;
@@ -106,7 +106,7 @@ class PreprocessStage : public Stage {
       input = mesh_to_cloud(*m);
       ts = in.timestamp("mesh");
     } else {
-      throw ConfigError(context().node_name() + ": connect 'cloud' or 'mesh'");
+      throw ConfigError("connect 'cloud' or 'mesh'");
     }
     const double k = unit_factor(input.unit, output_unit_);
     if (k != 1.0) {
@@ -217,7 +217,7 @@ class GlobalStage : public Stage {
     if (!p.path("init_file").empty()) init_ = read_transform_file(p.path("init_file"));
     GlobalOptions check = o_;
     check.voxel_size = voxel_mm_;
-    if (const auto problem = check.validate()) throw ConfigError(context().node_name() + ": " + *problem);
+    if (const auto problem = check.validate()) throw ConfigError(*problem);
   }
   Flow process(const Inputs& in, Outputs& out) override {
     const auto source = in.get<PointCloud>("source");

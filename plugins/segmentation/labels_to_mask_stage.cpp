@@ -40,7 +40,7 @@ class LabelsToMaskStage : public Stage {
     try {
       frame_ids_ = label_ids(table, classes_);
     } catch (const std::invalid_argument& e) {
-      throw ConfigError(context().node_name() + ": classes: " + e.what());
+      throw ConfigError(std::string("classes: ") + e.what());
     }
   }
 

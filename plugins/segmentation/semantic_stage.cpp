@@ -60,11 +60,11 @@ class SemanticStage : public Stage {
 
   void configure(const Params& p) override {
     if (p.path("model").empty()) {
-      if (p.flag("evaluate")) throw ConfigError(context().node_name() + ": evaluate needs a model");
+      if (p.flag("evaluate")) throw ConfigError("evaluate needs a model");
       return;  // pass-through
     }
     if (p.path("label_table").empty())
-      throw ConfigError(context().node_name() + ": a model needs its label_table (the names of its output channels)");
+      throw ConfigError("a model needs its label_table (the names of its output channels)");
     SemanticModelOptions o;
     o.input_width = static_cast<int>(p.integer("input_width"));
     o.input_height = static_cast<int>(p.integer("input_height"));
@@ -78,7 +78,7 @@ class SemanticStage : public Stage {
       // Labels are mspipe ids whatever the model: a name its table lacks just never occurs.
       instrument_ids_ = label_ids(surgical_labels(), p.texts("instrument_labels"));
     } catch (const std::invalid_argument& e) {
-      throw ConfigError(context().node_name() + ": instrument_labels: " + e.what());
+      throw ConfigError(std::string("instrument_labels: ") + e.what());
     }
     segmenter_ = std::make_unique<SemanticSegmenter>(p.path("model"), table, o);
     evaluate_ = p.flag("evaluate");

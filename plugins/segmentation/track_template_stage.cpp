@@ -62,7 +62,7 @@ class TrackTemplateStage : public Stage {
     check_options(context(), o_);
     roi_ = p.integers("template_roi");
     if (p.has("template")) {
-      if (!roi_.empty()) throw ConfigError(context().node_name() + ": set either template or template_roi, not both");
+      if (!roi_.empty()) throw ConfigError("set either template or template_roi, not both");
       template_file_ = p.path("template");
       const cv::Mat t = cv::imread(template_file_, cv::IMREAD_COLOR);
       if (t.empty()) throw DataError(template_file_, "cannot read the template image");

@@ -23,6 +23,7 @@
 #include "mspipe/payloads/pose.hpp"
 #include "mspipe/payloads/surgical_labels.hpp"
 #include "mspipe/plugin.hpp"
+#include "mspipe/statistics.hpp"
 #include "relocalizer.hpp"
 #include "slam_system.hpp"
 
@@ -47,15 +48,6 @@ fs::path builtin_vocabulary() {
   for (const fs::path& p : tried) list += (list.empty() ? "" : ", ") + p.string();
   throw ConfigError("the built-in SLAM vocabulary is missing (looked in " + list +
                     "): set 'vocabulary' to a .msvoc file");
-}
-
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double pos = q * static_cast<double>(v.size() - 1);
-  const auto lo = static_cast<std::size_t>(std::floor(pos));
-  const std::size_t hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
 }
 
 SensorMode parse_mode(const std::string& m) {
@@ -212,7 +204,7 @@ class OrbSlamStage : public Stage {
                         "the breathing tissue, so its points' own motion cannot be measured");
     breathing_model_file_ = p.text("breathing_model_file");
     breathing_plot_file_ = p.text("breathing_plot_file");
-    if (const std::string e = o.validate(); !e.empty()) throw ConfigError(context().node_name() + ": " + e);
+    if (const std::string e = o.validate(); !e.empty()) throw ConfigError(e);
 
     const fs::path vocabulary_file =
         p.path("vocabulary").empty() ? builtin_vocabulary() : fs::path(p.path("vocabulary"));
@@ -229,9 +221,9 @@ class OrbSlamStage : public Stage {
     try {
       system_ = std::make_unique<SlamSystem>(o, vocabulary);
     } catch (const ConfigError& e) {
-      throw ConfigError(context().node_name() + ": " + e.what());
+      throw ConfigError(e.what());
     } catch (const std::invalid_argument& e) {
-      throw ConfigError(context().node_name() + ": " + e.what());
+      throw ConfigError(e.what());
     }
     trajectory_file_ = p.text("trajectory_file");
     keyframes_file_ = p.text("keyframes_file");
@@ -371,9 +363,11 @@ class OrbSlamStage : public Stage {
       for (std::size_t k = 0; k < r.rejected_by_filter.size() && k < rejected_totals_.size(); ++k)
         rejected_totals_[k] += r.rejected_by_filter[k];
     }
-    ctx.metric("track_ms_median", percentile(times, 0.5));
-    ctx.metric("track_ms_p95", percentile(times, 0.95));
-    if (!system_->filters().names().empty()) {
+    if (!times.empty()) {
+      ctx.metric("track_ms_median", percentile(times, 0.5));
+      ctx.metric("track_ms_p95", percentile(times, 0.95));
+    }
+    if (!system_->filters().names().empty() && !filter_times.empty()) {
       ctx.metric("filter_ms_median", percentile(filter_times, 0.5));
       ctx.metric("filter_ms_p95", percentile(filter_times, 0.95));
     }
@@ -512,7 +506,7 @@ class OrbSlamStage : public Stage {
       if (p.breathing) amplitudes.push_back(p.amplitude);
     ctx.metric("breathing_rate_per_minute", m.rate_per_minute());
     ctx.metric("breathing_points", static_cast<double>(m.breathing_points));
-    ctx.metric("breathing_amplitude_median_m", percentile(amplitudes, 0.5));
+    if (!amplitudes.empty()) ctx.metric("breathing_amplitude_median_m", percentile(amplitudes, 0.5));
     ctx.metric("breathing_residual_rms_m", m.residual_rms_3d);
     ctx.metric("breathing_static_rms_m", m.static_rms_3d);
     try {

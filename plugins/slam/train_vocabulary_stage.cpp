@@ -50,8 +50,7 @@ class TrainVocabularyStage : public Stage {
     training_.depth = static_cast<int>(p.integer("depth"));
     training_.kmeans_iterations = static_cast<int>(p.integer("kmeans_iterations"));
     training_.seed = static_cast<std::uint64_t>(p.integer("seed"));
-    if (const std::string problem = training_.validate(); !problem.empty())
-      throw ConfigError(context().node_name() + ": " + problem);
+    if (const std::string problem = training_.validate(); !problem.empty()) throw ConfigError(problem);
     OrbExtractorOptions orb;
     orb.num_features = static_cast<int>(p.integer("features_per_image"));
     extractor_ = std::make_unique<OrbExtractor>(orb);

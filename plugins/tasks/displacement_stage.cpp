@@ -47,7 +47,7 @@ class DisplaceModelStage : public Stage {
     try {
       o_.validate();
     } catch (const ConfigError& e) {
-      throw ConfigError(context().node_name() + ": " + e.what());
+      throw ConfigError(e.what());
     }
     frame_ = p.text("frame");
     unit_ = p.text("unit");

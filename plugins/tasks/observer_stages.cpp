@@ -118,9 +118,8 @@ class ObserveRegistration : public Stage {
     if (vp.size() == 3)
       viewpoint_ = Eigen::Vector3d(vp[0], vp[1], vp[2]) * 1e-3;
     else if (!vp.empty())
-      throw ConfigError(context().node_name() + ": viewpoint_mm needs 3 numbers (x y z), got " +
-                        std::to_string(vp.size()));
-    if (auto problem = o.validate()) throw ConfigError(context().node_name() + ": " + *problem);
+      throw ConfigError("viewpoint_mm needs 3 numbers (x y z), got " + std::to_string(vp.size()));
+    if (auto problem = o.validate()) throw ConfigError(*problem);
     options_ = o;
   }
   Flow process(const Inputs& in, Outputs& out) override {

@@ -10,6 +10,7 @@
 #include <set>
 #include <sstream>
 
+#include "mspipe/params.hpp"
 #include "mspipe/runtime/yaml_checks.hpp"
 #include "observer_events.hpp"
 
@@ -257,23 +258,15 @@ class Parser {
   }
 
   std::optional<double> number(const YAML::Node& n, const std::string& what) {
-    if (n.IsScalar()) {
-      const std::string& s = n.Scalar();
-      char* end = nullptr;
-      const double v = std::strtod(s.c_str(), &end);
-      if (!s.empty() && *end == '\0' && std::isfinite(v)) return v;
-    }
+    if (n.IsScalar())
+      if (const auto v = parse_param_scalar(ParamType::kReal, n.Scalar())) return std::get<double>(*v);
     error(at(n), what + " must be a number, got '" + scalar_text(n) + "'");
     return std::nullopt;
   }
 
   std::optional<bool> boolean(const YAML::Node& n, const std::string& what) {
-    if (n.IsScalar()) {
-      std::string t = n.Scalar();
-      std::transform(t.begin(), t.end(), t.begin(), [](unsigned char c) { return std::tolower(c); });
-      if (t == "true" || t == "yes" || t == "on") return true;
-      if (t == "false" || t == "no" || t == "off") return false;
-    }
+    if (n.IsScalar())
+      if (const auto v = parse_param_scalar(ParamType::kBool, n.Scalar())) return std::get<bool>(*v);
     error(at(n), what + " must be true or false, got '" + scalar_text(n) + "'");
     return std::nullopt;
   }

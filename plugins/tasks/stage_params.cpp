@@ -59,7 +59,7 @@ std::shared_ptr<const Procedure> load_procedure_param(const Params& params, Stag
     else
       errors += "\n  " + format_diagnostic(d);
   }
-  if (!p) throw ConfigError(context.node_name() + ": invalid procedure " + params.path("procedure") + ":" + errors);
+  if (!p) throw ConfigError("invalid procedure " + params.path("procedure") + ":" + errors);
   return std::make_shared<const Procedure>(std::move(*p));
 }
 

@@ -26,6 +26,17 @@ using ParamValue = std::variant<std::monostate, bool, std::int64_t, double, std:
 /// The value as a pipeline file would spell it, e.g. `[1, 2]`, `true`, `"a b"`.
 MSPIPE_API std::string format_value(const ParamValue& value);
 
+/// The one reading of a scalar parameter's text, wherever it comes from (a
+/// pipeline's YAML scalar, `--set`, a filter's `NAME.PARAM=VALUE`, a
+/// procedure file): a bool is true/false/yes/no/on/off in any case (not 1/0);
+/// an int is the whole text in base 10 within 64 bits; a real is the whole
+/// text and finite ('nan' and 'inf' are refused: no bound can hold them).
+/// String, path and artifact take the text as it is (a path is resolved by
+/// the caller). Lists are not scalars: nullopt. On failure `wanted` (when
+/// given) says what the type takes: "true or false", "an integer", "a number".
+MSPIPE_API std::optional<ParamValue> parse_param_scalar(ParamType type, const std::string& text,
+                                                        std::string* wanted = nullptr);
+
 /// One declared parameter. Build with the named constructors and chain the
 /// refinements:  ParamSpec::real("rate_hz", 30).greater_than(0).unit("Hz").help("...")
 class MSPIPE_API ParamSpec {
