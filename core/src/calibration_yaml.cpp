@@ -38,7 +38,11 @@ cv::Mat read_matrix(const cv::FileStorage& fs, const std::filesystem::path& file
     }
     if (m.empty() && n.isSeq()) {
       std::vector<double> data;
-      n >> data;
+      try {
+        n >> data;
+      } catch (const cv::Exception&) {
+        throw DataError(file.string(), std::string("key '") + key + "' is a list of something other than numbers");
+      }
       m = cv::Mat(data, true);
     }
     if (m.empty()) throw DataError(file.string(), std::string("key '") + key + "' is not a matrix");
@@ -72,9 +76,19 @@ cv::Mat K_of(const CameraModel& c) { return (cv::Mat_<double>(3, 3) << c.fx, 0, 
 
 }  // namespace
 
+static Calibration read_calibration_keys(const cv::FileStorage& fs, const std::filesystem::path& file);
+
 Calibration read_calibration_file(const std::filesystem::path& file) {
   cv::FileStorage fs;
   open_file_storage(fs, file);  // a DataError naming the file (and line) for what OpenCV cannot read
+  try {
+    return read_calibration_keys(fs, file);
+  } catch (const cv::Exception& e) {  // a key of the wrong kind (a list of texts as a matrix; found by fuzzing)
+    throw DataError(file.string(), std::string("unreadable: ") + e.what());
+  }
+}
+
+static Calibration read_calibration_keys(const cv::FileStorage& fs, const std::filesystem::path& file) {
   Calibration cal;
   // A file without any camera key holds transforms only (a hand-eye, a board frame).
   bool has_camera = false;

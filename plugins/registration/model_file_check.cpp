@@ -241,6 +241,10 @@ ModelFileCounts check_ply(Cursor& c) {
         c.fail_at(start, "bad PLY property line '" + printable(line) + "'");
       }
       p.is_float = f;
+      // PCL's reader asserts (aborting the process) on a list of ints among a vertex's properties (found by fuzzing).
+      if (p.count_size && elements.back().name == "vertex")
+        c.fail_at(start, "PLY element 'vertex' declares the list property '" + printable(p.name) +
+                             "' (lists belong to faces)");
       // VTK's reader segfaults on 'x y x' (found by fuzzing): one name, one property.
       for (const auto& q : elements.back().properties)
         if (q.name == p.name)

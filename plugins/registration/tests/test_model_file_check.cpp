@@ -106,8 +106,9 @@ TEST(ModelFileCheck, APlyPropertyDeclaredTwiceIsRefused) {
   EXPECT_NE(e.find("twice.ply:6: PLY element 'vertex' declares property 'x' twice"), std::string::npos) << e;
 }
 
-// Found by fuzzing: a second format line and elements declared twice made VTK's PLY reader free a wild pointer.
-TEST(ModelFileCheck, APlyHeaderWithTwoFormatsOrAnElementTwiceIsRefused) {
+// Found by fuzzing: a second format line and elements declared twice made VTK's PLY reader free a wild
+// pointer; a list property in the vertex element made PCL's reader assert.
+TEST(ModelFileCheck, APlyHeaderWithTwoFormatsAnElementTwiceOrAVertexListIsRefused) {
   const std::string vertex = "element vertex 3\nproperty float x\nproperty float y\nproperty float z\n";
   const std::string rows = "end_header\n0 0 0\n0.05 0 0\n0 0.05 0\n";
   std::string e =
@@ -118,6 +119,12 @@ TEST(ModelFileCheck, APlyHeaderWithTwoFormatsOrAnElementTwiceIsRefused) {
   EXPECT_NE(e.find("late.ply:6: the PLY format line comes after an element"), std::string::npos) << e;
   e = load_error(write("element2.ply", "ply\nformat ascii 1.0\n" + vertex + vertex + rows));
   EXPECT_NE(e.find("element2.ply:7: PLY element 'vertex' declared twice"), std::string::npos) << e;
+  // PCL's reader asserted on a list among a vertex's properties.
+  e = load_error(
+      write("vertex_list.ply", "ply\nformat ascii 1.0\n" + vertex + "property list uchar int vertex_indices\n" + rows));
+  EXPECT_NE(e.find("vertex_list.ply:7: PLY element 'vertex' declares the list property 'vertex_indices'"),
+            std::string::npos)
+      << e;
 }
 
 TEST(ModelFileCheck, TruncatedBinaryAndAsciiPlyAreRefused) {

@@ -355,6 +355,22 @@ TEST(Calibration, ATopLevelThatIsNotAMapIsADataError) {
   EXPECT_THROW(read_calibration_file(file), DataError);
 }
 
+TEST(Calibration, AMatrixOfTextsOrAKeyOfTheWrongKindIsADataError) {
+  // Found by fuzzing: OpenCV threw from `node >> vector<double>` on a list of texts, and the reader let it escape.
+  const fs::path file = temp_dir("calib-texts") / "cal.yaml";
+  std::ofstream(file) << "image_width: 640\nimage_height: 480\nK_left: [500, 0, 320, 0, 500, \"x\", 0, 0, 1]\n";
+  try {
+    read_calibration_file(file);
+    FAIL() << "no error";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("key 'K_left' is a list of something other than numbers"), std::string::npos)
+        << e.what();
+  }
+  std::ofstream(file) << "image_width: 640\nimage_height: 480\ndistortion_model: [1, 2]\n"
+                         "K_left: [500, 0, 320, 0, 500, 240, 0, 0, 1]\n";
+  EXPECT_THROW(read_calibration_file(file), DataError);
+}
+
 TEST(TumRgbd, MetadataKeyStartingWithAColonIsADataError) {
   const fs::path dir = temp_dir("tum-colon");
   std::ofstream(dir / "rgb.txt") << "1.0 rgb/1.png\n";
