@@ -561,7 +561,8 @@ int cmd_inspect(const Cli& cli) {
     std::vector<std::string> known = registry.type_names();
     for (const std::string& filter : feature_filter_names()) known.push_back(filter);
     std::cerr << "mspipe: error: unknown stage type or filter '" << name << "'" << did_you_mean(name, known)
-              << " (see `mspipe plugins`)\n";
+              << " (see `mspipe plugins`; plugins are searched in the build's plugin folder, then in each folder of "
+                 "MSPIPE_PLUGIN_PATH, colon-separated)\n";
     if (!skipped.empty()) {
       std::cerr << "mspipe: error: " << skipped.size()
                 << " plugin file(s) could not be loaded (above): it may be in one of them\n";

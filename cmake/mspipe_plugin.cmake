@@ -6,11 +6,19 @@
 #
 # Builds a stage plugin: a shared object named mspipe_NAME.so with hidden
 # visibility, so only its entry symbol (MSPIPE_PLUGIN) is exported. Works in the
-# mspipe tree and, after find_package(mspipe), out of it.
+# mspipe tree and, after find_package(mspipe), out of it. `cmake --install`
+# puts it in PREFIX/lib/mspipe/plugins: mspipe's own plugin folder when PREFIX
+# is mspipe's, else a folder to name in MSPIPE_PLUGIN_PATH.
 function(mspipe_add_plugin name)
   cmake_parse_arguments(P "NO_INSTALL" "OUTPUT_DIRECTORY" "SOURCES;LIBRARIES" ${ARGN})
   if(NOT P_SOURCES)
     message(FATAL_ERROR "mspipe_add_plugin(${name}): SOURCES is empty")
+  endif()
+  # A stage runs per frame: an unoptimised build is 5-20 times slower, which
+  # nobody should get without a word.
+  if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+    message(WARNING "mspipe_add_plugin(${name}): CMAKE_BUILD_TYPE is not set, so the plugin is built without "
+                    "optimisation; configure with -DCMAKE_BUILD_TYPE=Release (or RelWithDebInfo)")
   endif()
   set(target mspipe_${name})
   add_library(${target} MODULE ${P_SOURCES})

@@ -460,8 +460,10 @@ class Parser {
         n.type = type.Scalar();
         n.stage = registry_.find(n.type);
         if (!n.stage)
-          error(at(type), "unknown stage type '" + n.type + "'" + did_you_mean(n.type, registry_.type_names()) +
-                              " (see `mspipe plugins`)");
+          error(at(type),
+                "unknown stage type '" + n.type + "'" + did_you_mean(n.type, registry_.type_names()) +
+                    " (see `mspipe plugins`; plugins are searched in the build's plugin folder, then in each folder of "
+                    "MSPIPE_PLUGIN_PATH, colon-separated)");
       }
       if (n.stage) parse_params(n, body["params"]);
       index_.emplace(n.name, static_cast<int>(pipeline_.nodes.size()));

@@ -100,6 +100,8 @@ TEST(PipelineErrors, DuplicateKeyAnywhere) {
 TEST(PipelineErrors, UnknownStageTypeSuggests) {
   expect_single_error("mspipe: 1\nnodes:\n  a: {type: test.countr}\n", 3, 13,
                       "unknown stage type 'test.countr' (did you mean 'test.counter'?)");
+  // Where plugins are looked for, so a user can tell a missing plugin from a misspelling.
+  expect_single_error("mspipe: 1\nnodes:\n  a: {type: test.countr}\n", 3, 13, "MSPIPE_PLUGIN_PATH, colon-separated");
 }
 
 TEST(PipelineErrors, UnknownNodeKey) {
@@ -236,7 +238,8 @@ edges:
   ASSERT_EQ(d.size(), 4u) << p.text();
   EXPECT_EQ(format_diagnostic(d[0]),
             "/pipelines/test.yaml:3:18: error: unknown stage type 'test.countr' (did you mean 'test.counter'?) (see "
-            "`mspipe plugins`)");
+            "`mspipe plugins`; plugins are searched in the build's plugin folder, then in each folder of "
+            "MSPIPE_PLUGIN_PATH, colon-separated)");
   EXPECT_EQ(d[1].location.line, 4);
   EXPECT_EQ(d[1].location.column, 39);
   EXPECT_EQ(d[2].location.line, 5);

@@ -1,5 +1,5 @@
 # A third-party stage plugin built against an installed mspipe:
-#   cmake -S . -B build -DCMAKE_PREFIX_PATH=/where/mspipe/is/installed && cmake --build build
+#   cmake -S . -B build -DCMAKE_PREFIX_PATH=/where/mspipe/is/installed -DCMAKE_BUILD_TYPE=Release && cmake --build build
 #   MSPIPE_PLUGIN_PATH=$PWD/build/plugins mspipe run scale.yaml
 cmake_minimum_required(VERSION 3.20)
 project(mspipe_example_plugin CXX)

@@ -19,4 +19,15 @@ export MSPIPE_PLUGIN_PATH="$work/build/plugins"
 "$work/prefix/bin/mspipe" inspect example.scale | grep -q "factor (real) = 2"
 "$work/prefix/bin/mspipe" run "$source_dir/examples/out-of-tree-plugin/scale.yaml" --out "$work/run" --quiet
 grep -q '"stats.mean": 9' "$work/run/metrics.json" || { cat "$work/run/metrics.json"; exit 1; }
-echo "out-of-tree plugin: built against the installed package, loaded and run"
+
+# Installed: into PREFIX/lib/mspipe/plugins, found there through MSPIPE_PLUGIN_PATH.
+cmake --install "$work/build" --prefix "$work/plugins-prefix" > "$work/install-plugin.log"
+[ -f "$work/plugins-prefix/lib/mspipe/plugins/mspipe_example.so" ] \
+  || { echo "mspipe_add_plugin installed nothing in lib/mspipe/plugins:"; cat "$work/install-plugin.log"; exit 1; }
+MSPIPE_PLUGIN_PATH="$work/plugins-prefix/lib/mspipe/plugins" "$work/prefix/bin/mspipe" plugins | grep -q "example.scale"
+# Without a build type the plugin would be unoptimised: the configure step says so.
+cmake -S "$source_dir/examples/out-of-tree-plugin" -B "$work/build-debug" -G Ninja \
+  -DCMAKE_PREFIX_PATH="$work/prefix" > "$work/configure-debug.log" 2>&1
+grep -q "CMAKE_BUILD_TYPE is not set" "$work/configure-debug.log" \
+  || { echo "no warning for a plugin without a build type:"; cat "$work/configure-debug.log"; exit 1; }
+echo "out-of-tree plugin: built against the installed package, loaded, run and installed"
