@@ -574,11 +574,10 @@ RunResult run_pipeline(const Pipeline& pipeline, const Registry& registry, const
     // Items: what a source produced, or how many times a node processed.
     const auto items = n->is_source ? n->items.load() : static_cast<std::uint64_t>(n->times_ms.size());
     m.emplace_back(name + ".items", static_cast<double>(items));
-    if (!n->times_ms.empty()) {  // a node that never ran has no time to give
-      const std::vector<double> times(n->times_ms.begin(), n->times_ms.end());
-      m.emplace_back(name + ".time_ms_median", percentile(times, 0.5));
-      m.emplace_back(name + ".time_ms_p95", percentile(times, 0.95));
-    }
+    // The contract gives every node both keys: 0 for one that processed nothing.
+    const std::vector<double> times(n->times_ms.begin(), n->times_ms.end());
+    m.emplace_back(name + ".time_ms_median", times.empty() ? 0.0 : percentile(times, 0.5));
+    m.emplace_back(name + ".time_ms_p95", times.empty() ? 0.0 : percentile(times, 0.95));
     m.emplace_back(name + ".finish_ms", n->finish_ms);
     if (const std::uint64_t dropped = n->received - n->consumed; dropped > 0 && config_problems.empty()) {
       m.emplace_back(name + ".dropped_items", static_cast<double>(dropped));

@@ -45,12 +45,9 @@ struct TrackingOptions {
   int init_window_px = 100;        ///< search window between the views, > 0
   /// Pyramid levels matched between the views when level 0 alone (ORB-SLAM2)
   /// gives fewer than init_min_matches: 0 to this, >= 0 (0: level 0 only).
-  /// Levels 0-1 (scale <= 1.2) about double the matches (140 -> 280 per pair
-  /// on the synthetic scene), which keeps the first view past
-  /// init_min_matches while instruments occlude it (crossing scene: two of 12
-  /// seeds never initialised with level 0 alone). Only as a fallback: always
-  /// matching both levels initialised earlier on breathing tissue, at the
-  /// first pair with enough parallax, with worse maps (2.2 -> 5.7 mm).
+  /// A fallback only, because more levels mean more matches beside occluding
+  /// instruments but worse maps when used always (docs/medical-slam.md,
+  /// "Initialisation pyramid levels").
   int init_max_octave = 1;
   int init_ransac_iterations = 200;  ///< >= 1
   /// Rigid motions separated between the two views (multi_motion_initializer.hpp):
