@@ -2,10 +2,8 @@ add_executable(mspipe_bench_overhead overhead.cpp)
 target_link_libraries(mspipe_bench_overhead PRIVATE mspipe_core)
 target_compile_options(mspipe_bench_overhead PRIVATE ${MSPIPE_WARNINGS})
 
-add_executable(mspipe_bench_sensors sensors_fps.cpp $<TARGET_OBJECTS:mspipe_sensors_lib>
-  $<TARGET_OBJECTS:mspipe_sensors_synthetic>)
-target_link_libraries(mspipe_bench_sensors PRIVATE mspipe_sensors_lib ${PCL_COMMON_LIBRARIES})
-target_include_directories(mspipe_bench_sensors PRIVATE ${CMAKE_SOURCE_DIR}/plugins/sensors/synthetic)
+add_executable(mspipe_bench_sensors sensors_fps.cpp $<TARGET_OBJECTS:mspipe_sensors_lib>)
+target_link_libraries(mspipe_bench_sensors PRIVATE mspipe_sensors_lib mspipe::synthetic_scene)
 target_compile_definitions(mspipe_bench_sensors PRIVATE MSPIPE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 if(TARGET mspipe_slam_lib)
@@ -17,10 +15,8 @@ endif()
 
 # ORB extraction and vocabulary timings of the SLAM's feature library (docs/performance.md).
 if(TARGET mspipe_slam_lib)
-  add_executable(mspipe_bench_orb orb_extraction.cpp $<TARGET_OBJECTS:mspipe_sensors_synthetic>)
-  target_link_libraries(mspipe_bench_orb PRIVATE mspipe_slam_lib ${PCL_COMMON_LIBRARIES})
-  target_include_directories(mspipe_bench_orb PRIVATE ${CMAKE_SOURCE_DIR}/plugins/sensors/synthetic)
-  target_include_directories(mspipe_bench_orb SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  add_executable(mspipe_bench_orb orb_extraction.cpp)
+  target_link_libraries(mspipe_bench_orb PRIVATE mspipe_slam_lib mspipe::synthetic_scene)
   target_compile_options(mspipe_bench_orb PRIVATE ${MSPIPE_WARNINGS})
   target_compile_definitions(mspipe_bench_orb PRIVATE MSPIPE_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     MSPIPE_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data")
@@ -28,11 +24,9 @@ endif()
 
 # Tracking time per frame of the whole SLAM on the synthetic scene (docs/performance.md, docs/slam.md).
 if(TARGET mspipe_slam_lib)
-  add_executable(mspipe_bench_slam slam_tracking.cpp $<TARGET_OBJECTS:mspipe_sensors_synthetic>)
-  target_link_libraries(mspipe_bench_slam PRIVATE mspipe_slam_lib ${PCL_COMMON_LIBRARIES})
-  target_include_directories(mspipe_bench_slam PRIVATE ${CMAKE_SOURCE_DIR}/plugins/sensors/synthetic
-    ${CMAKE_SOURCE_DIR}/plugins/slam/tests)
-  target_include_directories(mspipe_bench_slam SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  add_executable(mspipe_bench_slam slam_tracking.cpp)
+  target_link_libraries(mspipe_bench_slam PRIVATE mspipe_slam_lib mspipe::synthetic_scene)
+  target_include_directories(mspipe_bench_slam PRIVATE ${CMAKE_SOURCE_DIR}/plugins/slam/tests)
   target_compile_options(mspipe_bench_slam PRIVATE ${MSPIPE_WARNINGS})
   target_compile_definitions(mspipe_bench_slam PRIVATE MSPIPE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 endif()
@@ -48,12 +42,11 @@ if(TARGET mspipe_slam_dynamic)
   find_package(Ceres REQUIRED)  # its imported target is local to each directory
   add_executable(mspipe_bench_filters dynamic_filters.cpp
     ${CMAKE_SOURCE_DIR}/plugins/slam/dynamic/tests/synthetic_filter_input.cpp
-    $<TARGET_OBJECTS:mspipe_slam_dynamic> $<TARGET_OBJECTS:mspipe_sensors_synthetic>)
+    $<TARGET_OBJECTS:mspipe_slam_dynamic>)
   target_include_directories(mspipe_bench_filters PRIVATE ${CMAKE_SOURCE_DIR}/plugins/slam
-    ${CMAKE_SOURCE_DIR}/plugins/slam/dynamic/tests ${CMAKE_SOURCE_DIR}/plugins/sensors/synthetic)
-  target_include_directories(mspipe_bench_filters SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
-  target_link_libraries(mspipe_bench_filters PRIVATE mspipe_core opencv_features2d opencv_calib3d opencv_imgproc
-    opencv_imgcodecs Ceres::ceres ${PCL_COMMON_LIBRARIES})
+    ${CMAKE_SOURCE_DIR}/plugins/slam/dynamic/tests)
+  target_link_libraries(mspipe_bench_filters PRIVATE mspipe_core mspipe::synthetic_scene opencv_features2d
+    opencv_calib3d opencv_imgproc opencv_imgcodecs Ceres::ceres)
   target_compile_options(mspipe_bench_filters PRIVATE ${MSPIPE_WARNINGS})
 endif()
 
@@ -64,11 +57,9 @@ target_compile_options(mspipe_bench_pipeline_validation PRIVATE ${MSPIPE_WARNING
 
 # Soak: memory, time per frame and map size over 10,000 frames of a path that revisits (docs/reliability.md).
 if(TARGET mspipe_slam_lib)
-  add_executable(mspipe_bench_slam_soak slam_soak.cpp $<TARGET_OBJECTS:mspipe_sensors_synthetic>)
-  target_link_libraries(mspipe_bench_slam_soak PRIVATE mspipe_slam_lib ${PCL_COMMON_LIBRARIES})
-  target_include_directories(mspipe_bench_slam_soak PRIVATE ${CMAKE_SOURCE_DIR}/plugins/sensors/synthetic
-    ${CMAKE_SOURCE_DIR}/plugins/slam/tests)
-  target_include_directories(mspipe_bench_slam_soak SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  add_executable(mspipe_bench_slam_soak slam_soak.cpp)
+  target_link_libraries(mspipe_bench_slam_soak PRIVATE mspipe_slam_lib mspipe::synthetic_scene)
+  target_include_directories(mspipe_bench_slam_soak PRIVATE ${CMAKE_SOURCE_DIR}/plugins/slam/tests)
   target_compile_options(mspipe_bench_slam_soak PRIVATE ${MSPIPE_WARNINGS})
   target_compile_definitions(mspipe_bench_slam_soak PRIVATE MSPIPE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 endif()

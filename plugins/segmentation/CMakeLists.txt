@@ -44,8 +44,6 @@ install(FILES models/surgical_labels.txt models/surgical_unet.onnx models/endosc
               models/endoscapes_unet_labels.txt DESTINATION ${CMAKE_INSTALL_DATADIR}/mspipe/models)
 install(DIRECTORY models/datasets DESTINATION ${CMAKE_INSTALL_DATADIR}/mspipe/models)
 
-set(SEGMENTATION_SYNTHETIC_DIR ${CMAKE_SOURCE_DIR}/plugins/sensors/synthetic)
-
 if(MSPIPE_BUILD_TESTS)
   # The tests render their data with the synthetic scene's objects.
   add_executable(mspipe_segmentation_tests
@@ -56,10 +54,10 @@ if(MSPIPE_BUILD_TESTS)
     tests/test_instrument_tracker.cpp
     tests/test_peg_ring.cpp
     tests/test_torus_fit.cpp
-    $<TARGET_OBJECTS:mspipe_segmentation_lib>
-    $<TARGET_OBJECTS:mspipe_sensors_synthetic>)
-  target_include_directories(mspipe_segmentation_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${SEGMENTATION_SYNTHETIC_DIR})
-  target_link_libraries(mspipe_segmentation_tests PRIVATE mspipe_segmentation_lib GTest::gtest_main)
+    $<TARGET_OBJECTS:mspipe_segmentation_lib>)
+  target_include_directories(mspipe_segmentation_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(mspipe_segmentation_tests PRIVATE mspipe_segmentation_lib mspipe::synthetic_scene
+                        GTest::gtest_main)
   target_compile_options(mspipe_segmentation_tests PRIVATE ${MSPIPE_WARNINGS})
   target_compile_definitions(mspipe_segmentation_tests PRIVATE
     MSPIPE_SEGMENTATION_MODELS="${CMAKE_CURRENT_SOURCE_DIR}/models")
@@ -94,20 +92,19 @@ if(MSPIPE_BUILD_BENCH)
   # Figures of docs/segmentation.md: IoU, per-class IoU, tracking and peg-ring
   # errors and the time per frame of each method.
   add_executable(mspipe_bench_segmentation ${CMAKE_SOURCE_DIR}/bench/segmentation_bench.cpp
-    $<TARGET_OBJECTS:mspipe_segmentation_lib> $<TARGET_OBJECTS:mspipe_sensors_synthetic>)
-  target_include_directories(mspipe_bench_segmentation PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${SEGMENTATION_SYNTHETIC_DIR}
-                             ${CMAKE_CURRENT_SOURCE_DIR}/tests)
-  target_link_libraries(mspipe_bench_segmentation PRIVATE mspipe_segmentation_lib)
+    $<TARGET_OBJECTS:mspipe_segmentation_lib>)
+  target_include_directories(mspipe_bench_segmentation PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+  target_link_libraries(mspipe_bench_segmentation PRIVATE mspipe_segmentation_lib mspipe::synthetic_scene)
   target_compile_options(mspipe_bench_segmentation PRIVATE ${MSPIPE_WARNINGS})
   target_compile_definitions(mspipe_bench_segmentation PRIVATE
     MSPIPE_SEGMENTATION_MODELS="${CMAKE_CURRENT_SOURCE_DIR}/models")
 
   # Figures on real frames (../shared/data/surgical_images): the networks and colour purity per video.
   add_executable(mspipe_bench_real_segmentation ${CMAKE_SOURCE_DIR}/bench/real_segmentation_bench.cpp
-    $<TARGET_OBJECTS:mspipe_segmentation_lib> $<TARGET_OBJECTS:mspipe_sensors_synthetic>)
-  target_include_directories(mspipe_bench_real_segmentation PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
-                             ${SEGMENTATION_SYNTHETIC_DIR})
-  target_link_libraries(mspipe_bench_real_segmentation PRIVATE mspipe_segmentation_lib opencv_calib3d yaml-cpp)
+    $<TARGET_OBJECTS:mspipe_segmentation_lib>)
+  target_include_directories(mspipe_bench_real_segmentation PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(mspipe_bench_real_segmentation PRIVATE mspipe_segmentation_lib mspipe::synthetic_scene
+                        opencv_calib3d yaml-cpp)
   target_compile_options(mspipe_bench_real_segmentation PRIVATE ${MSPIPE_WARNINGS})
   target_compile_definitions(mspipe_bench_real_segmentation PRIVATE
     MSPIPE_SEGMENTATION_MODELS="${CMAKE_CURRENT_SOURCE_DIR}/models")

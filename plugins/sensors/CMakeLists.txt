@@ -15,7 +15,7 @@ target_include_directories(mspipe_sensors_lib SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
 target_compile_options(mspipe_sensors_lib PRIVATE ${MSPIPE_WARNINGS})
 set_target_properties(mspipe_sensors_lib PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 
-# The synthetic endoscopic scene: its own object library and tests.
+# The synthetic endoscopic scene: its own library (mspipe::synthetic_scene) and tests.
 add_subdirectory(synthetic)
 
 mspipe_add_plugin(sensors
@@ -26,9 +26,10 @@ mspipe_add_plugin(sensors
           tof_stereo_fusion_stage.cpp
           tum_rgbd_source.cpp
           video_source.cpp
+          synthetic/synthetic_endoscope_stage.cpp
           $<TARGET_OBJECTS:mspipe_sensors_lib>
-          $<TARGET_OBJECTS:mspipe_sensors_synthetic>
-  LIBRARIES opencv_imgproc opencv_imgcodecs opencv_videoio opencv_calib3d ${PCL_COMMON_LIBRARIES})
+  LIBRARIES mspipe::synthetic_scene opencv_imgproc opencv_imgcodecs opencv_videoio opencv_calib3d
+            ${PCL_COMMON_LIBRARIES})
 target_include_directories(mspipe_sensors PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(mspipe_sensors SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 

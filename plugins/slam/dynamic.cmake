@@ -51,13 +51,10 @@ if(MSPIPE_BUILD_TESTS)
     dynamic/tests/test_semantic_filter.cpp
     dynamic/tests/test_filter_stack.cpp
     tests/test_breathing_model.cpp
-    $<TARGET_OBJECTS:mspipe_slam_dynamic>
-    $<TARGET_OBJECTS:mspipe_sensors_synthetic>)
-  target_include_directories(mspipe_slam_dynamic_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
-    ${CMAKE_SOURCE_DIR}/plugins/sensors/synthetic)
-  target_include_directories(mspipe_slam_dynamic_tests SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
-  target_link_libraries(mspipe_slam_dynamic_tests PRIVATE mspipe_core opencv_features2d opencv_calib3d opencv_imgproc
-    opencv_imgcodecs Ceres::ceres ${PCL_COMMON_LIBRARIES} ${CMAKE_DL_LIBS} GTest::gtest_main)
+    $<TARGET_OBJECTS:mspipe_slam_dynamic>)
+  target_include_directories(mspipe_slam_dynamic_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(mspipe_slam_dynamic_tests PRIVATE mspipe_core mspipe::synthetic_scene opencv_features2d
+    opencv_calib3d opencv_imgproc opencv_imgcodecs Ceres::ceres ${CMAKE_DL_LIBS} GTest::gtest_main)
   target_compile_options(mspipe_slam_dynamic_tests PRIVATE ${MSPIPE_WARNINGS})
   target_compile_definitions(mspipe_slam_dynamic_tests PRIVATE
     TEST_FILTER_LIBRARY_A="$<TARGET_FILE:mspipe_test_filter_a>"

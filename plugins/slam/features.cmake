@@ -13,19 +13,12 @@ list(APPEND SLAM_TEST_SOURCES
   tests/test_keyframe_database.cpp)
 
 # The extractor tests render frames with the synthetic scene: once
-# mspipe_slam_tests exists (end of this folder), give it the scene's objects,
-# headers and PCL, unless another list already did.
+# mspipe_slam_tests exists (end of this folder), link it the scene's library.
 function(mspipe_slam_tests_use_synthetic_scene)
   if(NOT TARGET mspipe_slam_tests)
     return()
   endif()
-  get_target_property(sources mspipe_slam_tests SOURCES)
-  if(NOT "${sources}" MATCHES "TARGET_OBJECTS:mspipe_sensors_synthetic")
-    target_sources(mspipe_slam_tests PRIVATE $<TARGET_OBJECTS:mspipe_sensors_synthetic>)
-    target_link_libraries(mspipe_slam_tests PRIVATE ${PCL_COMMON_LIBRARIES})
-  endif()
-  target_include_directories(mspipe_slam_tests PRIVATE ${CMAKE_SOURCE_DIR}/plugins/sensors/synthetic)
-  target_include_directories(mspipe_slam_tests SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  target_link_libraries(mspipe_slam_tests PRIVATE mspipe::synthetic_scene)
 endfunction()
 cmake_language(DEFER CALL mspipe_slam_tests_use_synthetic_scene)
 

@@ -56,11 +56,9 @@ if(MSPIPE_BUILD_TESTS)
     tests/test_displacement.cpp
     tests/test_registration_checks.cpp
     tests/test_scene_plot.cpp
-    # The synthetic scene's plain geometry: the ground truth of the apex and collision tests.
-    ${CMAKE_SOURCE_DIR}/plugins/sensors/synthetic/scene.cpp
     $<TARGET_OBJECTS:mspipe_tasks_lib>)
-  target_include_directories(mspipe_tasks_tests PRIVATE ${CMAKE_SOURCE_DIR}/plugins/sensors/synthetic)
-  target_link_libraries(mspipe_tasks_tests PRIVATE mspipe_tasks_lib GTest::gtest_main)
+  # The synthetic scene's plain geometry is the ground truth of the apex and collision tests.
+  target_link_libraries(mspipe_tasks_tests PRIVATE mspipe_tasks_lib mspipe::synthetic_scene GTest::gtest_main)
   target_compile_options(mspipe_tasks_tests PRIVATE ${MSPIPE_WARNINGS})
   target_compile_definitions(mspipe_tasks_tests PRIVATE MSPIPE_PROCEDURES="${CMAKE_SOURCE_DIR}/procedures")
   gtest_discover_tests(mspipe_tasks_tests DISCOVERY_TIMEOUT 60)
@@ -69,11 +67,10 @@ if(MSPIPE_BUILD_TESTS)
   add_executable(mspipe_catheter_scene_tests
     tests/test_catheter_scene.cpp
     $<TARGET_OBJECTS:mspipe_tasks_lib>
-    $<TARGET_OBJECTS:mspipe_segmentation_lib>
-    $<TARGET_OBJECTS:mspipe_sensors_synthetic>)
-  target_include_directories(mspipe_catheter_scene_tests PRIVATE ${CMAKE_SOURCE_DIR}/plugins/sensors/synthetic
-                             ${CMAKE_SOURCE_DIR}/plugins/segmentation)
-  target_link_libraries(mspipe_catheter_scene_tests PRIVATE mspipe_tasks_lib mspipe_segmentation_lib GTest::gtest_main)
+    $<TARGET_OBJECTS:mspipe_segmentation_lib>)
+  target_include_directories(mspipe_catheter_scene_tests PRIVATE ${CMAKE_SOURCE_DIR}/plugins/segmentation)
+  target_link_libraries(mspipe_catheter_scene_tests PRIVATE mspipe_tasks_lib mspipe_segmentation_lib
+                        mspipe::synthetic_scene GTest::gtest_main)
   target_compile_options(mspipe_catheter_scene_tests PRIVATE ${MSPIPE_WARNINGS})
   target_compile_definitions(mspipe_catheter_scene_tests PRIVATE MSPIPE_PROCEDURES="${CMAKE_SOURCE_DIR}/procedures")
   gtest_discover_tests(mspipe_catheter_scene_tests DISCOVERY_TIMEOUT 60)
