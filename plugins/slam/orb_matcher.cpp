@@ -79,6 +79,28 @@ bool epipolar_distance_ok(const cv::KeyPoint& k1, const cv::KeyPoint& k2, const 
   return num * num / den < 3.84 * pyramid.sigma2[static_cast<std::size_t>(k2.octave)];
 }
 
+// Calls on_node(indexes_a, indexes_b) for each vocabulary node that the two
+// feature vectors share, in node order: the walk every BoW-guided search
+// makes over two sorted maps, skipping ahead with lower_bound.
+template <typename FeatureVectorT, typename OnNode>
+void for_each_shared_node(const FeatureVectorT& a, const FeatureVectorT& b, OnNode&& on_node) {
+  auto ia = a.begin();
+  auto ib = b.begin();
+  while (ia != a.end() && ib != b.end()) {
+    if (ia->first < ib->first) {
+      ia = a.lower_bound(ib->first);
+      continue;
+    }
+    if (ib->first < ia->first) {
+      ib = b.lower_bound(ia->first);
+      continue;
+    }
+    on_node(ia->second, ib->second);
+    ++ia;
+    ++ib;
+  }
+}
+
 }  // namespace
 
 void three_largest_bins(const std::vector<std::vector<int>>& histogram, int* i1, int* i2, int* i3) {
@@ -338,23 +360,13 @@ int OrbMatcher::search_by_bow(const KeyFrame& keyframe, const SlamFrame& frame,
   matches.assign(ff.size(), nullptr);
   std::vector<std::vector<int>> histogram(kHistogramLength);
   int n = 0;
-  auto it_k = fk.feature_vector.begin();
-  auto it_f = ff.feature_vector.begin();
-  while (it_k != fk.feature_vector.end() && it_f != ff.feature_vector.end()) {
-    if (it_k->first < it_f->first) {
-      it_k = fk.feature_vector.lower_bound(it_f->first);
-      continue;
-    }
-    if (it_f->first < it_k->first) {
-      it_f = ff.feature_vector.lower_bound(it_k->first);
-      continue;
-    }
-    for (int ik : it_k->second) {
+  for_each_shared_node(fk.feature_vector, ff.feature_vector, [&](const auto& indexes_a, const auto& indexes_b) {
+    for (int ik : indexes_a) {
       const MapPointPtr& p = keyframe.points[static_cast<std::size_t>(ik)];
       if (!p || p->bad() || is_rejected(fk, ik)) continue;
       const cv::Mat dk = fk.descriptors.row(ik);
       BestTwo bt;
-      for (int i_f : it_f->second) {
+      for (int i_f : indexes_b) {
         if (matches[static_cast<std::size_t>(i_f)] || is_rejected(ff, i_f)) continue;
         const int d = descriptor_distance(dk, ff.descriptors.row(i_f));
         bt.offer(d, i_f);
@@ -368,9 +380,7 @@ int OrbMatcher::search_by_bow(const KeyFrame& keyframe, const SlamFrame& frame,
                                                         ff.keys_un[static_cast<std::size_t>(best_idx)].angle))]
             .push_back(best_idx);
     }
-    ++it_k;
-    ++it_f;
-  }
+  });
   if (check_orientation_) n -= clear_orientation_outliers(histogram, matches);
   return n;
 }
@@ -423,23 +433,13 @@ int OrbMatcher::search_by_bow(const KeyFrame& kf1, const KeyFrame& kf2, std::vec
   std::vector<bool> matched2(f2.size(), false);
   std::vector<std::vector<int>> histogram(kHistogramLength);
   int n = 0;
-  auto it1 = f1.feature_vector.begin();
-  auto it2 = f2.feature_vector.begin();
-  while (it1 != f1.feature_vector.end() && it2 != f2.feature_vector.end()) {
-    if (it1->first < it2->first) {
-      it1 = f1.feature_vector.lower_bound(it2->first);
-      continue;
-    }
-    if (it2->first < it1->first) {
-      it2 = f2.feature_vector.lower_bound(it1->first);
-      continue;
-    }
-    for (int i1 : it1->second) {
+  for_each_shared_node(f1.feature_vector, f2.feature_vector, [&](const auto& indexes_a, const auto& indexes_b) {
+    for (int i1 : indexes_a) {
       const MapPointPtr& p1 = kf1.points[static_cast<std::size_t>(i1)];
       if (!p1 || p1->bad()) continue;
       const cv::Mat d1 = f1.descriptors.row(i1);
       BestTwo bt;
-      for (int i2 : it2->second) {
+      for (int i2 : indexes_b) {
         const MapPointPtr& p2 = kf2.points[static_cast<std::size_t>(i2)];
         if (matched2[static_cast<std::size_t>(i2)] || !p2 || p2->bad()) continue;
         const int d = descriptor_distance(d1, f2.descriptors.row(i2));
@@ -455,9 +455,7 @@ int OrbMatcher::search_by_bow(const KeyFrame& kf1, const KeyFrame& kf2, std::vec
                                                         f2.keys_un[static_cast<std::size_t>(best_idx)].angle))]
             .push_back(i1);
     }
-    ++it1;
-    ++it2;
-  }
+  });
   if (check_orientation_) n -= clear_orientation_outliers(histogram, matches12);
   return n;
 }
@@ -475,18 +473,8 @@ int OrbMatcher::search_for_triangulation(const KeyFrame& kf1, const KeyFrame& kf
   std::vector<bool> matched2(f2.size(), false);
   std::vector<int> matches12(f1.size(), -1);
   std::vector<std::vector<int>> histogram(kHistogramLength);
-  auto it1 = f1.feature_vector.begin();
-  auto it2 = f2.feature_vector.begin();
-  while (it1 != f1.feature_vector.end() && it2 != f2.feature_vector.end()) {
-    if (it1->first < it2->first) {
-      it1 = f1.feature_vector.lower_bound(it2->first);
-      continue;
-    }
-    if (it2->first < it1->first) {
-      it2 = f2.feature_vector.lower_bound(it1->first);
-      continue;
-    }
-    for (int i1 : it1->second) {
+  for_each_shared_node(f1.feature_vector, f2.feature_vector, [&](const auto& indexes_a, const auto& indexes_b) {
+    for (int i1 : indexes_a) {
       const auto k1 = static_cast<std::size_t>(i1);
       if (kf1.points[k1] || is_rejected(f1, i1)) continue;
       const bool stereo1 = f1.has_right(k1);
@@ -494,7 +482,7 @@ int OrbMatcher::search_for_triangulation(const KeyFrame& kf1, const KeyFrame& kf
       const cv::KeyPoint& kp1 = f1.keys_un[k1];
       const cv::Mat d1 = f1.descriptors.row(i1);
       int best = kOrbThLow, best_idx = -1;
-      for (int i2 : it2->second) {
+      for (int i2 : indexes_b) {
         const auto k2 = static_cast<std::size_t>(i2);
         if (kf2.points[k2] || matched2[k2] || is_rejected(f2, i2)) continue;
         const bool stereo2 = f2.has_right(k2);
@@ -519,9 +507,7 @@ int OrbMatcher::search_for_triangulation(const KeyFrame& kf1, const KeyFrame& kf
                       rotation_bin(kp1.angle, f2.keys_un[static_cast<std::size_t>(best_idx)].angle))]
             .push_back(i1);
     }
-    ++it1;
-    ++it2;
-  }
+  });
   if (check_orientation_)
     for (int i1 : orientation_outliers(histogram)) matches12[static_cast<std::size_t>(i1)] = -1;
   matches.clear();

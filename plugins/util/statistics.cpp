@@ -2,7 +2,7 @@
 
 #include "mspipe/payloads/scalar.hpp"
 #include "mspipe/plugin.hpp"
-#include "signal.hpp"
+#include "running_statistics.hpp"
 
 namespace mspipe::util {
 namespace {
