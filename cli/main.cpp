@@ -539,7 +539,8 @@ int inspect_feature_filter(const FeatureFilterInfo& f, bool json) {
   }
   std::cout << f.name << ": " << f.summary << "\n  dynamic-feature filter, from " << f.origin
             << "\n  evidence: " << evidence << "; reads the previous frame: " << (f.reads_previous ? "yes" : "no")
-            << "\n\nparameters (slam.orb filter_params: " << f.name << ".PARAM=VALUE):\n";
+            << "\n\nparameters (slam.orb filters: {" << f.name << ": {PARAM: VALUE}}, or filter_params: " << f.name
+            << ".PARAM=VALUE):\n";
   print_params(f.params);
   return kOk;
 }

@@ -200,6 +200,20 @@ ParamSpec& ParamSpec::optional() {
   return *this;
 }
 
+ParamSpec& ParamSpec::selects_extensions(std::string kind) {
+  if (type_ != ParamType::kStringList)
+    throw UsageError("parameter '" + name_ + "': selects_extensions needs a string list (ParamSpec::texts)");
+  extension_kind_ = std::move(kind);
+  extension_settings_only_ = false;
+  return *this;
+}
+
+ParamSpec& ParamSpec::sets_extensions(std::string kind) {
+  selects_extensions(std::move(kind));
+  extension_settings_only_ = true;
+  return *this;
+}
+
 std::string ParamSpec::constraint_text() const {
   std::string out;
   if (min_ && max_) {

@@ -15,8 +15,10 @@
 #include <sstream>
 #include <unordered_map>
 
+#include "mspipe/error.hpp"
 #include "mspipe/io/text_lines.hpp"
 #include "mspipe/runtime/yaml_checks.hpp"
+#include "mspipe/slam/feature_filter.hpp"
 #include "mspipe/version.hpp"
 
 namespace mspipe {
@@ -347,6 +349,133 @@ class Parser {
     }
   }
 
+  // The text of a scalar after ${...} substitution; nullopt (error reported) when that fails.
+  std::optional<std::string> substituted(const YAML::Node& scalar) {
+    std::string text = scalar.Scalar();
+    bool from_cli = false;
+    if (!substitute(scalar, text, from_cli)) return std::nullopt;
+    return text;
+  }
+
+  // Checks one element of a parameter that selects or sets feature filters
+  // with the registry's own parsers (names, or NAME.PARAM=VALUE), reporting
+  // their problem at `loc`. False when there is one.
+  // `map_key` ("name.param"), for a setting of the map form: named so, not as the text it became.
+  bool check_feature_filter_element(const std::string& element, SourceLocation loc, bool settings_only,
+                                    const std::string& map_key = {}) {
+    try {
+      if (settings_only || element.find('=') != std::string::npos)
+        parse_feature_filter_params({}, {element});  // a setting of a filter not selected is checked all the same
+      else
+        parse_feature_filter_names({element});
+      return true;
+    } catch (const ConfigError& e) {
+      std::string message = e.what();
+      const std::string as_text = "filter_params '" + element + "': ";
+      if (!map_key.empty() && message.compare(0, as_text.size(), as_text) == 0)
+        message = "filters: " + map_key + ": " + message.substr(as_text.size());
+      error(loc, "node '" + node_name_ + "': " + message);
+      return false;
+    }
+  }
+
+  // A parameter that selects or sets extensions (ParamSpec::selects_extensions,
+  // sets_extensions): the list form (elements, or one comma-separated text as
+  // a ${filters} argument gives) or, for a selection, the map form
+  // NAME: {PARAM: VALUE}. The value is the names, then NAME.PARAM=VALUE for
+  // each setting; every element is checked against the registered extensions
+  // here, at its own line and column.
+  std::optional<ParamValue> convert_extensions(const ParamSpec& spec, const YAML::Node& node) {
+    if (spec.extension_kind() != "feature_filter") return convert(spec, node);  // no other kind is checked yet
+    const bool settings_only = spec.extension_settings_only();
+    std::vector<std::string> names, settings;
+    bool ok = true;
+    if (node.IsMap() && !settings_only) {
+      for (auto it = node.begin(); it != node.end(); ++it) {
+        const YAML::Node& key = it->first;
+        const YAML::Node& body = it->second;
+        if (!key.IsScalar()) {
+          error(at(key), "node '" + node_name_ + "': a filter is named by a word, got " + kind_name(key));
+          ok = false;
+          continue;
+        }
+        const std::string name = key.Scalar();
+        if (!check_feature_filter_element(name, at(key), false)) {
+          ok = false;
+          continue;
+        }
+        names.push_back(name);
+        if (body.IsNull()) continue;
+        if (!body.IsMap()) {
+          error(at(body), "node '" + node_name_ + "': the parameters of filter '" + name +
+                              "' are a map PARAM: VALUE (or {} for its defaults), got " + kind_name(body));
+          ok = false;
+          continue;
+        }
+        for (auto p = body.begin(); p != body.end(); ++p) {
+          const std::string param = p->first.IsScalar() ? p->first.Scalar() : std::string();
+          std::optional<std::string> value;
+          if (p->second.IsScalar()) {
+            value = substituted(p->second);
+          } else if (p->second.IsSequence()) {
+            std::string list = "[";
+            for (const auto& item : p->second) {
+              const auto text = item.IsScalar() ? substituted(item) : std::nullopt;
+              if (!text) {
+                if (!item.IsScalar())
+                  error(at(item), "node '" + node_name_ + "': filter parameter '" + name + "." + param +
+                                      "': a list element must be a value, got " + kind_name(item));
+                list.clear();
+                break;
+              }
+              list += (list.size() > 1 ? ", " : "") + *text;
+            }
+            if (!list.empty()) value = list + "]";
+          } else {
+            error(at(p->second), "node '" + node_name_ + "': filter parameter '" + name + "." + param +
+                                     "' must be a value or a list, got " + kind_name(p->second));
+          }
+          if (!value) {
+            ok = false;
+            continue;
+          }
+          // An unknown parameter is the key's mistake; a bad value, the value's.
+          const FeatureFilterInfo* info = find_feature_filter(name);
+          const bool known = info && std::any_of(info->params.begin(), info->params.end(),
+                                                 [&](const ParamSpec& s) { return s.name() == param; });
+          const std::string setting = name + "." + param + "=" + *value;
+          if (!check_feature_filter_element(setting, at(known ? p->second : p->first), true, name + "." + param)) {
+            ok = false;
+            continue;
+          }
+          settings.push_back(setting);
+        }
+      }
+    } else {
+      auto v = convert(spec, node);
+      if (!v) return std::nullopt;
+      const auto& elements = std::get<std::vector<std::string>>(*v);
+      for (std::size_t i = 0; i < elements.size(); ++i) {
+        const SourceLocation loc = node.IsSequence() && i < node.size() ? at(node[i]) : at(node);
+        if (!check_feature_filter_element(elements[i], loc, settings_only)) {
+          ok = false;
+          continue;
+        }
+        (settings_only || elements[i].find('=') != std::string::npos ? settings : names).push_back(elements[i]);
+      }
+    }
+    if (!ok) return std::nullopt;
+    // What no single element shows: a filter selected twice, a parameter set twice.
+    try {
+      parse_feature_filter_params(names, settings);
+    } catch (const ConfigError& e) {
+      error(at(node), "node '" + node_name_ + "': " + e.what());
+      return std::nullopt;
+    }
+    names.insert(names.end(), settings.begin(), settings.end());
+    return ParamValue{std::move(names)};
+  }
+
   std::optional<ParamValue> convert(const ParamSpec& spec, const YAML::Node& node) {
     const SourceLocation loc = at(node);
     const ParamType type = spec.type();
@@ -499,7 +628,7 @@ class Parser {
         }
         given.insert(key);
         node_name_ = n.name;
-        auto v = convert(*ps, it->second);
+        auto v = ps->extension_kind().empty() ? convert(*ps, it->second) : convert_extensions(*ps, it->second);
         if (!v) continue;
         if (auto problem = ps->check(*v)) {
           std::string message = *problem;

@@ -133,7 +133,7 @@ TEST(Cli, AbiMismatchIsRefusedNamingFileAndVersions) {
   EXPECT_EQ(r.code, 69) << r.output;
   EXPECT_TRUE(contains(r.output, (kPlugins / "abi_mismatch" / "mspipe_abi_probe.so").string())) << r.output;
   EXPECT_TRUE(contains(r.output, "ABI version 999")) << r.output;
-  EXPECT_TRUE(contains(r.output, "core has ABI version 1")) << r.output;
+  EXPECT_TRUE(contains(r.output, "core has ABI version 2")) << r.output;
 }
 
 TEST(Cli, DuplicateStageTypeNamesBothFiles) {
@@ -234,7 +234,7 @@ TEST(Cli, PluginsListsEveryStageType) {
   r = run_mspipe("plugins --json");
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_TRUE(contains(r.output, "\"type\": \"util.passthrough\"")) << r.output;
-  EXPECT_TRUE(contains(r.output, "\"abi\": 1")) << r.output;
+  EXPECT_TRUE(contains(r.output, "\"abi\": 2")) << r.output;
 }
 
 TEST(Cli, InspectListsDeclaredParameters) {
@@ -267,7 +267,9 @@ TEST(Cli, InspectShowsFeatureFilters) {
   r = run_mspipe("inspect epipolar");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_TRUE(contains(r.output, "dynamic-feature filter, from ")) << r.output;
-  EXPECT_TRUE(contains(r.output, "slam.orb filter_params: epipolar.PARAM=VALUE")) << r.output;
+  EXPECT_TRUE(
+      contains(r.output, "slam.orb filters: {epipolar: {PARAM: VALUE}}, or filter_params: epipolar.PARAM=VALUE"))
+      << r.output;
   EXPECT_TRUE(contains(r.output, "threshold_px (real) = 1  > 0  [px]")) << r.output;
   EXPECT_TRUE(contains(r.output, "full_search_every (int) = 10  >= 1")) << r.output;
   r = run_mspipe("inspect semantic --json");
@@ -277,6 +279,89 @@ TEST(Cli, InspectShowsFeatureFilters) {
   r = run_mspipe("inspect epipolr");
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_TRUE(contains(r.output, "did you mean 'epipolar'?")) << r.output;
+}
+
+// Issue 22: filter parameters are YAML, checked by `mspipe validate` at their line and column
+// (a misspelled filter passed validation and failed at configure).
+TEST(Cli, FeatureFiltersAndTheirParametersAreCheckedByValidate) {
+  const fs::path dir = temp_dir("filters-validate");
+  const std::string head =
+      "mspipe: 1\nnodes:\n  scene: {type: sensors.synthetic_endoscope, params: {frames: 30, tof: false}}\n"
+      "  slam:\n    type: slam.orb\n    params:\n";
+  const std::string tail = "edges:\n  - scene.frames -> slam.frames\n";
+  const fs::path bad = write(dir / "bad.yaml", head +
+                                                   "      filters:\n"
+                                                   "        epipolr: {}\n"
+                                                   "        reprojection: {sigma_px: lots}\n"
+                                                   "        semantic: {use_maks: true}\n"
+                                                   "      filter_params: [appearance.gain=1]\n" +
+                                                   tail);
+  Result r = run_mspipe("validate " + bad.string());
+  EXPECT_EQ(r.code, 78) << r.output;
+  const std::string f = bad.string();
+  EXPECT_TRUE(contains(r.output, f + ":8:9: error: node 'slam': filters: unknown feature filter 'epipolr' (did you "
+                                     "mean 'epipolar'?)"))
+      << r.output;
+  EXPECT_TRUE(contains(
+      r.output, f + ":9:34: error: node 'slam': filters: reprojection.sigma_px: parameter 'sigma_px' must be a number, "
+                    "got 'lots'"))
+      << r.output;
+  EXPECT_TRUE(
+      contains(r.output, f + ":10:20: error: node 'slam': filters: semantic.use_maks: feature filter 'semantic' "
+                             "has no parameter 'use_maks' (did you mean 'use_mask'?)"))
+      << r.output;
+  EXPECT_TRUE(contains(r.output, f + ":11:23: error: node 'slam': filter_params 'appearance.gain=1': feature filter "
+                                     "'appearance' has no parameter 'gain'"))
+      << r.output;
+  EXPECT_TRUE(contains(r.output, "4 errors")) << r.output;
+  // The list form and a ${filters} argument are checked the same way.
+  const fs::path listed = write(dir / "listed.yaml",
+                                "mspipe: 1\nargs:\n  filters: {default: \"epipolar,semantc\"}\nnodes:\n"
+                                "  scene: {type: sensors.synthetic_endoscope, params: {frames: 30, tof: false}}\n"
+                                "  slam: {type: slam.orb, params: {filters: [\"${filters}\"]}}\n" +
+                                    tail);
+  r = run_mspipe("validate " + listed.string());
+  EXPECT_EQ(r.code, 78) << r.output;
+  EXPECT_TRUE(contains(r.output, listed.string() + ":6:45: error: node 'slam': filters: unknown feature filter "
+                                                   "'semantc' (did you mean 'semantic'?)"))
+      << r.output;
+  EXPECT_EQ(run_mspipe("validate " + listed.string() + " --set filters=epipolar,semantic").code, 0);
+  // A filter selected twice, a parameter set twice: what no single element shows.
+  const fs::path twice = write(dir / "twice.yaml", head + "      filters: [epipolar, \"epipolar,semantic\"]\n" + tail);
+  r = run_mspipe("validate " + twice.string());
+  EXPECT_EQ(r.code, 78) << r.output;
+  EXPECT_TRUE(contains(r.output, "feature filter 'epipolar' is selected twice")) << r.output;
+}
+
+// The map form runs exactly as the list form with filter_params does.
+TEST(Cli, TheMapFormOfFiltersRunsAsTheListFormWithFilterParams) {
+  const fs::path dir = temp_dir("filters-map");
+  const std::string head =
+      "mspipe: 1\nnodes:\n  scene: {type: sensors.synthetic_endoscope, params: {frames: 40, tof: false, "
+      "instruments: 1}}\n  slam:\n    type: slam.orb\n    params:\n      parallel: false\n";
+  const std::string tail = "edges:\n  - scene.frames -> slam.frames\n";
+  const fs::path map = write(dir / "map.yaml", head +
+                                                   "      filters: {epipolar: {threshold_px: 1.5, scale_factor: 1.3}, "
+                                                   "semantic: {use_mask: false, classes: [1, 2]}}\n" +
+                                                   tail);
+  const fs::path list = write(dir / "list.yaml", head +
+                                                     "      filters: [epipolar, semantic]\n"
+                                                     "      filter_params: [epipolar.threshold_px=1.5, "
+                                                     "epipolar.scale_factor=1.3, semantic.use_mask=false, "
+                                                     "\"semantic.classes=[1, 2]\"]\n" +
+                                                     tail);
+  Result a = run_mspipe("run " + map.string() + " --out " + (dir / "map").string() + " --quiet --sequential");
+  ASSERT_EQ(a.code, 0) << a.output;
+  Result b = run_mspipe("run " + list.string() + " --out " + (dir / "list").string() + " --quiet --sequential");
+  ASSERT_EQ(b.code, 0) << b.output;
+  EXPECT_EQ(read(dir / "map" / "trajectory.tum"), read(dir / "list" / "trajectory.tum"));
+  const std::string metrics = read(dir / "map" / "metrics.json");
+  EXPECT_TRUE(contains(metrics, "\"slam.rejected.epipolar\"")) << metrics;
+  EXPECT_FALSE(read(dir / "map" / "trajectory.tum").empty());
+  // The resolved pipeline keeps the settings and runs again as it is.
+  const std::string resolved = read(dir / "map" / "pipeline.resolved.yaml");
+  EXPECT_TRUE(contains(resolved, "epipolar.threshold_px=1.5")) << resolved;
+  EXPECT_EQ(run_mspipe("validate " + (dir / "map" / "pipeline.resolved.yaml").string()).code, 0);
 }
 
 TEST(Cli, RunWritesOutputsAndSetOverrides) {
@@ -562,5 +647,5 @@ TEST(Cli, UsageErrorsExit2AndHelpWorksEverywhere) {
   EXPECT_EQ(run_mspipe("--help").code, 0);
   const Result v = run_mspipe("--version");
   EXPECT_EQ(v.code, 0);
-  EXPECT_TRUE(contains(v.output, "mspipe 0.1.0 (plugin ABI 1")) << v.output;
+  EXPECT_TRUE(contains(v.output, "mspipe 0.1.0 (plugin ABI 2")) << v.output;
 }

@@ -20,6 +20,20 @@ export MSPIPE_PLUGIN_PATH="$work/build/plugins"
 "$work/prefix/bin/mspipe" run "$source_dir/examples/out-of-tree-plugin/scale.yaml" --out "$work/run" --quiet
 grep -q '"stats.mean": 9' "$work/run/metrics.json" || { cat "$work/run/metrics.json"; exit 1; }
 
+# The out-of-tree feature filter: listed, inspected, validated with the SLAM, and its parameters checked.
+"$work/prefix/bin/mspipe" plugins | grep -q "specular" || { echo "the specular filter is not listed"; exit 1; }
+"$work/prefix/bin/mspipe" inspect specular | grep -q "min_grey (int) = 250" || { echo "no min_grey"; exit 1; }
+"$work/prefix/bin/mspipe" validate "$source_dir/examples/out-of-tree-plugin/specular_slam.yaml"
+sed 's/min_grey: 245/min_grey: 300/' "$source_dir/examples/out-of-tree-plugin/specular_slam.yaml" > "$work/bad_filter.yaml"
+set +e
+bad=$("$work/prefix/bin/mspipe" validate "$work/bad_filter.yaml" 2>&1)
+code=$?
+set -e
+[ $code -eq 78 ] && grep -q "bad_filter.yaml:7:[0-9]*: error: node 'slam': filters: specular.min_grey: parameter 'min_grey' = 300 is above the maximum 255" <<< "$bad" \
+  || { echo "an out-of-range filter parameter was not refused by validate (exit $code):"; echo "$bad"; exit 1; }
+"$work/prefix/bin/mspipe" run "$source_dir/examples/out-of-tree-plugin/specular_slam.yaml" --out "$work/run-slam" --quiet
+grep -q '"slam.rejected.specular"' "$work/run-slam/metrics.json" || { cat "$work/run-slam/metrics.json"; exit 1; }
+
 # Installed: into PREFIX/lib/mspipe/plugins, found there through MSPIPE_PLUGIN_PATH.
 cmake --install "$work/build" --prefix "$work/plugins-prefix" > "$work/install-plugin.log"
 [ -f "$work/plugins-prefix/lib/mspipe/plugins/mspipe_example.so" ] \

@@ -74,6 +74,16 @@ class MSPIPE_API ParamSpec {
   ParamSpec& length(std::size_t min, std::size_t max);
   /// The parameter may be left out, with no default (check Params::has()).
   ParamSpec& optional();
+  /// A string list that selects extensions of `kind` (today "feature_filter",
+  /// the SLAM's dynamic-feature filters), checked with the pipeline against
+  /// what the plugins registered: names, or a map NAME: {PARAM: VALUE, ...}
+  /// checked against each extension's declared parameters, every problem at
+  /// its FILE:LINE:COL. The stage reads the names first, then one
+  /// "NAME.PARAM=VALUE" element for each setting of the map.
+  ParamSpec& selects_extensions(std::string kind);
+  /// A string list of "NAME.PARAM=VALUE" settings for extensions of `kind`,
+  /// checked with the pipeline like the map form above.
+  ParamSpec& sets_extensions(std::string kind);
 
   const std::string& name() const { return name_; }
   ParamType type() const { return type_; }
@@ -88,6 +98,10 @@ class MSPIPE_API ParamSpec {
   const std::vector<std::string>& allowed() const { return allowed_; }
   std::size_t min_length() const { return min_length_; }
   std::size_t max_length() const { return max_length_; }
+  /// The extension kind selected or set (selects_extensions, sets_extensions), or "".
+  const std::string& extension_kind() const { return extension_kind_; }
+  /// Whether the list holds settings only (sets_extensions), not names.
+  bool extension_settings_only() const { return extension_settings_only_; }
   /// Human-readable constraint, e.g. "[0, 1]", "> 0", "one of: a, b", or "".
   std::string constraint_text() const;
 
@@ -112,6 +126,8 @@ class MSPIPE_API ParamSpec {
   std::size_t min_length_ = 0;
   std::size_t max_length_ = static_cast<std::size_t>(-1);
   bool optional_ = false;
+  std::string extension_kind_;
+  bool extension_settings_only_ = false;
 };
 
 /// The parameter values a stage is configured with: every declared parameter,

@@ -29,10 +29,14 @@ std::vector<ParamSpec> FilterStackOptions::param_specs() {
   const FilterStackOptions d;
   return {
       ParamSpec::texts("filters", {})
-          .help("dynamic-feature filters by name, run before pose estimation: epipolar, reprojection, appearance, "
-                "semantic or any a plugin registers; elements may be comma lists; none or empty: no filtering"),
+          .selects_extensions("feature_filter")
+          .help("dynamic-feature filters, run before pose estimation: epipolar, reprojection, appearance, semantic "
+                "or any a plugin registers. A list of names (elements may be comma lists; none or empty: no "
+                "filtering) or a map with each filter's parameters, e.g. {epipolar: {threshold_px: 1.5}, "
+                "semantic: {}}; checked by mspipe validate"),
       ParamSpec::texts("filter_params", {})
-          .help("filter parameters as FILTER.PARAM=VALUE, e.g. epipolar.threshold_px=1.5"),
+          .sets_extensions("feature_filter")
+          .help("more filter parameters as FILTER.PARAM=VALUE, e.g. epipolar.threshold_px=1.5"),
       ParamSpec::text("filter_combination", d.combination)
           .one_of({"union", "intersection", "prior"})
           .help("union: any filter (DynaSLAM); intersection: semantic objects confirmed by geometry (DS-SLAM); "
@@ -61,8 +65,11 @@ std::vector<ParamSpec> FilterStackOptions::param_specs() {
 
 FilterStackOptions FilterStackOptions::from_params(const Params& p) {
   FilterStackOptions o;
-  o.filters = p.texts("filters");
-  o.filter_params = p.texts("filter_params");
+  // `filters` holds the names, then the settings of its map form (NAME.PARAM=VALUE).
+  for (const std::string& element : p.texts("filters"))
+    (element.find('=') != std::string::npos ? o.filter_params : o.filters).push_back(element);
+  const auto& more = p.texts("filter_params");
+  o.filter_params.insert(o.filter_params.end(), more.begin(), more.end());
   o.combination = p.text("filter_combination");
   o.object_fraction = p.real("filter_object_fraction");
   o.min_object_outliers = static_cast<int>(p.integer("filter_min_object_outliers"));
