@@ -4,8 +4,8 @@
 #include <cctype>
 #include <cerrno>
 #include <cmath>
-#include <cstdio>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <limits>
@@ -15,8 +15,8 @@
 #include <string>
 #include <vector>
 
-#include <opencv2/core.hpp>
 #include <yaml-cpp/yaml.h>
+#include <opencv2/core.hpp>
 
 #include "mspipe/error.hpp"
 #include "mspipe/runtime/yaml_checks.hpp"
@@ -100,8 +100,7 @@ class JsonOfYaml {
     static const std::regex integer("[-+]?[0-9]+"), real("[-+]?([0-9]+(\\.[0-9]*)?|\\.[0-9]+)([eE][-+]?[0-9]+)?");
     static const std::regex special("[-+]?\\.(inf|Inf|INF)|\\.(nan|NaN|NAN)");
     if (n.Tag() != "?" || t.empty() || t.size() > 64) return string_value(n);  // quoted or tagged: text
-    if (std::regex_match(t, special))
-      throw DataError(file_.string(), line_of(n), "'" + t + "' is not a finite number");
+    if (std::regex_match(t, special)) throw DataError(file_.string(), line_of(n), "'" + t + "' is not a finite number");
     if (std::regex_match(t, integer)) {
       errno = 0;
       const long long v = std::strtoll(t.c_str(), nullptr, 10);
@@ -143,7 +142,8 @@ class JsonOfYaml {
         // OpenCV knows a matrix by its tag (YAML) or its "type_id" key (JSON).
         const std::string& tag = n.Tag();
         for (const char* type : {"opencv-matrix", "opencv-nd-matrix"})
-          if (tag.size() >= std::strlen(type) && tag.compare(tag.size() - std::strlen(type), std::string::npos, type) == 0) {
+          if (tag.size() >= std::strlen(type) &&
+              tag.compare(tag.size() - std::strlen(type), std::string::npos, type) == 0) {
             put(std::string("\"type_id\": \"") + type + "\"");
             first = false;
           }
@@ -198,6 +198,9 @@ std::string json_of_yaml(const std::filesystem::path& file, std::string text) {
   if (text.compare(0, 5, "%YAML") == 0) text.replace(0, std::min(text.find('\n'), text.size()), "");
   if (const SourceLocation at = yaml_parser_hang_at(text); at.line > 0)
     throw DataError(file.string(), at.line, "column " + std::to_string(at.column) + ": a ',' where a value belongs");
+  if (const SourceLocation at = yaml_quoted_root_at(text); at.line > 0)
+    throw DataError(file.string(), at.line,
+                    "column " + std::to_string(at.column) + ": the top level is a quoted text, not keys and values");
   YAML::Node root;
   try {
     root = YAML::Load(text);

@@ -71,6 +71,10 @@ class Parser {
             "'mspipe: 1'");
       return std::move(pipeline_);
     }
+    if (const SourceLocation quoted = yaml_quoted_root_at(text); quoted.line > 0) {
+      error(quoted, "the top level is a quoted text, not keys and values; a pipeline file starts with 'mspipe: 1'");
+      return std::move(pipeline_);
+    }
     YAML::Node root;
     try {
       std::vector<YAML::Node> documents = YAML::LoadAll(text);

@@ -95,10 +95,13 @@ bool check_yaml_structure(const YAML::Node& root, const std::string& file, Diagn
   return w.walk(root);
 }
 
-SourceLocation yaml_parser_hang_at(const std::string& text) {
-  // Walks the start of each document (the file's start, and after each
-  // '---'): blank, comment and directive lines, then anchors, tags and one
-  // quoted scalar; a ',' there, outside any flow collection, is the shape.
+namespace {
+
+// Walks the start of each document (the file's start, and after each '---'):
+// blank, comment and directive lines, then anchors, tags and quoted scalars.
+// A ',' there, outside any flow collection, is where yaml-cpp hangs; with
+// `quoted_root`, so is a quoted scalar that is no key (not followed by ':').
+SourceLocation document_start_problem_at(const std::string& text, bool quoted_root) {
   int line = 1;
   std::size_t i = 0;
   bool at_start = true;
@@ -124,13 +127,17 @@ SourceLocation yaml_parser_hang_at(const std::string& text) {
           while (k < end && text[k] != ' ' && text[k] != '\t' && text[k] != ',') ++k;
           skip_blanks();
         }
-        if (k < end && (text[k] == '"' || text[k] == '\'')) {
+        // Quoted scalars one after another ('""""x""', found by fuzzing) each end a document to yaml-cpp.
+        const std::size_t first_quote = k;
+        while (k < end && (text[k] == '"' || text[k] == '\'')) {
           const char q = text[k++];
           while (k < end && !(text[k] == q && (q == '\'' || text[k - 1] != '\\'))) ++k;
           if (k < end) ++k;
           skip_blanks();
         }
         if (k < end && text[k] == ',') return {line, static_cast<int>(k - i) + 1};
+        if (quoted_root && k > first_quote && !(k < end && text[k] == ':'))
+          return {line, static_cast<int>(first_quote - i) + 1};
         at_start = false;
       }
     }
@@ -138,6 +145,16 @@ SourceLocation yaml_parser_hang_at(const std::string& text) {
     ++line;
   }
   return {0, 0};
+}
+
+}  // namespace
+
+SourceLocation yaml_parser_hang_at(const std::string& text) { return document_start_problem_at(text, false); }
+
+SourceLocation yaml_quoted_root_at(const std::string& text) {
+  const SourceLocation comma = document_start_problem_at(text, false);
+  const SourceLocation quoted = document_start_problem_at(text, true);
+  return comma.line > 0 && (quoted.line == 0 || comma.line < quoted.line) ? SourceLocation{} : quoted;
 }
 
 }  // namespace mspipe

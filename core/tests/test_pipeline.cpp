@@ -435,6 +435,8 @@ TEST(PipelineErrors, TextsThatHangYamlCppAreRefusedFirst) {
                                                                      {"&x ,y", {1, 4}},
                                                                      {"!t ,y", {1, 4}},
                                                                      {"'a' , b", {1, 5}},
+                                                                     {"\"\"\"x\"\"\",e", {1, 8}},
+                                                                     {"\"a\" 'b' \"c\",d", {1, 12}},
                                                                      {"mspipe: 1\n...\n,x", {3, 1}}};
   for (const auto& [text, where] : hangs) {
     const SourceLocation at = yaml_parser_hang_at(text);
@@ -442,6 +444,16 @@ TEST(PipelineErrors, TextsThatHangYamlCppAreRefusedFirst) {
     EXPECT_EQ(at.column, where.column) << text;
     expect_single_error(text, where.line, where.column, "a ',' here is not YAML");
   }
+  // A root that is a quoted text, then anything: yaml-cpp looped on such files too (found by fuzzing).
+  for (const auto& [text, where] : std::vector<std::pair<std::string, SourceLocation>>{
+           {"\"\"\"\"x\"\"\nargs:\n  - a.b -> c, d\n", {1, 1}}, {"# c\n  'a' b", {2, 3}}, {"---\n\"a\"\n", {2, 1}}}) {
+    const SourceLocation at = yaml_quoted_root_at(text);
+    EXPECT_EQ(at.line, where.line) << text;
+    EXPECT_EQ(at.column, where.column) << text;
+    expect_single_error(text, where.line, where.column, "the top level is a quoted text, not keys and values");
+  }
+  for (const std::string key : {"\"mspipe\": 1", "'a' : b", "mspipe: 1\n\"x\": y", "a, b", "[\"a\", b]"})
+    EXPECT_EQ(yaml_quoted_root_at(key).line, 0) << key;
   // Commas where YAML has them are left to yaml-cpp.
   for (const std::string ok :
        {"mspipe: 1\n,a", "a, b", "a: [b, c]", "- ,a", "a: b ,c", "[a, b]", "{a: 1, b: 2}", "\"a, b\": c", "a: |\n ,x"})

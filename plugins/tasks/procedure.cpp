@@ -166,6 +166,10 @@ class Parser {
       error(hang, "a ',' here is not YAML (a list item separator outside a list)");
       return std::nullopt;
     }
+    if (const SourceLocation quoted = yaml_quoted_root_at(text); quoted.line > 0) {
+      error(quoted, "the top level is a quoted text, not keys and values");
+      return std::nullopt;
+    }
     YAML::Node root;
     try {
       std::vector<YAML::Node> docs = YAML::LoadAll(text);
