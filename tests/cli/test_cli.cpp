@@ -87,6 +87,13 @@ int wait_exit(pid_t pid) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 }
 
+// The synthetic scene into slam.orb: `scene` inside the scene's params braces, `slam` the lines of
+// slam.orb's params (indented by six); slam.orb's params start at line 7.
+std::string scene_into_slam(const std::string& scene, const std::string& slam) {
+  return "mspipe: 1\nnodes:\n  scene: {type: sensors.synthetic_endoscope, params: {" + scene +
+         "}}\n  slam:\n    type: slam.orb\n    params:\n" + slam + "edges:\n  - scene.frames -> slam.frames\n";
+}
+
 }  // namespace
 
 TEST(Cli, ValidateReportsThreeMistakesWithPositionsAndExits78) {
@@ -285,17 +292,13 @@ TEST(Cli, InspectShowsFeatureFilters) {
 // (a misspelled filter passed validation and failed at configure).
 TEST(Cli, FeatureFiltersAndTheirParametersAreCheckedByValidate) {
   const fs::path dir = temp_dir("filters-validate");
-  const std::string head =
-      "mspipe: 1\nnodes:\n  scene: {type: sensors.synthetic_endoscope, params: {frames: 30, tof: false}}\n"
-      "  slam:\n    type: slam.orb\n    params:\n";
-  const std::string tail = "edges:\n  - scene.frames -> slam.frames\n";
-  const fs::path bad = write(dir / "bad.yaml", head +
-                                                   "      filters:\n"
-                                                   "        epipolr: {}\n"
-                                                   "        reprojection: {sigma_px: lots}\n"
-                                                   "        semantic: {use_maks: true}\n"
-                                                   "      filter_params: [appearance.gain=1]\n" +
-                                                   tail);
+  const std::string scene = "frames: 30, tof: false";
+  const fs::path bad = write(dir / "bad.yaml", scene_into_slam(scene,
+                                                               "      filters:\n"
+                                                               "        epipolr: {}\n"
+                                                               "        reprojection: {sigma_px: lots}\n"
+                                                               "        semantic: {use_maks: true}\n"
+                                                               "      filter_params: [appearance.gain=1]\n"));
   Result r = run_mspipe("validate " + bad.string());
   EXPECT_EQ(r.code, 78) << r.output;
   const std::string f = bad.string();
@@ -318,8 +321,8 @@ TEST(Cli, FeatureFiltersAndTheirParametersAreCheckedByValidate) {
   const fs::path listed = write(dir / "listed.yaml",
                                 "mspipe: 1\nargs:\n  filters: {default: \"epipolar,semantc\"}\nnodes:\n"
                                 "  scene: {type: sensors.synthetic_endoscope, params: {frames: 30, tof: false}}\n"
-                                "  slam: {type: slam.orb, params: {filters: [\"${filters}\"]}}\n" +
-                                    tail);
+                                "  slam: {type: slam.orb, params: {filters: [\"${filters}\"]}}\n"
+                                "edges:\n  - scene.frames -> slam.frames\n");
   r = run_mspipe("validate " + listed.string());
   EXPECT_EQ(r.code, 78) << r.output;
   EXPECT_TRUE(contains(r.output, listed.string() + ":6:45: error: node 'slam': filters: unknown feature filter "
@@ -327,7 +330,8 @@ TEST(Cli, FeatureFiltersAndTheirParametersAreCheckedByValidate) {
       << r.output;
   EXPECT_EQ(run_mspipe("validate " + listed.string() + " --set filters=epipolar,semantic").code, 0);
   // A filter selected twice, a parameter set twice: what no single element shows.
-  const fs::path twice = write(dir / "twice.yaml", head + "      filters: [epipolar, \"epipolar,semantic\"]\n" + tail);
+  const fs::path twice =
+      write(dir / "twice.yaml", scene_into_slam(scene, "      filters: [epipolar, \"epipolar,semantic\"]\n"));
   r = run_mspipe("validate " + twice.string());
   EXPECT_EQ(r.code, 78) << r.output;
   EXPECT_TRUE(contains(r.output, "feature filter 'epipolar' is selected twice")) << r.output;
@@ -336,20 +340,17 @@ TEST(Cli, FeatureFiltersAndTheirParametersAreCheckedByValidate) {
 // The map form runs exactly as the list form with filter_params does.
 TEST(Cli, TheMapFormOfFiltersRunsAsTheListFormWithFilterParams) {
   const fs::path dir = temp_dir("filters-map");
-  const std::string head =
-      "mspipe: 1\nnodes:\n  scene: {type: sensors.synthetic_endoscope, params: {frames: 40, tof: false, "
-      "instruments: 1}}\n  slam:\n    type: slam.orb\n    params:\n      parallel: false\n";
-  const std::string tail = "edges:\n  - scene.frames -> slam.frames\n";
-  const fs::path map = write(dir / "map.yaml", head +
-                                                   "      filters: {epipolar: {threshold_px: 1.5, scale_factor: 1.3}, "
-                                                   "semantic: {use_mask: false, classes: [1, 2]}}\n" +
-                                                   tail);
-  const fs::path list = write(dir / "list.yaml", head +
-                                                     "      filters: [epipolar, semantic]\n"
-                                                     "      filter_params: [epipolar.threshold_px=1.5, "
-                                                     "epipolar.scale_factor=1.3, semantic.use_mask=false, "
-                                                     "\"semantic.classes=[1, 2]\"]\n" +
-                                                     tail);
+  const std::string scene = "frames: 40, tof: false, instruments: 1", serial = "      parallel: false\n";
+  const fs::path map =
+      write(dir / "map.yaml", scene_into_slam(scene, serial + "      filters: {epipolar: {threshold_px: "
+                                                              "1.5, scale_factor: 1.3}, semantic: "
+                                                              "{use_mask: false, classes: [1, 2]}}\n"));
+  const fs::path list =
+      write(dir / "list.yaml", scene_into_slam(scene, serial + "      filters: [epipolar, semantic]\n"
+                                                               "      filter_params: [epipolar.threshold_"
+                                                               "px=1.5, epipolar.scale_factor=1.3, "
+                                                               "semantic.use_mask=false, \"semantic."
+                                                               "classes=[1, 2]\"]\n"));
   Result a = run_mspipe("run " + map.string() + " --out " + (dir / "map").string() + " --quiet --sequential");
   ASSERT_EQ(a.code, 0) << a.output;
   Result b = run_mspipe("run " + list.string() + " --out " + (dir / "list").string() + " --quiet --sequential");
