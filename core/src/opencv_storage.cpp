@@ -122,14 +122,15 @@ class JsonOfYaml {
     if (!k.IsScalar())
       throw DataError(file_.string(), line_of(k), std::string("a key must be a word, not ") + yaml_kind_name(k));
     const std::string& t = k.Scalar();
-    // OpenCV's writer allows these (and its readers' look-ups are by them); an
-    // empty key or one of other bytes is what made its YAML parser fail.
+    // What OpenCV's writer allows, and '.' (settings files such as ORB-SLAM's
+    // 'Camera.fx' are read by OpenCV); an empty key or one of other bytes is
+    // what made its YAML parser fail.
     const bool valid = !t.empty() && t.size() <= 256 && std::all_of(t.begin(), t.end(), [](char ch) {
-      return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-' || ch == ' ';
+      return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-' || ch == ' ' || ch == '.';
     });
     if (!valid)
       throw DataError(file_.string(), line_of(k),
-                      "key '" + shown(t) + "' is not a name OpenCV reads (letters, digits, '_', '-' and spaces)");
+                      "key '" + shown(t) + "' is not a name OpenCV reads (letters, digits, '_', '-', '.' and spaces)");
     put("\"" + t + "\": ");
   }
 

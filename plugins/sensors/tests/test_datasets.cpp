@@ -267,7 +267,8 @@ TEST(Calibration, YamlIsReadByYamlCppAndWhatOpenCvCannotHoldIsRefusedWithItsLine
     }
   };
   // Numbers come through exactly, integers or not; the tag-less matrix too; a key without value is absent.
-  std::ofstream(file) << "%YAML:1.0\n---\n" << camera << "rms_px: 0.125\nnote:\nname: \"a \\\"quoted\\\" text\"\n";
+  std::ofstream(file) << "%YAML:1.0\n---\n"
+                      << camera << "rms_px: 0.125\nnote:\nname: \"a \\\"quoted\\\" text\"\nCamera.fps: 30\n";
   Calibration cal = read_calibration_file(file);
   ASSERT_EQ(cal.cameras.size(), 1u);
   EXPECT_EQ(cal.cameras[0].fx, 500.5);
@@ -275,6 +276,7 @@ TEST(Calibration, YamlIsReadByYamlCppAndWhatOpenCvCannotHoldIsRefusedWithItsLine
   EXPECT_EQ(cal.cameras[0].cx, 320.0);
   EXPECT_EQ(cal.errors.at("rms_px"), 0.125);
   EXPECT_EQ(cal.errors.count("note"), 0u);
+  EXPECT_EQ(cal.errors.at("Camera.fps"), 30.0);  // dotted keys, as in ORB-SLAM's settings files
   // JSON, which OpenCV also writes, is read the same way.
   std::ofstream(file) << "{\"image_width\": 640, \"image_height\": 480, \"K_left\": {\"type_id\": \"opencv-matrix\", "
                          "\"rows\": 3, \"cols\": 3, \"dt\": \"d\", \"data\": [500, 0, 320, 0, 500, 240, 0, 0, 1]}}\n";

@@ -16,7 +16,8 @@ namespace mspipe {
 /// negative key length; found by fuzzing). XML goes to OpenCV as it is.
 /// Throws DataError naming the file, and the line where there is one, for a
 /// file that is not valid YAML, a key that is empty, repeated or not a name
-/// (letters, digits, '_', '-', spaces: what OpenCV's writer allows), a
+/// (letters, digits, '_', '-', '.', spaces: what OpenCV's writer allows, and
+/// the dots of settings files such as ORB-SLAM's 'Camera.fx'), a
 /// non-finite number, a control character in a text, nesting beyond 64
 /// levels, or a top level that is not keys and values. A key without a value
 /// is left out, as OpenCV reads it.
