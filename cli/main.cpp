@@ -16,7 +16,6 @@
 #include "mspipe/runtime/registry.hpp"
 #include "mspipe/runtime/run_folder.hpp"
 #include "mspipe/runtime/runner.hpp"
-#include "mspipe/slam/feature_filter.hpp"
 #include "mspipe/version.hpp"
 
 namespace fs = std::filesystem;
@@ -422,16 +421,6 @@ int cmd_graph(const Cli& cli) {
   return kOk;
 }
 
-// The filter called `name`, or nullptr (also when two libraries registered
-// it: feature_filter_problems() names them, and `plugins` prints that).
-const FeatureFilterInfo* find_filter_quietly(const std::string& name) {
-  try {
-    return find_feature_filter(name);
-  } catch (const std::exception&) {
-    return nullptr;
-  }
-}
-
 std::string fingerprint_core(const std::string& fp) { return fp.substr(0, fp.find("; PCL")); }
 
 int cmd_plugins(const Cli& cli) {
@@ -456,18 +445,17 @@ int cmd_plugins(const Cli& cli) {
         std::cout << (s ? ", " : "") << "{\"type\": " << json_quote(p.stage_types[s])
                   << ", \"summary\": " << json_quote(t ? t->spec.summary() : "") << "}";
       }
+      std::cout << "], \"extensions\": [";
+      for (std::size_t e = 0; e < p.extensions.size(); ++e) {
+        const auto& [kind, name] = p.extensions[e];
+        const ExtensionSpec* x = registry.find_extension(kind, name);
+        std::cout << (e ? ", " : "") << "{\"kind\": " << json_quote(kind) << ", \"name\": " << json_quote(name)
+                  << ", \"summary\": " << json_quote(x ? x->summary : "") << "}";
+      }
       std::cout << "]}";
     }
     std::cout << "\n ],\n \"errors\": [";
     for (std::size_t i = 0; i < problems.size(); ++i) std::cout << (i ? ",\n  " : "\n  ") << json_quote(problems[i]);
-    std::cout << "\n ],\n \"feature_filters\": [";
-    const std::vector<std::string> filters = feature_filter_names();
-    for (std::size_t i = 0; i < filters.size(); ++i) {
-      const FeatureFilterInfo* f = find_filter_quietly(filters[i]);
-      std::cout << (i ? ",\n  " : "\n  ") << "{\"name\": " << json_quote(filters[i])
-                << ", \"summary\": " << json_quote(f ? f->summary : "")
-                << ", \"file\": " << json_quote(f ? f->origin : "") << "}";
-    }
     std::cout << "\n ]}\n";
     return code;
   }
@@ -484,16 +472,15 @@ int cmd_plugins(const Cli& cli) {
       const StageType* t = registry.find(type);
       std::cout << "  " << std::left << std::setw(32) << type << " " << (t ? t->spec.summary() : "") << "\n";
     }
-  }
-  const std::vector<std::string> filters = feature_filter_names();
-  if (!filters.empty()) {
-    std::cout << "\ndynamic-feature filters (slam.orb `filters`; `mspipe inspect NAME` for their parameters):\n";
-    for (const std::string& name : filters) {
-      const FeatureFilterInfo* f = find_filter_quietly(name);
-      std::cout << "  " << std::left << std::setw(32) << name << " " << (f ? f->summary : "") << "\n";
+    for (const auto& [kind, name] : p.extensions) {
+      const ExtensionSpec* x = registry.find_extension(kind, name);
+      std::cout << "  " << std::left << std::setw(32) << name << " " << extension_noun(kind) << ": "
+                << (x ? x->summary : "") << "\n";
     }
   }
-  for (const std::string& problem : feature_filter_problems()) std::cout << "  warning: " << problem << "\n";
+  if (!registry.extensions().empty())
+    std::cout << "\n(extensions are selected by name in a stage's parameters, e.g. slam.orb's `filters`; "
+                 "`mspipe inspect NAME` shows their parameters)\n";
   return code;  // the bad files were named on stderr, first
 }
 
@@ -526,22 +513,24 @@ std::string params_json(const std::vector<ParamSpec>& params) {
   return out + "\n ]";
 }
 
-// A dynamic-feature filter, as `inspect` shows it: registered by a plugin,
-// configured through slam.orb's `filter_params`.
-int inspect_feature_filter(const FeatureFilterInfo& f, bool json) {
-  const char* evidence = f.evidence == FeatureEvidence::kSemantic ? "semantic" : "geometric";
+// An extension (a feature filter of slam.orb, say), as `inspect` shows it:
+// offered by a plugin, configured through the parameters of a stage that selects it.
+int inspect_extension(const Registry& registry, const ExtensionType& x, bool json) {
+  const ExtensionSpec& e = x.spec;
+  const std::string file = registry.plugins()[x.plugin].file.string();
   if (json) {
-    std::cout << "{\"feature_filter\": " << json_quote(f.name) << ", \"summary\": " << json_quote(f.summary)
-              << ", \"file\": " << json_quote(f.origin) << ", \"evidence\": " << json_quote(evidence)
-              << ", \"reads_previous\": " << (f.reads_previous ? "true" : "false")
-              << ",\n \"params\": " << params_json(f.params) << "}\n";
+    std::cout << "{\"kind\": " << json_quote(e.kind) << ", \"name\": " << json_quote(e.name)
+              << ", \"summary\": " << json_quote(e.summary) << ", \"plugin\": " << json_quote(file)
+              << ", \"interface_version\": " << e.interface_version << ", \"properties\": {";
+    for (std::size_t i = 0; i < e.properties.size(); ++i)
+      std::cout << (i ? ", " : "") << json_quote(e.properties[i].first) << ": " << json_quote(e.properties[i].second);
+    std::cout << "},\n \"params\": " << params_json(e.params) << "}\n";
     return kOk;
   }
-  std::cout << f.name << ": " << f.summary << "\n  dynamic-feature filter, from " << f.origin
-            << "\n  evidence: " << evidence << "; reads the previous frame: " << (f.reads_previous ? "yes" : "no")
-            << "\n\nparameters (slam.orb filters: {" << f.name << ": {PARAM: VALUE}}, or filter_params: " << f.name
-            << ".PARAM=VALUE):\n";
-  print_params(f.params);
+  std::cout << e.name << ": " << e.summary << "\n  " << extension_noun(e.kind) << ", from " << file << "\n";
+  for (const auto& [key, value] : e.properties) std::cout << "  " << key << ": " << value << "\n";
+  std::cout << "\nparameters:\n";
+  print_params(e.params);
   return kOk;
 }
 
@@ -553,15 +542,20 @@ int cmd_inspect(const Cli& cli) {
   const std::string& name = cli.positional[0];
   const StageType* t = registry.find(name);
   if (!t) {
-    try {
-      if (const FeatureFilterInfo* f = find_feature_filter(name)) return inspect_feature_filter(*f, cli.json);
-    } catch (const std::exception& e) {  // two libraries registered the name: the message names both
-      std::cerr << "mspipe: error: " << e.what() << "\n";
-      return kPlugin;
-    }
+    std::vector<const ExtensionType*> found;
     std::vector<std::string> known = registry.type_names();
-    for (const std::string& filter : feature_filter_names()) known.push_back(filter);
-    std::cerr << "mspipe: error: unknown stage type or filter '" << name << "'" << did_you_mean(name, known)
+    for (const ExtensionType* x : registry.extensions()) {
+      if (x->spec.name == name) found.push_back(x);
+      known.push_back(x->spec.name);
+    }
+    if (found.size() == 1) return inspect_extension(registry, *found.front(), cli.json);
+    if (found.size() > 1) {
+      std::cerr << "mspipe: error: '" << name << "' names extensions of " << found.size() << " kinds:";
+      for (const ExtensionType* x : found) std::cerr << " " << x->spec.kind;
+      std::cerr << "; each is shown in `mspipe plugins`\n";
+      return kUsage;
+    }
+    std::cerr << "mspipe: error: unknown stage type or extension '" << name << "'" << did_you_mean(name, known)
               << " (see `mspipe plugins`; plugins are searched in the build's plugin folder, then in each folder of "
                  "MSPIPE_PLUGIN_PATH, colon-separated)\n";
     if (!skipped.empty()) {

@@ -5,7 +5,7 @@ add_library(mspipe_core SHARED
   src/calibration_yaml.cpp
   src/diagnostics.cpp
   src/error.cpp
-  src/feature_filter.cpp
+  src/extension.cpp
   src/opencv_storage.cpp
   src/params.cpp
   src/pipeline.cpp

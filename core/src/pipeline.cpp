@@ -18,7 +18,7 @@
 #include "mspipe/error.hpp"
 #include "mspipe/io/text_lines.hpp"
 #include "mspipe/runtime/yaml_checks.hpp"
-#include "mspipe/slam/feature_filter.hpp"
+#include "mspipe/extension.hpp"
 #include "mspipe/version.hpp"
 
 namespace mspipe {
@@ -361,23 +361,35 @@ class Parser {
     return text;
   }
 
-  // Checks one element of a parameter that selects or sets feature filters
-  // with the registry's own parsers (names, or NAME.PARAM=VALUE), reporting
-  // their problem at `loc`. False when there is one.
+  // The parameter names a stage selects and sets `kind` with (for messages):
+  // its parameters that select and set extensions of that kind.
+  static ExtensionParamNames extension_param_names(const StageSpec& stage, const std::string& kind) {
+    ExtensionParamNames names;
+    for (const ParamSpec& p : stage.params()) {
+      if (p.extension_kind() != kind) continue;
+      (p.extension_settings_only() ? names.settings : names.names) = p.name();
+    }
+    return names;
+  }
+
+  // Checks one element of a parameter that selects or sets extensions with
+  // the registry's own parsers (names, or NAME.PARAM=VALUE), reporting their
+  // problem at `loc`. False when there is one.
   // `map_key` ("name.param"), for a setting of the map form: named so, not as the text it became.
-  bool check_feature_filter_element(const std::string& element, SourceLocation loc, bool settings_only,
-                                    const std::string& map_key = {}) {
+  bool check_extension_element(const std::string& kind, const ExtensionParamNames& param_names,
+                               const std::string& element, SourceLocation loc, bool settings_only,
+                               const std::string& map_key = {}) {
     try {
       if (settings_only || element.find('=') != std::string::npos)
-        parse_feature_filter_params({}, {element});  // a setting of a filter not selected is checked all the same
+        parse_extension_settings(registry_, kind, {}, {element}, param_names);  // checked even when not selected
       else
-        parse_feature_filter_names({element});
+        parse_extension_names(registry_, kind, {element}, param_names);
       return true;
     } catch (const ConfigError& e) {
       std::string message = e.what();
-      const std::string as_text = "filter_params '" + element + "': ";
+      const std::string as_text = param_names.settings + " '" + element + "': ";
       if (!map_key.empty() && message.compare(0, as_text.size(), as_text) == 0)
-        message = "filters: " + map_key + ": " + message.substr(as_text.size());
+        message = param_names.names + ": " + map_key + ": " + message.substr(as_text.size());
       error(loc, "node '" + node_name_ + "': " + message);
       return false;
     }
@@ -389,9 +401,14 @@ class Parser {
   // NAME: {PARAM: VALUE}. The value is the names, then NAME.PARAM=VALUE for
   // each setting; every element is checked against the registered extensions
   // here, at its own line and column.
-  std::optional<ParamValue> convert_extensions(const ParamSpec& spec, const YAML::Node& node) {
-    if (spec.extension_kind() != "feature_filter") return convert(spec, node);  // no other kind is checked yet
+  std::optional<ParamValue> convert_extensions(const StageSpec& stage, const ParamSpec& spec, const YAML::Node& node) {
+    const std::string& kind = spec.extension_kind();
+    const std::string noun = extension_noun(kind);
+    const ExtensionParamNames param_names = extension_param_names(stage, kind);
     const bool settings_only = spec.extension_settings_only();
+    auto check = [&](const std::string& element, SourceLocation loc, bool settings, const std::string& map_key = {}) {
+      return check_extension_element(kind, param_names, element, loc, settings, map_key);
+    };
     std::vector<std::string> names, settings;
     bool ok = true;
     if (node.IsMap() && !settings_only) {
@@ -399,19 +416,19 @@ class Parser {
         const YAML::Node& key = it->first;
         const YAML::Node& body = it->second;
         if (!key.IsScalar()) {
-          error(at(key), "node '" + node_name_ + "': a filter is named by a word, got " + kind_name(key));
+          error(at(key), "node '" + node_name_ + "': a " + noun + " is named by a word, got " + kind_name(key));
           ok = false;
           continue;
         }
         const std::string name = key.Scalar();
-        if (!check_feature_filter_element(name, at(key), false)) {
+        if (!check(name, at(key), false)) {
           ok = false;
           continue;
         }
         names.push_back(name);
         if (body.IsNull()) continue;
         if (!body.IsMap()) {
-          error(at(body), "node '" + node_name_ + "': the parameters of filter '" + name +
+          error(at(body), "node '" + node_name_ + "': the parameters of " + noun + " '" + name +
                               "' are a map PARAM: VALUE (or {} for its defaults), got " + kind_name(body));
           ok = false;
           continue;
@@ -427,7 +444,7 @@ class Parser {
               const auto text = item.IsScalar() ? substituted(item) : std::nullopt;
               if (!text) {
                 if (!item.IsScalar())
-                  error(at(item), "node '" + node_name_ + "': filter parameter '" + name + "." + param +
+                  error(at(item), "node '" + node_name_ + "': " + noun + " parameter '" + name + "." + param +
                                       "': a list element must be a value, got " + kind_name(item));
                 list.clear();
                 break;
@@ -436,7 +453,7 @@ class Parser {
             }
             if (!list.empty()) value = list + "]";
           } else {
-            error(at(p->second), "node '" + node_name_ + "': filter parameter '" + name + "." + param +
+            error(at(p->second), "node '" + node_name_ + "': " + noun + " parameter '" + name + "." + param +
                                      "' must be a value or a list, got " + kind_name(p->second));
           }
           if (!value) {
@@ -444,11 +461,11 @@ class Parser {
             continue;
           }
           // An unknown parameter is the key's mistake; a bad value, the value's.
-          const FeatureFilterInfo* info = find_feature_filter(name);
-          const bool known = info && std::any_of(info->params.begin(), info->params.end(),
-                                                 [&](const ParamSpec& s) { return s.name() == param; });
+          const ExtensionSpec* ext = registry_.find_extension(kind, name);
+          const bool known = ext && std::any_of(ext->params.begin(), ext->params.end(),
+                                                [&](const ParamSpec& s) { return s.name() == param; });
           const std::string setting = name + "." + param + "=" + *value;
-          if (!check_feature_filter_element(setting, at(known ? p->second : p->first), true, name + "." + param)) {
+          if (!check(setting, at(known ? p->second : p->first), true, name + "." + param)) {
             ok = false;
             continue;
           }
@@ -461,7 +478,7 @@ class Parser {
       const auto& elements = std::get<std::vector<std::string>>(*v);
       for (std::size_t i = 0; i < elements.size(); ++i) {
         const SourceLocation loc = node.IsSequence() && i < node.size() ? at(node[i]) : at(node);
-        if (!check_feature_filter_element(elements[i], loc, settings_only)) {
+        if (!check(elements[i], loc, settings_only)) {
           ok = false;
           continue;
         }
@@ -469,9 +486,9 @@ class Parser {
       }
     }
     if (!ok) return std::nullopt;
-    // What no single element shows: a filter selected twice, a parameter set twice.
+    // What no single element shows: an extension selected twice, a parameter set twice.
     try {
-      parse_feature_filter_params(names, settings);
+      parse_extension_settings(registry_, kind, names, settings, param_names);
     } catch (const ConfigError& e) {
       error(at(node), "node '" + node_name_ + "': " + e.what());
       return std::nullopt;
@@ -632,7 +649,7 @@ class Parser {
         }
         given.insert(key);
         node_name_ = n.name;
-        auto v = ps->extension_kind().empty() ? convert(*ps, it->second) : convert_extensions(*ps, it->second);
+        auto v = ps->extension_kind().empty() ? convert(*ps, it->second) : convert_extensions(spec, *ps, it->second);
         if (!v) continue;
         if (auto problem = ps->check(*v)) {
           std::string message = *problem;

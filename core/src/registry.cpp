@@ -27,10 +27,12 @@ struct LoadedPlugin {
 
 namespace {
 
-class CollectingRegistrar : public StageRegistrar {
+class CollectingRegistrar : public PluginRegistrar {
  public:
   void add(StageSpecFn spec, StageFactoryFn factory) override { items.push_back({spec, factory}); }
+  void add_extension(ExtensionSpecFn spec) override { extensions.push_back(spec); }
   std::vector<detail::StageRegistration> items;
+  std::vector<ExtensionSpecFn> extensions;
 };
 
 bool is_plugin_file(const fs::path& p) {
@@ -113,10 +115,11 @@ std::string elf_problem(const fs::path& file) {
 
 Registry::Registry() = default;
 
-// Stage types first (their specs may hold strings owned by plugin code paths),
-// then the libraries, last.
+// Stage types and extensions first (their specs may hold values made by
+// plugin code), then the libraries, last.
 Registry::~Registry() {
   types_.clear();
+  extensions_.clear();
   libraries_.clear();
 }
 
@@ -188,9 +191,9 @@ void Registry::load_file(const fs::path& file) {
 
   CollectingRegistrar registrar;
   try {
-    entry->register_stages(registrar);
+    entry->register_all(registrar);
   } catch (const std::exception& e) {
-    throw PluginError("plugin " + canonical.string() + " failed to register its stages: " + e.what());
+    throw PluginError("plugin " + canonical.string() + " failed to register its stages and extensions: " + e.what());
   }
 
   const std::size_t index = plugins_.size();
@@ -198,10 +201,13 @@ void Registry::load_file(const fs::path& file) {
   libraries_.push_back(loaded);
   try {
     for (const auto& r : registrar.items) add_from(index, r.spec, r.factory);
+    for (const ExtensionSpecFn fn : registrar.extensions) add_extension_from(index, fn);
   } catch (...) {
     // Leave no half-registered plugin behind (the error propagates).
     for (auto it = types_.begin(); it != types_.end();)
       it = it->second.plugin == index ? types_.erase(it) : std::next(it);
+    for (auto it = extensions_.begin(); it != extensions_.end();)
+      it = it->second.plugin == index ? extensions_.erase(it) : std::next(it);
     plugins_.pop_back();
     libraries_.pop_back();
     throw;
@@ -209,6 +215,15 @@ void Registry::load_file(const fs::path& file) {
 }
 
 void Registry::add(StageSpecFn spec, StageFactoryFn factory, const std::string& origin) {
+  add_from(builtin_origin(origin), spec, factory);
+}
+
+void Registry::add_extension(ExtensionSpecFn spec, const std::string& origin) {
+  add_extension_from(builtin_origin(origin), spec);
+}
+
+// The index of the in-process "plugin" called `origin`, made on first use.
+std::size_t Registry::builtin_origin(const std::string& origin) {
   std::size_t index = plugins_.size();
   for (std::size_t i = 0; i < plugins_.size(); ++i)
     if (plugins_[i].file == origin && libraries_[i] == nullptr) index = i;
@@ -222,7 +237,7 @@ void Registry::add(StageSpecFn spec, StageFactoryFn factory, const std::string& 
     plugins_.push_back(std::move(info));
     libraries_.push_back(nullptr);
   }
-  add_from(index, spec, factory);
+  return index;
 }
 
 void Registry::add_from(std::size_t plugin, StageSpecFn spec_fn, StageFactoryFn factory) {
@@ -242,6 +257,48 @@ void Registry::add_from(std::size_t plugin, StageSpecFn spec_fn, StageFactoryFn 
                       plugins_[it->second.plugin].file.string() + " and " + plugins_[plugin].file.string());
   types_.emplace(type, StageType{std::move(spec), factory, plugin});
   plugins_[plugin].stage_types.push_back(type);
+}
+
+void Registry::add_extension_from(std::size_t plugin, ExtensionSpecFn spec_fn) {
+  const std::string file = plugins_[plugin].file.string();
+  ExtensionSpec spec;
+  try {
+    spec = spec_fn();
+  } catch (const std::exception& e) {
+    throw PluginError("plugin " + file + ": an extension declaration threw: " + e.what());
+  }
+  if (const std::string problem = extension_spec_problem(spec); !problem.empty())
+    throw PluginError("plugin " + file + " declares an invalid extension: " + problem);
+  auto key = std::make_pair(spec.kind, spec.name);
+  auto it = extensions_.find(key);
+  if (it != extensions_.end())
+    throw PluginConflictError(extension_noun(spec.kind) + " '" + spec.name + "' is offered by two plugins: " +
+                              plugins_[it->second.plugin].file.string() + " and " + file);
+  plugins_[plugin].extensions.push_back(key);
+  extensions_.emplace(std::move(key), ExtensionType{std::move(spec), plugin});
+}
+
+const ExtensionSpec* Registry::find_extension(const std::string& kind, const std::string& name) const {
+  auto it = extensions_.find({kind, name});
+  return it == extensions_.end() ? nullptr : &it->second.spec;
+}
+
+std::vector<std::string> Registry::extension_names(const std::string& kind) const {
+  std::vector<std::string> names;
+  for (const auto& [key, e] : extensions_)
+    if (key.first == kind) names.push_back(key.second);
+  return names;  // std::map: sorted
+}
+
+std::string Registry::extension_origin(const std::string& kind, const std::string& name) const {
+  auto it = extensions_.find({kind, name});
+  return it == extensions_.end() ? std::string() : plugins_[it->second.plugin].file.string();
+}
+
+std::vector<const ExtensionType*> Registry::extensions() const {
+  std::vector<const ExtensionType*> all;
+  for (const auto& [key, e] : extensions_) all.push_back(&e);
+  return all;
 }
 
 const StageType* Registry::find(const std::string& type) const {

@@ -66,6 +66,7 @@ class NodeRuntime final : public StageContext {
   void expect_items(std::uint64_t total) override { expected.store(total); }
   void fail_quality_gate(const std::string& why) override;
   bool stop_requested() const override;
+  const ExtensionCatalog& extensions() const override;
 
   // --- scheduling, all with `mutex` held in parallel mode ---
   bool ready() const {
@@ -166,6 +167,7 @@ class NodeRuntime final : public StageContext {
 
 struct RunState {
   const Pipeline& pipeline;
+  const Registry& registry;
   const RunOptions& options;
   bool parallel = false;
   std::ostream& log;
@@ -181,7 +183,8 @@ struct RunState {
   bool failure_after_stop = false;
   std::vector<std::pair<std::size_t, std::string>> gates;  // node index, message
 
-  RunState(const Pipeline& p, const RunOptions& o) : pipeline(p), options(o), log(o.log ? *o.log : std::cerr) {}
+  RunState(const Pipeline& p, const Registry& r, const RunOptions& o)
+      : pipeline(p), registry(r), options(o), log(o.log ? *o.log : std::cerr) {}
 
   void fail(const NodeRuntime& node, RunResult::Status status, const std::string& message) {
     {
@@ -228,6 +231,8 @@ void NodeRuntime::fail_quality_gate(const std::string& why) {
   run_.gates.emplace_back(index, decl.name + ": " + why);
 }
 bool NodeRuntime::stop_requested() const { return run_.stop_requested(); }
+
+const ExtensionCatalog& NodeRuntime::extensions() const { return run_.registry; }
 
 // Runs stage code, turning every exception into a recorded failure.
 template <class F>
@@ -445,7 +450,7 @@ std::string metrics_json(const std::vector<std::pair<std::string, MetricValue>>&
 }
 
 RunResult run_pipeline(const Pipeline& pipeline, const Registry& registry, const RunOptions& options) {
-  RunState run(pipeline, options);
+  RunState run(pipeline, registry, options);
   run.parallel = !options.sequential;
   RunResult result;
   const auto t_start = Clock::now();

@@ -100,7 +100,8 @@ void Outputs::clear() {
 // --- Stage ----------------------------------------------------------------------
 
 StageContext::~StageContext() = default;
-StageRegistrar::~StageRegistrar() = default;
+const ExtensionCatalog& StageContext::extensions() const { return empty_extension_catalog(); }
+PluginRegistrar::~PluginRegistrar() = default;
 Stage::~Stage() = default;
 void Stage::configure(const Params&) {}
 void Stage::finish(Outputs&) {}

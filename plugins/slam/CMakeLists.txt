@@ -6,6 +6,13 @@
 #   geometry.cmake: two-view initialisation, triangulation, PnP, Sim(3), Ceres BA and pose graphs
 #   system.cmake:   map, tracking, local mapping, loop closing, relocalisation, map files, slam.orb
 #   dynamic.cmake:  dynamic-feature filters and the breathing-motion model
+# The SLAM's public interface for other plugins: the dynamic-feature filter
+# header (header-only), installed beside the core's headers.
+add_library(mspipe_slam_filter_interface INTERFACE)
+target_include_directories(mspipe_slam_filter_interface INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(mspipe_slam_filter_interface INTERFACE mspipe_core)
+install(DIRECTORY include/mspipe DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+
 set(SLAM_LIBRARY_SOURCES)
 set(SLAM_STAGE_SOURCES)
 set(SLAM_TEST_SOURCES)
@@ -21,7 +28,7 @@ set(SLAM_LIBRARIES opencv_features2d opencv_calib3d opencv_imgproc opencv_imgcod
 if(SLAM_LIBRARY_SOURCES)
   add_library(mspipe_slam_lib STATIC ${SLAM_LIBRARY_SOURCES})
   target_include_directories(mspipe_slam_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(mspipe_slam_lib PUBLIC mspipe_core ${SLAM_LIBRARIES})
+  target_link_libraries(mspipe_slam_lib PUBLIC mspipe_core mspipe_slam_filter_interface ${SLAM_LIBRARIES})
   target_compile_options(mspipe_slam_lib PRIVATE ${MSPIPE_WARNINGS})
   set_target_properties(mspipe_slam_lib PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 endif()

@@ -2,8 +2,8 @@
 #
 # The code is one object library, mspipe_slam_dynamic, whose objects go into
 # mspipe_slam_lib (and so into the plugin) and into its own test executable.
-# The built-in filters are registered by register_builtin_filters()
-# (dynamic/builtin_filters.hpp), which FeatureFilterStack's constructor calls:
+# The built-in filters are listed by builtin_filter_extensions()
+# (dynamic/filter_catalog.hpp), which plugin.cpp registers with the plugin:
 # that explicit reference keeps them when the plugin links the static library
 # (a registration by a static object in an unreferenced member would be dropped).
 #
@@ -19,31 +19,29 @@ add_library(mspipe_slam_dynamic OBJECT
   dynamic/reprojection_filter.cpp
   dynamic/appearance_filter.cpp
   dynamic/semantic_filter.cpp
-  dynamic/builtin_filters.cpp
+  dynamic/filter_catalog.cpp
   dynamic/filter_stack.cpp
   breathing_model.cpp)
 target_include_directories(mspipe_slam_dynamic PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(mspipe_slam_dynamic PUBLIC mspipe_core opencv_calib3d opencv_imgproc opencv_imgcodecs Ceres::ceres)
+target_link_libraries(mspipe_slam_dynamic PUBLIC mspipe_core mspipe_slam_filter_interface opencv_calib3d opencv_imgproc opencv_imgcodecs Ceres::ceres)
 target_compile_options(mspipe_slam_dynamic PRIVATE ${MSPIPE_WARNINGS})
 set_target_properties(mspipe_slam_dynamic PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 
 list(APPEND SLAM_LIBRARY_SOURCES $<TARGET_OBJECTS:mspipe_slam_dynamic>)
 
 if(MSPIPE_BUILD_TESTS)
-  # Two small libraries that register filters at load time, as plugins do:
-  # the registry test loads them to check sharing and duplicate names.
+  # Two small plugins that offer filters: the catalog test loads them into a
+  # registry to check a filter from another plugin and duplicate names.
   foreach(which a b)
-    add_library(mspipe_test_filter_${which} MODULE dynamic/tests/test_filter_library.cpp)
+    mspipe_add_plugin(test_filter_${which} SOURCES dynamic/tests/test_filter_library.cpp
+      LIBRARIES mspipe_slam_filter_interface
+      OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/test_filter_plugins/${which} NO_INSTALL)
     target_compile_definitions(mspipe_test_filter_${which} PRIVATE TEST_FILTER_LIBRARY_${which})
-    target_link_libraries(mspipe_test_filter_${which} PRIVATE mspipe_core)
-    set_target_properties(mspipe_test_filter_${which} PROPERTIES PREFIX "" CXX_VISIBILITY_PRESET hidden
-      VISIBILITY_INLINES_HIDDEN ON
-      LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/test_filter_libraries)
   endforeach()
 
   add_executable(mspipe_slam_dynamic_tests
     dynamic/tests/synthetic_filter_input.cpp
-    dynamic/tests/test_feature_filter_registry.cpp
+    dynamic/tests/test_filter_catalog.cpp
     dynamic/tests/test_homography_ransac.cpp
     dynamic/tests/test_epipolar_filter.cpp
     dynamic/tests/test_reprojection_filter.cpp
@@ -53,12 +51,12 @@ if(MSPIPE_BUILD_TESTS)
     tests/test_breathing_model.cpp
     $<TARGET_OBJECTS:mspipe_slam_dynamic>)
   target_include_directories(mspipe_slam_dynamic_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(mspipe_slam_dynamic_tests PRIVATE mspipe_core mspipe::synthetic_scene opencv_features2d
+  target_link_libraries(mspipe_slam_dynamic_tests PRIVATE mspipe_core mspipe_slam_filter_interface mspipe::synthetic_scene opencv_features2d
     opencv_calib3d opencv_imgproc opencv_imgcodecs Ceres::ceres ${CMAKE_DL_LIBS} GTest::gtest_main)
   target_compile_options(mspipe_slam_dynamic_tests PRIVATE ${MSPIPE_WARNINGS})
   target_compile_definitions(mspipe_slam_dynamic_tests PRIVATE
-    TEST_FILTER_LIBRARY_A="$<TARGET_FILE:mspipe_test_filter_a>"
-    TEST_FILTER_LIBRARY_B="$<TARGET_FILE:mspipe_test_filter_b>")
+    TEST_FILTER_PLUGIN_A="$<TARGET_FILE:mspipe_test_filter_a>"
+    TEST_FILTER_PLUGIN_B="$<TARGET_FILE:mspipe_test_filter_b>")
   add_dependencies(mspipe_slam_dynamic_tests mspipe_test_filter_a mspipe_test_filter_b)
   gtest_discover_tests(mspipe_slam_dynamic_tests DISCOVERY_TIMEOUT 60)
 endif()

@@ -194,6 +194,7 @@ class OrbSlamStage : public Stage {
     o.close_depth_baselines = p.real("close_depth_baselines");
     o.mapping_thread = p.flag("parallel");
     o.filters = FilterStackOptions::from_params(p);
+    o.filters.catalog = &context().extensions();  // filters of every loaded plugin
     o.tracking.breathing.enabled = p.flag("breathing_model");
     o.tracking.breathing.fit_after_s = p.real("breathing_fit_after_s");
     o.tracking.breathing.refit_every_s = p.real("breathing_refit_every_s");

@@ -140,7 +140,7 @@ TEST(Cli, AbiMismatchIsRefusedNamingFileAndVersions) {
   EXPECT_EQ(r.code, 69) << r.output;
   EXPECT_TRUE(contains(r.output, (kPlugins / "abi_mismatch" / "mspipe_abi_probe.so").string())) << r.output;
   EXPECT_TRUE(contains(r.output, "ABI version 999")) << r.output;
-  EXPECT_TRUE(contains(r.output, "core has ABI version 2")) << r.output;
+  EXPECT_TRUE(contains(r.output, "core has ABI version 3")) << r.output;
 }
 
 TEST(Cli, DuplicateStageTypeNamesBothFiles) {
@@ -241,7 +241,7 @@ TEST(Cli, PluginsListsEveryStageType) {
   r = run_mspipe("plugins --json");
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_TRUE(contains(r.output, "\"type\": \"util.passthrough\"")) << r.output;
-  EXPECT_TRUE(contains(r.output, "\"abi\": 2")) << r.output;
+  EXPECT_TRUE(contains(r.output, "\"abi\": 3")) << r.output;
 }
 
 TEST(Cli, InspectListsDeclaredParameters) {
@@ -264,25 +264,35 @@ TEST(Cli, InspectListsDeclaredParameters) {
   EXPECT_TRUE(contains(r.output, "did you mean 'test.params'?")) << r.output;
 }
 
-// The dynamic-feature filters a plugin registers are introspectable as stages are.
+// The dynamic-feature filters a plugin registers are extensions of the main
+// registry, introspectable as stages are and listed with their plugin.
 TEST(Cli, InspectShowsFeatureFilters) {
   Result r = run_mspipe("plugins");
   ASSERT_EQ(r.code, 0) << r.output;
-  EXPECT_TRUE(contains(r.output, "dynamic-feature filters")) << r.output;
-  for (const char* name : {"epipolar", "reprojection", "appearance", "semantic"})
-    EXPECT_TRUE(contains(r.output, std::string("\n  ") + name + " ")) << name << "\n" << r.output;
+  const std::size_t slam = r.output.find("plugin slam ");
+  ASSERT_NE(slam, std::string::npos) << r.output;
+  for (const char* name : {"epipolar", "reprojection", "appearance", "semantic"}) {
+    const std::size_t at = r.output.find(std::string("\n  ") + name + " ");
+    EXPECT_NE(at, std::string::npos) << name << "\n" << r.output;
+    EXPECT_GT(at, slam) << name;  // under the plugin that offers it
+  }
+  EXPECT_TRUE(contains(r.output, " feature filter: ")) << r.output;
   r = run_mspipe("inspect epipolar");
   ASSERT_EQ(r.code, 0) << r.output;
-  EXPECT_TRUE(contains(r.output, "dynamic-feature filter, from ")) << r.output;
-  EXPECT_TRUE(
-      contains(r.output, "slam.orb filters: {epipolar: {PARAM: VALUE}}, or filter_params: epipolar.PARAM=VALUE"))
+  EXPECT_TRUE(contains(r.output, "feature filter, from ")) << r.output;
+  EXPECT_TRUE(contains(r.output, "mspipe_slam.so")) << r.output;
+  EXPECT_TRUE(contains(r.output, "set in slam.orb as: filters: {epipolar: {PARAM: VALUE}}, or filter_params: "
+                                 "epipolar.PARAM=VALUE"))
       << r.output;
   EXPECT_TRUE(contains(r.output, "threshold_px (real) = 1  > 0  [px]")) << r.output;
   EXPECT_TRUE(contains(r.output, "full_search_every (int) = 10  >= 1")) << r.output;
   r = run_mspipe("inspect semantic --json");
   ASSERT_EQ(r.code, 0) << r.output;
-  EXPECT_TRUE(contains(r.output, "\"feature_filter\": \"semantic\"")) << r.output;
-  EXPECT_TRUE(contains(r.output, "\"evidence\": \"semantic\", \"reads_previous\": false")) << r.output;
+  EXPECT_TRUE(contains(r.output, "{\"kind\": \"feature_filter\", \"name\": \"semantic\"")) << r.output;
+  EXPECT_TRUE(contains(r.output, "\"evidence\": \"semantic\", \"reads the previous frame\": \"no\"")) << r.output;
+  r = run_mspipe("plugins --json");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(contains(r.output, "\"extensions\": [{\"kind\": \"feature_filter\", \"name\": \"epipolar\"")) << r.output;
   r = run_mspipe("inspect epipolr");
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_TRUE(contains(r.output, "did you mean 'epipolar'?")) << r.output;
@@ -648,5 +658,5 @@ TEST(Cli, UsageErrorsExit2AndHelpWorksEverywhere) {
   EXPECT_EQ(run_mspipe("--help").code, 0);
   const Result v = run_mspipe("--version");
   EXPECT_EQ(v.code, 0);
-  EXPECT_TRUE(contains(v.output, "mspipe 0.1.0 (plugin ABI 2")) << v.output;
+  EXPECT_TRUE(contains(v.output, "mspipe 0.1.0 (plugin ABI 3")) << v.output;
 }

@@ -74,9 +74,9 @@ class MSPIPE_API ParamSpec {
   ParamSpec& length(std::size_t min, std::size_t max);
   /// The parameter may be left out, with no default (check Params::has()).
   ParamSpec& optional();
-  /// A string list that selects extensions of `kind` (today "feature_filter",
-  /// the SLAM's dynamic-feature filters), checked with the pipeline against
-  /// what the plugins registered: names, or a map NAME: {PARAM: VALUE, ...}
+  /// A string list that selects extensions of `kind` (extension.hpp; e.g.
+  /// "feature_filter", the SLAM's dynamic-feature filters), checked with the
+  /// pipeline against what the plugins registered: names, or a map NAME: {PARAM: VALUE, ...}
   /// checked against each extension's declared parameters, every problem at
   /// its FILE:LINE:COL. The stage reads the names first, then one
   /// "NAME.PARAM=VALUE" element for each setting of the map.

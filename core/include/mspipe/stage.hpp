@@ -34,6 +34,7 @@
 
 #include "mspipe/error.hpp"
 #include "mspipe/export.hpp"
+#include "mspipe/extension.hpp"
 #include "mspipe/params.hpp"
 #include "mspipe/payload.hpp"
 
@@ -215,6 +216,10 @@ class MSPIPE_API StageContext {
   virtual void fail_quality_gate(const std::string& why) = 0;
   /// True once the user asked to stop (Ctrl-C): sources should end their stream.
   virtual bool stop_requested() const = 0;
+  /// The extensions of the loaded plugins (extension.hpp), for a stage that
+  /// uses extensions other plugins offer (slam.orb's feature filters). The
+  /// default is an empty catalog, for contexts without a registry.
+  virtual const ExtensionCatalog& extensions() const;
 };
 
 /// Base of every stage. Stages are constructed by the runtime (default

@@ -13,7 +13,7 @@
 // anything else a plugin and the core share changes its layout or meaning.
 // A test overrides it on the compiler command line to build a mismatched plugin.
 #ifndef MSPIPE_ABI_VERSION
-#define MSPIPE_ABI_VERSION 2
+#define MSPIPE_ABI_VERSION 3
 #endif
 
 #define MSPIPE_STR_(x) #x

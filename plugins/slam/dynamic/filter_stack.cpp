@@ -4,7 +4,7 @@
 #include <chrono>
 #include <stdexcept>
 
-#include "dynamic/builtin_filters.hpp"
+#include "dynamic/filter_catalog.hpp"
 #include "dynamic/verdict_filter.hpp"
 #include "mspipe/error.hpp"
 
@@ -94,17 +94,18 @@ FeatureFilterStack::FeatureFilterStack(const FilterStackOptions& options) : opti
   combination_ = options.combination == "intersection" ? FilterCombination::kIntersection
                  : options.combination == "prior"      ? FilterCombination::kPrior
                                                        : FilterCombination::kUnion;
-  register_builtin_filters();
+  const ExtensionCatalog& catalog = options.catalog ? *options.catalog : builtin_filter_catalog();
   std::vector<std::string> semantic, geometric;
-  for (FeatureFilterSelection& s : parse_feature_filter_params(options.filters, options.filter_params)) {
+  for (ExtensionSelection& s : parse_feature_filter_params(options.filters, options.filter_params, catalog)) {
     auto item = std::make_unique<Item>();
     try {
-      item->filter = make_feature_filter(s.name, s.params);
+      item->filter = make_feature_filter(s.name, s.params, catalog);
     } catch (const std::invalid_argument& e) {
       throw ConfigError("feature filter '" + s.name + "': " + e.what());
     }
-    item->semantic = find_feature_filter(s.name)->evidence == FeatureEvidence::kSemantic;
-    reads_previous_ = reads_previous_ || find_feature_filter(s.name)->reads_previous;
+    const FeatureFilterInfo* info = find_feature_filter(s.name, catalog);
+    item->semantic = info->evidence == FeatureEvidence::kSemantic;
+    reads_previous_ = reads_previous_ || info->reads_previous;
     item->verdict.want_objects = combination_ != FilterCombination::kUnion;
     (item->semantic ? semantic : geometric).push_back(s.name);
     if (item->semantic) semantic_ = static_cast<int>(filters_.size());

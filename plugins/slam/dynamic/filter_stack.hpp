@@ -54,6 +54,10 @@ struct FilterStackOptions {
   /// barely constrained; on tuning seeds 3-5 (crossing instruments) 30 and 40
   /// overruled correct verdicts (mean ATE 0.28-0.31 mm against 0.27 mm).
   int min_pose_support = 20;
+  /// Where the filters are found: in a run, the registry of the loaded
+  /// plugins (the stage's StageContext::extensions()); null: the SLAM's
+  /// built-in filters alone. Not owned; it outlives the stack.
+  const ExtensionCatalog* catalog = nullptr;
   /// Empty when valid, else a message naming the field, its value and the bound
   /// (the filter names and texts are checked when the stack is built).
   std::string validate() const;

@@ -6,7 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "dynamic/appearance_filter.hpp"
-#include "dynamic/builtin_filters.hpp"
+#include "dynamic/filter_catalog.hpp"
 #include "synthetic_filter_input.hpp"
 
 namespace mspipe::slam {
@@ -179,7 +179,6 @@ TEST(AppearanceFilter, OptionsAreCheckedAndMadeFromParameters) {
   o.correlation_threshold = 1.5;
   EXPECT_EQ(o.validate(), "correlation_threshold = 1.5 is outside [-1, 1]");
   EXPECT_THROW(AppearanceFilter{o}, std::invalid_argument);
-  register_builtin_filters();
   const auto sel = parse_feature_filter_params({"appearance"}, {"appearance.patch_radius=3", "appearance.pose=pnp"});
   EXPECT_NE(dynamic_cast<AppearanceFilter*>(make_feature_filter("appearance", sel[0].params).get()), nullptr);
   FeatureFilterInput in = testing::shared_pairs(3).front()->input;

@@ -5,7 +5,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "dynamic/builtin_filters.hpp"
+#include "dynamic/filter_catalog.hpp"
 #include "dynamic/epipolar_filter.hpp"
 #include "synthetic_filter_input.hpp"
 #include "two_view_fixture.hpp"
@@ -300,7 +300,6 @@ TEST(EpipolarFilter, OptionsAndInputAreChecked) {
 }
 
 TEST(EpipolarFilter, MadeFromPipelineParameters) {
-  register_builtin_filters();
   const auto sel = parse_feature_filter_params({"epipolar"}, {"epipolar.threshold_px=2", "epipolar.model=fundamental"});
   auto filter = make_feature_filter("epipolar", sel[0].params);
   ASSERT_NE(dynamic_cast<EpipolarFilter*>(filter.get()), nullptr);

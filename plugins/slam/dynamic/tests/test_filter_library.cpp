@@ -1,9 +1,10 @@
-// A library that registers feature filters at load time, as a plugin does,
-// built twice (TEST_FILTER_LIBRARY_a / _b) for the registry test: both
-// register "shared_name"; each also registers a filter of its own.
+// A plugin that offers feature filters, built twice (TEST_FILTER_LIBRARY_a /
+// _b) for the catalog test: both offer "shared_name"; each also offers a
+// filter of its own.
 #include <cstdint>
 #include <vector>
 
+#include "mspipe/plugin.hpp"
 #include "mspipe/slam/feature_filter.hpp"
 
 namespace {
@@ -49,3 +50,8 @@ class Shared : public ParityFilter<kParity> {
 
 MSPIPE_FEATURE_FILTER(Own)
 MSPIPE_FEATURE_FILTER(Shared)
+#ifdef TEST_FILTER_LIBRARY_a
+MSPIPE_PLUGIN("test_filter_a", "1.0.0")
+#else
+MSPIPE_PLUGIN("test_filter_b", "1.0.0")
+#endif

@@ -4,11 +4,13 @@
 #include <cmath>
 
 #include "dynamic/epipolar_filter.hpp"
+#include "dynamic/filter_catalog.hpp"
 #include "dynamic/filter_stack.hpp"
 #include "dynamic/reprojection_filter.hpp"
 #include "dynamic/robust_pose.hpp"
 #include "dynamic/semantic_filter.hpp"
 #include "mspipe/error.hpp"
+#include "mspipe/runtime/registry.hpp"
 #include "synthetic_filter_input.hpp"
 
 namespace mspipe::slam {
@@ -353,6 +355,14 @@ TEST(FeatureFilterStack, StageParametersRoundTrip) {
   EXPECT_EQ(bad.validate(), "min_pose_support = -1 is below the minimum 0");
 }
 
+class UnsaidInputs : public SemanticFilter {
+ public:
+  explicit UnsaidInputs(const Params&) : SemanticFilter(SemanticOptions{}) {}
+  static FeatureFilterInfo info() {
+    return {"test_reads_unsaid", "a third-party filter that does not declare its inputs"};
+  }
+};
+
 // The SLAM matches each frame to the previous one only for filters that read
 // it; a filter that does not say is assumed to. The robust pose two filters
 // share is computed once per frame and never reused for another frame.
@@ -360,12 +370,12 @@ TEST(FeatureFilterStack, SaysWhetherItReadsThePreviousFrameAndSharesThePose) {
   EXPECT_FALSE(FeatureFilterStack(stack_options({"semantic,appearance,reprojection"}, "union")).reads_previous());
   EXPECT_TRUE(FeatureFilterStack(stack_options({"semantic,epipolar"}, "union")).reads_previous());
   EXPECT_FALSE(FeatureFilterStack(stack_options({}, "union")).reads_previous());
-  FeatureFilterInfo unsaid("test_reads_unsaid", "a third-party filter that does not declare its inputs");
-  unsaid.make = [](const Params&) -> std::unique_ptr<FeatureFilter> {
-    return std::make_unique<SemanticFilter>(SemanticOptions{});
-  };
-  if (find_feature_filter(unsaid.name) == nullptr) register_feature_filter(unsaid);  // the registry is process-wide
-  EXPECT_TRUE(FeatureFilterStack(stack_options({"semantic,test_reads_unsaid"}, "union")).reads_previous());
+  Registry registry;  // the built-in filters and a third-party one that does not declare its inputs
+  for (const ExtensionSpecFn fn : builtin_filter_extensions()) registry.add_extension(fn);
+  registry.add_extension(&feature_filter_extension<UnsaidInputs>, "third_party.so");
+  FilterStackOptions with_unsaid = stack_options({"semantic,test_reads_unsaid"}, "union");
+  with_unsaid.catalog = &registry;
+  EXPECT_TRUE(FeatureFilterStack(with_unsaid).reads_previous());
 
   const auto& pairs = testing::shared_pairs(10);
   ASSERT_GE(pairs.size(), 2u);

@@ -5,7 +5,7 @@
 #include <random>
 #include <vector>
 
-#include "dynamic/builtin_filters.hpp"
+#include "dynamic/filter_catalog.hpp"
 #include "dynamic/reprojection_filter.hpp"
 #include "mspipe/error.hpp"
 #include "synthetic_filter_input.hpp"
@@ -185,7 +185,6 @@ TEST(ReprojectionFilter, OptionsAreCheckedAndMadeFromParameters) {
   EXPECT_EQ(o.validate(), "refine_threshold_px = 5 is outside (0, ransac_threshold_px = 3]");
   EXPECT_THROW(ReprojectionFilter{o}, std::invalid_argument);
   EXPECT_THROW(parse_pose_source("guess"), std::invalid_argument);
-  register_builtin_filters();
   const auto sel = parse_feature_filter_params({"reprojection"}, {"reprojection.pose=predicted"});
   EXPECT_NE(dynamic_cast<ReprojectionFilter*>(make_feature_filter("reprojection", sel[0].params).get()), nullptr);
   EXPECT_THROW(parse_feature_filter_params({"reprojection"}, {"reprojection.pose=guess"}), ConfigError);

@@ -4,7 +4,7 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "dynamic/builtin_filters.hpp"
+#include "dynamic/filter_catalog.hpp"
 #include "dynamic/semantic_filter.hpp"
 #include "synthetic_filter_input.hpp"
 
@@ -96,7 +96,6 @@ TEST(SemanticFilter, NothingToUseGivesNoVerdictAndBadImagesAreNamed) {
 // instrument mask each reject every instrument feature and no tissue feature
 // farther than the dilation.
 TEST(SemanticFilter, SyntheticInstrumentsAgainstGroundTruth) {
-  register_builtin_filters();
   for (const char* source : {"semantic.use_mask=false", "semantic.classes=[]"}) {
     const auto sel = parse_feature_filter_params({"semantic"}, {source});
     auto filter = make_feature_filter("semantic", sel[0].params);

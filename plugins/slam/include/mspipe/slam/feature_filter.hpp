@@ -1,12 +1,14 @@
-// The dynamic-feature filter hook of slam.orb. After a frame's features are
-// extracted and matched (to the previous frame and to projected map points),
-// and before any pose estimation or mapping uses them, the SLAM runs each
-// configured filter; a filter marks features as dynamic and the tracker drops
-// them. Filters live in any plugin: a plugin registers one with
-// MSPIPE_FEATURE_FILTER and a pipeline selects it by name in slam.orb's
+// The dynamic-feature filter interface of slam.orb (the SLAM plugin's public
+// header; header-only, so a filter's plugin links nothing of the SLAM). After
+// a frame's features are extracted and matched (to the previous frame and to
+// projected map points), and before any pose estimation or mapping uses them,
+// the SLAM runs each configured filter; a filter marks features as dynamic and
+// the tracker drops them. Filters live in any plugin: a plugin registers one
+// with MSPIPE_FEATURE_FILTER, an extension of kind "feature_filter"
+// (mspipe/extension.hpp), and a pipeline selects it by name in slam.orb's
 // `filters` parameter, so new filters need no change to the SLAM.
 //
-// Writing a filter (in any plugin source file):
+// Writing a filter (in a source file of the plugin, beside MSPIPE_PLUGIN's):
 //
 //   class Blur : public mspipe::FeatureFilter {
 //    public:
@@ -21,12 +23,9 @@
 //   };
 //   MSPIPE_FEATURE_FILTER(Blur)
 //
-// The registry lives in the core library, so a filter registered by one
-// plugin is seen by the SLAM in another. Registration happens when the plugin
-// is loaded and is undone when it is unloaded (the core's registry never
-// unloads a plugin before exit; a library opened by hand may). A name
-// registered by two libraries is an error naming both files, raised when the
-// name is looked up.
+// The core registers it with the plugin's stages when the plugin is loaded:
+// a name offered by two plugins is refused then, naming both files, and
+// `mspipe plugins` and `mspipe inspect NAME` show it.
 #pragma once
 
 #include <cstdint>
@@ -40,8 +39,9 @@
 #include <Eigen/Geometry>
 #include <opencv2/core.hpp>
 
-#include "mspipe/export.hpp"
+#include "mspipe/extension.hpp"
 #include "mspipe/params.hpp"
+#include "mspipe/plugin.hpp"
 #include "mspipe/payloads/camera_model.hpp"
 #include "mspipe/payloads/frame.hpp"
 
@@ -84,11 +84,32 @@ struct FeatureFilterInput {
 
   /// Sizes every per-keypoint vector to keypoints.size() (no previous match,
   /// no map point), keeping what is already set. Call after filling keypoints.
-  MSPIPE_API void resize_to_keypoints();
+  void resize_to_keypoints() {
+    const std::size_t n = keypoints.size();
+    has_previous.resize(n, false);
+    previous_pixel.resize(n, Eigen::Vector2d::Zero());
+    has_map_point.resize(n, false);
+    map_point_world.resize(n, Eigen::Vector3d::Zero());
+    map_point_id.resize(n, 0);
+  }
   /// An empty string when the per-keypoint vectors match `keypoints` (an
   /// empty suspected_dynamic is none) and the
   /// camera is valid, else what is wrong (e.g. "has_previous has 3 entries for 5 keypoints").
-  MSPIPE_API std::string check() const;
+  std::string check() const {
+    const std::size_t n = keypoints.size();
+    auto wrong = [n](const char* what, std::size_t size) {
+      return std::string(what) + " has " + std::to_string(size) + " entries for " + std::to_string(n) + " keypoints";
+    };
+    if (has_previous.size() != n) return wrong("has_previous", has_previous.size());
+    if (previous_pixel.size() != n) return wrong("previous_pixel", previous_pixel.size());
+    if (has_map_point.size() != n) return wrong("has_map_point", has_map_point.size());
+    if (map_point_world.size() != n) return wrong("map_point_world", map_point_world.size());
+    if (map_point_id.size() != n) return wrong("map_point_id", map_point_id.size());
+    if (!suspected_dynamic.empty() && suspected_dynamic.size() != n)
+      return wrong("suspected_dynamic", suspected_dynamic.size());
+    if (!camera.valid()) return "the camera model is not valid (size and focal lengths must be positive)";
+    return {};
+  }
 };
 
 /// A filter's detailed verdict, used by combinations that reason per object
@@ -108,19 +129,28 @@ struct FeatureFilterVerdict {
   /// `object` empty and skip segmenting (a union needs no objects).
   bool want_objects = true;
   /// Resets to n features, nothing dynamic, nothing tested, no objects.
-  MSPIPE_API void reset(std::size_t n);
+  void reset(std::size_t n) {
+    dynamic.assign(n, 0);
+    tested.assign(n, 0);
+    object.clear();
+    num_objects = 0;
+  }
 };
 
-class MSPIPE_API FeatureFilter {
+class FeatureFilter {
  public:
-  virtual ~FeatureFilter();
+  virtual ~FeatureFilter() = default;
   /// Sets dynamic[i] = 1 for each keypoint judged dynamic. `dynamic` has one
   /// entry per keypoint and may already hold other filters' verdicts: a
   /// filter only sets entries, combinations are the SLAM's job.
   virtual void classify(const FeatureFilterInput& input, std::vector<std::uint8_t>& dynamic) = 0;
   /// The detailed verdict. The default runs classify() on a cleared vector
   /// and marks every feature tested; filters that know better override it.
-  virtual void evaluate(const FeatureFilterInput& input, FeatureFilterVerdict& verdict);
+  virtual void evaluate(const FeatureFilterInput& input, FeatureFilterVerdict& verdict) {
+    verdict.reset(input.keypoints.size());
+    classify(input, verdict.dynamic);
+    verdict.tested.assign(input.keypoints.size(), 1);
+  }
 };
 
 /// What a filter's evidence is, for combinations (semantic prior vs geometry).
@@ -143,96 +173,39 @@ struct FeatureFilterInfo {
   /// skips matching each frame to the previous one, which costs about as
   /// much as a cheap filter. Default true: safe for filters that do not say.
   bool reads_previous = true;
-  /// The file (shared object or executable) that registered it; filled by the registry.
-  std::string origin;
 };
 
-/// Process-wide registry (lives in the core library, shared by all plugins).
-/// Registers permanently. Throws PluginError when the name is taken (naming
-/// both origins), empty or not made of [a-z0-9_], when a parameter name
-/// contains '.' or '=', or when `make` is empty. `origin`, when empty, is the
-/// file of the calling code.
-MSPIPE_API void register_feature_filter(FeatureFilterInfo info);
-/// The filter called `name`, or nullptr when none is. Throws PluginError when
-/// two libraries registered that name (the message names both files).
-MSPIPE_API const FeatureFilterInfo* find_feature_filter(const std::string& name);
-/// Every registered name, sorted.
-MSPIPE_API std::vector<std::string> feature_filter_names();
-/// Problems found while plugins registered filters at load time (duplicate
-/// names, invalid declarations), each naming the file; empty when none.
-MSPIPE_API std::vector<std::string> feature_filter_problems();
+/// The extension kind of feature filters, and the version of this interface
+/// (bumped when FeatureFilterInput, the verdict or FeatureFilterInfo change):
+/// the SLAM refuses a filter built against another.
+inline constexpr const char* kFeatureFilterKind = "feature_filter";
+inline constexpr std::uint32_t kFeatureFilterInterfaceVersion = 1;
 
-/// Registration tied to an object's lifetime: registers on construction and
-/// unregisters on destruction, so a filter disappears with the library that
-/// defined it. Never throws (it runs while a library loads): a conflict or an
-/// invalid declaration is recorded for find_feature_filter() and
-/// feature_filter_problems(). The origin is the file holding this object.
-class MSPIPE_API FeatureFilterRegistration {
- public:
-  explicit FeatureFilterRegistration(FeatureFilterInfo info) noexcept;
-  ~FeatureFilterRegistration();
-  FeatureFilterRegistration(const FeatureFilterRegistration&) = delete;
-  FeatureFilterRegistration& operator=(const FeatureFilterRegistration&) = delete;
-
- private:
-  std::uint64_t id_ = 0;  // 0: nothing registered
-};
-
-// --- selecting and configuring filters -----------------------------------------
-
-/// One filter chosen by a pipeline, with its parameters (defaults filled in).
-struct FeatureFilterSelection {
-  std::string name;
-  Params params;
-};
-
-/// The filter names of a `filters` parameter: each element may itself be a
-/// comma-separated list ("epipolar,semantic", as a `${filters}` argument
-/// expands); blanks are trimmed; "none" (alone) or an empty list selects no
-/// filter. Throws ConfigError for an unknown name (listing the registered
-/// ones, with a suggestion), a repeated name or "none" mixed with others.
-MSPIPE_API std::vector<std::string> parse_feature_filter_names(const std::vector<std::string>& filters);
-
-/// Resolves `filters` (as above) and `filter_params` texts "name.param=value"
-/// into each selected filter's Params, checked with validate_params. Values
-/// are spelt as in a pipeline: true/false/on/off, numbers, text, lists as
-/// "[1, 2]" or "1,2". A text for a registered filter that is not selected is
-/// checked and ignored (so a pipeline can keep its tuning while `filters` is
-/// switched). Throws ConfigError listing every problem, each naming the text:
-/// no '=' or '.', unknown filter or parameter (with the valid names), a value
-/// of the wrong type or out of bounds, a parameter set twice.
-MSPIPE_API std::vector<FeatureFilterSelection> parse_feature_filter_params(
-    const std::vector<std::string>& filters, const std::vector<std::string>& filter_params);
-
-/// Makes the filter `name` with `params` (validated first: ConfigError naming
-/// the filter and each problem). Throws ConfigError for an unknown name.
-MSPIPE_API std::unique_ptr<FeatureFilter> make_feature_filter(const std::string& name, const Params& params);
-
-namespace detail {
+/// The extension declaration of filter class F (what MSPIPE_FEATURE_FILTER registers).
 template <class F>
-FeatureFilterInfo feature_filter_info() {
-  FeatureFilterInfo info = F::info();
+ExtensionSpec feature_filter_extension() {
+  auto info = std::make_shared<FeatureFilterInfo>(F::info());
   if constexpr (std::is_constructible_v<F, const Params&>) {
-    if (!info.make)
-      info.make = [](const Params& p) -> std::unique_ptr<FeatureFilter> { return std::make_unique<F>(p); };
+    if (!info->make)
+      info->make = [](const Params& p) -> std::unique_ptr<FeatureFilter> { return std::make_unique<F>(p); };
   }
-  return info;
+  ExtensionSpec spec;
+  spec.kind = kFeatureFilterKind;
+  spec.name = info->name;
+  spec.summary = info->summary;
+  spec.params = info->params;
+  spec.properties = {{"evidence", info->evidence == FeatureEvidence::kSemantic ? "semantic" : "geometric"},
+                     {"reads the previous frame", info->reads_previous ? "yes" : "no"},
+                     {"set in slam.orb as", "filters: {" + info->name + ": {PARAM: VALUE}}, or filter_params: " +
+                                                info->name + ".PARAM=VALUE"}};
+  spec.interface_version = kFeatureFilterInterfaceVersion;
+  spec.details = std::move(info);
+  return spec;
 }
-}  // namespace detail
 
 }  // namespace mspipe
 
-#define MSPIPE_FF_CAT_(a, b) a##b
-#define MSPIPE_FF_CAT(a, b) MSPIPE_FF_CAT_(a, b)
-
-/// Registers filter class CLASS while its library is loaded. CLASS has
+/// Registers filter class CLASS with this plugin. CLASS has
 /// `static mspipe::FeatureFilterInfo info()` and either a constructor from
-/// `const mspipe::Params&` or an info().make. Use it in a source file of the
-/// plugin itself: an object file in a static library that nothing references
-/// is dropped by the linker, and its registration with it (there, register
-/// from a function the plugin calls, holding FeatureFilterRegistration objects).
-#define MSPIPE_FEATURE_FILTER(CLASS)                                                                                 \
-  namespace {                                                                                                        \
-  const ::mspipe::FeatureFilterRegistration MSPIPE_FF_CAT(mspipe_feature_filter_,                                    \
-                                                          __LINE__){::mspipe::detail::feature_filter_info<CLASS>()}; \
-  }
+/// `const mspipe::Params&` or an info().make.
+#define MSPIPE_FEATURE_FILTER(CLASS) MSPIPE_EXTENSION(&::mspipe::feature_filter_extension<CLASS>)
