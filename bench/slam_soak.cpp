@@ -166,15 +166,7 @@ int main(int argc, char** argv) {
   mspipe::slam::SlamOptions o;
   o.mode = mode;
   o.mapping_thread = !inline_mapping;
-  mspipe::slam::SlamSystem slam(o, t::committed_vocabulary());
-  // Wired as slam.orb wires them (orb_slam_stage.cpp).
-  mspipe::slam::BowRelocalizer relocalizer(slam.vocabulary());
-  slam.tracker().set_relocalizer(&relocalizer);
-  mspipe::slam::LoopClosingOptions lo;
-  lo.threaded = o.mapping_thread;
-  lo.fix_scale = mode != SensorMode::kMonocular;
-  mspipe::slam::LoopCloser closer(slam.vocabulary(), lo);
-  slam.mapper().set_keyframe_consumer(&closer);
+  mspipe::slam::SlamSystem slam(o, t::committed_vocabulary());  // relocalization and loop closing on, as slam.orb
 
   const int P = half - 1;  // a lap: scene frames 0..P..1
   const int lap = 2 * P;
@@ -223,8 +215,7 @@ int main(int argc, char** argv) {
     }
   }
   slam.finish();
-  closer.finish();
-  const mspipe::slam::LoopClosingStats ls = closer.stats();
+  const mspipe::slam::LoopClosingStats ls = slam.loop_closer()->stats();
   std::printf("# end: keyframes %zu, points %zu, loops closed %llu, RSS %.1f MB (%.1f MB at start)\n",
               slam.num_keyframes(), slam.num_points(), static_cast<unsigned long long>(ls.loops.size()), rss_mb(),
               rss0);

@@ -26,6 +26,7 @@ void run(const char* name, SensorMode mode, bool stereo_scene, bool kinematics, 
   namespace t = mspipe::slam::testing;
   const mspipe::synthetic::SyntheticEndoscope scene(t::static_scene_options(stereo_scene));
   SlamOptions o;
+  o.relocalization = o.loop_closing = false;  // tracking and mapping alone
   o.mode = mode;
   o.mapping_thread = false;
   SlamSystem slam(o, t::committed_vocabulary());

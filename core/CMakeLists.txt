@@ -7,6 +7,7 @@ add_library(mspipe_core SHARED
   src/error.cpp
   src/extension.cpp
   src/opencv_storage.cpp
+  src/option_binder.cpp
   src/params.cpp
   src/pipeline.cpp
   src/registry.cpp

@@ -187,7 +187,8 @@ std::vector<ExtensionSelection> parse_extension_settings(const ExtensionCatalog&
       problem(unknown_extension(catalog, kind, name));
       continue;
     }
-    auto p = std::find_if(spec->params.begin(), spec->params.end(), [&](const ParamSpec& s) { return s.name() == param; });
+    auto p =
+        std::find_if(spec->params.begin(), spec->params.end(), [&](const ParamSpec& s) { return s.name() == param; });
     if (p == spec->params.end()) {
       std::vector<std::string> known;
       for (const ParamSpec& s : spec->params) known.push_back(s.name());

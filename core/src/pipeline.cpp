@@ -16,9 +16,9 @@
 #include <unordered_map>
 
 #include "mspipe/error.hpp"
+#include "mspipe/extension.hpp"
 #include "mspipe/io/text_lines.hpp"
 #include "mspipe/runtime/yaml_checks.hpp"
-#include "mspipe/extension.hpp"
 #include "mspipe/version.hpp"
 
 namespace mspipe {

@@ -254,7 +254,7 @@ void Registry::add_from(std::size_t plugin, StageSpecFn spec_fn, StageFactoryFn 
   auto it = types_.find(type);
   if (it != types_.end())
     throw PluginConflictError("stage type '" + type + "' is offered by two plugins: " +
-                      plugins_[it->second.plugin].file.string() + " and " + plugins_[plugin].file.string());
+                              plugins_[it->second.plugin].file.string() + " and " + plugins_[plugin].file.string());
   types_.emplace(type, StageType{std::move(spec), factory, plugin});
   plugins_[plugin].stage_types.push_back(type);
 }

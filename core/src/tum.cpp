@@ -40,20 +40,41 @@ Trajectory read_tum_trajectory(const std::filesystem::path& file) {
   return t;
 }
 
-std::string format_tum_line(const StampedPose& p) {
+std::string format_tum_line(const StampedPose& p, int pose_decimals) {
   const Eigen::Quaterniond q(p.T_world_camera.linear());
   const Eigen::Vector3d t = p.T_world_camera.translation();
-  char buf[256];
-  std::snprintf(buf, sizeof buf, "%.9f %.17g %.17g %.17g %.17g %.17g %.17g %.17g", p.timestamp, t.x(), t.y(), t.z(),
-                q.x(), q.y(), q.z(), q.w());
+  char buf[512];
+  if (pose_decimals < 0)
+    std::snprintf(buf, sizeof buf, "%.9f %.17g %.17g %.17g %.17g %.17g %.17g %.17g", p.timestamp, t.x(), t.y(), t.z(),
+                  q.x(), q.y(), q.z(), q.w());
+  else
+    std::snprintf(buf, sizeof buf, "%.9f %.*f %.*f %.*f %.*f %.*f %.*f %.*f", p.timestamp, pose_decimals, t.x(),
+                  pose_decimals, t.y(), pose_decimals, t.z(), pose_decimals, q.x(), pose_decimals, q.y(), pose_decimals,
+                  q.z(), pose_decimals, q.w());
   return buf;
 }
 
-void write_tum_trajectory(const std::filesystem::path& file, const Trajectory& trajectory) {
+void write_tum_rows(const std::filesystem::path& file, const std::vector<TumRow>& rows,
+                    const TumWriteOptions& options) {
   AtomicFile f(file);
-  f.stream() << "# timestamp tx ty tz qx qy qz qw (camera-to-world)\n";
-  for (const auto& p : trajectory.poses) f.stream() << format_tum_line(p) << '\n';
+  f.stream() << options.header << '\n';
+  char lost[64];
+  for (const TumRow& row : rows) {
+    if (row.T_world_camera) {
+      f.stream() << format_tum_line({row.timestamp, *row.T_world_camera}, options.pose_decimals) << '\n';
+    } else {
+      std::snprintf(lost, sizeof lost, "# %.9f lost", row.timestamp);
+      f.stream() << lost << '\n';
+    }
+  }
   f.commit();
+}
+
+void write_tum_trajectory(const std::filesystem::path& file, const Trajectory& trajectory) {
+  std::vector<TumRow> rows;
+  rows.reserve(trajectory.poses.size());
+  for (const StampedPose& p : trajectory.poses) rows.push_back({p.timestamp, p.T_world_camera});
+  write_tum_rows(file, rows);
 }
 
 }  // namespace mspipe

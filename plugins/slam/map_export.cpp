@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <iomanip>
 #include <sstream>
 #include <stdexcept>
 
@@ -130,6 +131,22 @@ std::vector<ExportedPoint> read_map_ply(const std::string& path) {
         cv::Vec3b(static_cast<std::uint8_t>(r[26]), static_cast<std::uint8_t>(r[25]), static_cast<std::uint8_t>(r[24]));
   }
   return out;
+}
+
+void write_tracking_csv(const std::string& path, const std::vector<FrameResult>& frames,
+                        const std::vector<std::string>& filter_names) {
+  AtomicFile f(path);
+  f.stream() << "frame,timestamp,state,features,matches,inliers,keyframe,rejected_mask";
+  for (const std::string& n : filter_names) f.stream() << ",rejected_" << n;
+  f.stream() << ",time_ms,filter_ms\n" << std::setprecision(6) << std::fixed;
+  for (const FrameResult& r : frames) {
+    f.stream() << r.index << ',' << r.timestamp << ',' << to_string(r.state) << ',' << r.features << ',' << r.matches
+               << ',' << r.inliers << ',' << (r.keyframe ? 1 : 0) << ',' << r.rejected_mask;
+    for (std::size_t k = 0; k < filter_names.size(); ++k)
+      f.stream() << ',' << (k < r.rejected_by_filter.size() ? r.rejected_by_filter[k] : 0);
+    f.stream() << ',' << r.time_ms << ',' << r.filter_ms << '\n';
+  }
+  f.commit();
 }
 
 }  // namespace mspipe::slam

@@ -1,6 +1,7 @@
-// Writing the SLAM map: a binary little-endian PLY with positions, normals
-// (the points' mean viewing directions, pointing away from the cameras) and
-// the colour each point had where it was first observed.
+// Writing what the SLAM made: the map as a binary little-endian PLY with
+// positions, normals (the points' mean viewing directions, pointing away from
+// the cameras) and the colour each point had where it was first observed;
+// the per-frame records as CSV.
 #pragma once
 
 #include <string>
@@ -20,6 +21,12 @@ void write_map_ply(const std::string& path, const std::vector<ExportedPoint>& po
 /// a temporary file; returns the number of points written. Throws
 /// std::runtime_error naming the file on failure.
 std::size_t write_semantic_map_ply(const std::string& path, const std::vector<ExportedPoint>& points);
+
+/// Writes one CSV row per frame (frame, timestamp, state, features, matches,
+/// inliers, keyframe, rejected_mask, rejected_<filter> for each of
+/// `filter_names`, time_ms, filter_ms) through a temporary file.
+void write_tracking_csv(const std::string& path, const std::vector<FrameResult>& frames,
+                        const std::vector<std::string>& filter_names);
 
 /// Reads back what write_map_ply wrote (positions, normals, colours; for
 /// tests and tools). Throws std::runtime_error naming the file and the problem.

@@ -1,7 +1,7 @@
 // SLAM: slam.orb (monocular, stereo and RGB-D visual SLAM with kinematic scale,
 // dynamic-feature filters and the breathing-motion model) and its tools.
-#include "dynamic/filter_catalog.hpp"
 #include "mspipe/plugin.hpp"
+#include "dynamic/filter_catalog.hpp"
 
 MSPIPE_PLUGIN("slam", MSPIPE_VERSION_STRING)
 

@@ -2,9 +2,12 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 
 #include <opencv2/imgproc.hpp>
+
+#include "mspipe/statistics.hpp"
 
 namespace mspipe::slam {
 
@@ -84,10 +87,23 @@ SlamSystem::SlamSystem(const SlamOptions& options, std::shared_ptr<const BowVoca
   TrackingOptions tracking = options_.tracking;
   tracking.mode = options_.mode;
   tracker_ = std::make_unique<Tracker>(*map_, *vocabulary_, *mapper_, filters_.get(), tracking);
+  if (options_.relocalization) {
+    relocalizer_ = std::make_unique<BowRelocalizer>(*vocabulary_);
+    tracker_->set_relocalizer(relocalizer_.get());
+  }
+  if (options_.loop_closing) {
+    LoopClosingOptions loops;
+    loops.threaded = options_.mapping_thread;
+    loops.fix_scale = options_.mode != SensorMode::kMonocular;
+    loops.seed = options_.tracking.seed;
+    closer_ = std::make_unique<LoopCloser>(*vocabulary_, loops);
+    mapper_->set_keyframe_consumer(closer_.get());
+  }
 }
 
 SlamSystem::~SlamSystem() {
   if (mapper_) mapper_->finish();
+  if (closer_) closer_->finish();
 }
 
 void SlamSystem::check_frame(const Frame& frame) const {
@@ -247,6 +263,7 @@ FrameResult SlamSystem::process(const Frame& frame, const CameraPose* kinematics
   r.filter_ms = info.filter_ms;
   r.time_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() - info.mapping_ms;
+  results_.push_back(r);
   return r;
 }
 
@@ -257,16 +274,17 @@ void SlamSystem::finish() {
   if (options_.mode == SensorMode::kMonocular && options_.tracking.kinematic_refinement)
     tracker_->refine_kinematic_alignment();
   tracker_->refine_poses_with_breathing_model();
+  if (closer_) closer_->finish();
 }
 
-std::vector<std::pair<double, std::optional<Eigen::Isometry3d>>> SlamSystem::frame_poses() const {
+std::vector<TumRow> SlamSystem::frame_poses() const {
   std::lock_guard<std::mutex> lock(map_->mutex());
-  std::vector<std::pair<double, std::optional<Eigen::Isometry3d>>> out;
+  std::vector<TumRow> out;
   out.reserve(tracker_->records().size());
   for (const TrajectoryRecord& r : tracker_->records()) {
     std::optional<Eigen::Isometry3d> T_wc;
     if (const auto T_cw = tracker_->pose_of(r)) T_wc = T_cw->inverse();
-    out.emplace_back(r.timestamp, T_wc);
+    out.push_back({r.timestamp, T_wc});
   }
   return out;
 }
@@ -324,5 +342,141 @@ int SlamSystem::initializations() const {
 }
 
 LocalMappingStats SlamSystem::mapping_stats() const { return mapper_->stats(); }
+
+double SlamStatistics::tracked_fraction() const {
+  const std::size_t after = frames - frames_before_initialization;
+  return after > 0 ? static_cast<double>(tracked_after_initialization) / static_cast<double>(after) : 0.0;
+}
+
+double SlamStatistics::tracked_fraction_all() const {
+  return frames > 0 ? static_cast<double>(tracked_frames) / static_cast<double>(frames) : 0.0;
+}
+
+SlamStatistics SlamSystem::statistics() const {
+  SlamStatistics s;
+  s.frames = results_.size();
+  const std::vector<std::string>& names = filters_->names();
+  for (const std::string& name : names) s.rejected.emplace_back(name, 0);
+  std::size_t after_init = 0;
+  for (const FrameResult& r : results_) {
+    s.track_ms.push_back(r.time_ms);
+    s.filter_ms.push_back(r.filter_ms);
+    s.initialized = s.initialized || r.initialized_here;
+    if (s.initialized) {
+      ++after_init;
+      if (r.valid) ++s.tracked_after_initialization;
+    }
+    if (r.valid) ++s.tracked_frames;
+    if (r.state == TrackingState::kLost) ++s.lost_frames;
+    s.rejected_mask += r.rejected_mask;
+    for (std::size_t k = 0; k < r.rejected_by_filter.size() && k < s.rejected.size(); ++k)
+      s.rejected[k].second += r.rejected_by_filter[k];
+  }
+  s.frames_before_initialization = s.frames - after_init;
+  s.keyframes = num_keyframes();
+  s.map_points = num_points();
+  s.scale = scale();
+  s.initial_scale = initial_scale();
+  s.initializations = initializations();
+  s.mapping = mapping_stats();
+  if (relocalizer_) s.relocalization = relocalizer_->stats();
+  if (closer_) s.loop_closing = closer_->stats();
+  if (!filters_->empty()) {
+    s.filter_counts = filters_->counts();
+    s.filtered_frames = filters_->frames();
+    s.filter_semantic_only_frames = filters_->semantic_only_frames();
+    s.filter_overruled_frames = filters_->overruled_frames();
+    s.filter_kept_by_degradation = filters_->kept_by_degradation();
+  }
+  std::lock_guard<std::mutex> lock(map_->mutex());
+  if (const BreathingCompensator* b = tracker_->breathing())
+    s.breathing = SlamStatistics::Breathing{b->report(), b->model(), tracker_->breathing_refined_frames()};
+  return s;
+}
+
+std::vector<std::pair<std::string, double>> SlamStatistics::metrics() const {
+  std::vector<std::pair<std::string, double>> m;
+  auto add = [&m](std::string name, double value) { m.emplace_back(std::move(name), value); };
+  if (!track_ms.empty()) {
+    add("track_ms_median", percentile(track_ms, 0.5));
+    add("track_ms_p95", percentile(track_ms, 0.95));
+  }
+  if (!rejected.empty() && !filter_ms.empty()) {
+    add("filter_ms_median", percentile(filter_ms, 0.5));
+    add("filter_ms_p95", percentile(filter_ms, 0.95));
+  }
+  add("frames", static_cast<double>(frames));
+  add("lost_frames", static_cast<double>(lost_frames));
+  add("tracked_fraction", tracked_fraction());
+  add("frames_before_initialization", static_cast<double>(frames_before_initialization));
+  add("tracked_fraction_all", tracked_fraction_all());
+  add("keyframes", static_cast<double>(keyframes));
+  add("map_points", static_cast<double>(map_points));
+  add("scale", scale);
+  add("scale_initial", initial_scale);
+  add("initializations", static_cast<double>(initializations));
+  add("local_ba_runs", static_cast<double>(mapping.local_ba_runs));
+  add("local_ba_ms_mean",
+      mapping.local_ba_runs > 0 ? mapping.local_ba_ms_total / static_cast<double>(mapping.local_ba_runs) : 0);
+  add("keyframes_created", static_cast<double>(mapping.keyframes));
+  add("keyframes_culled", static_cast<double>(mapping.keyframes_culled));
+  add("rejected_mask", static_cast<double>(rejected_mask));
+  for (const auto& [name, n] : rejected) add("rejected." + name, static_cast<double>(n));
+  for (const FilterCount& c : filter_counts)
+    if (filtered_frames > 0) add("filter_ms_mean." + c.name, c.ms / static_cast<double>(filtered_frames));
+  if (!rejected.empty()) {
+    // Frames whose verdict would have removed most features or the pose's support (filter_stack.hpp).
+    add("filter_degraded_frames", static_cast<double>(filter_semantic_only_frames + filter_overruled_frames));
+    add("filter_semantic_only_frames", static_cast<double>(filter_semantic_only_frames));
+    add("filter_overruled_frames", static_cast<double>(filter_overruled_frames));
+    add("filter_kept_by_degradation", static_cast<double>(filter_kept_by_degradation));
+  }
+  if (relocalization) {
+    add("relocalization_attempts", static_cast<double>(relocalization->attempts));
+    add("relocalizations", static_cast<double>(relocalization->successes));
+  }
+  if (loop_closing) {
+    add("loops_closed", static_cast<double>(loop_closing->loops.size()));
+    add("global_ba_runs", static_cast<double>(loop_closing->global_ba_runs));
+  }
+  if (breathing) {
+    const BreathingCompensationReport& r = breathing->report;
+    add("breathing_fits", static_cast<double>(r.fits));
+    add("breathing_fit_ms_total", r.fit_ms_total);
+    add("breathing_first_fit_s", r.first_fit_time_s);
+    add("breathing_compensated_points", static_cast<double>(r.compensated_points));
+    add("breathing_world_shift_first_m", r.first_world_shift_m);
+    add("breathing_world_shift_last_m", r.world_shift_m);
+    add("breathing_refined_frames", static_cast<double>(breathing->refined_frames));
+    const BreathingModel& model = breathing->model;
+    if (model.valid) {
+      std::vector<double> amplitudes;
+      for (const BreathingPoint& p : model.points)
+        if (p.breathing) amplitudes.push_back(p.amplitude);
+      add("breathing_rate_per_minute", model.rate_per_minute());
+      add("breathing_points", static_cast<double>(model.breathing_points));
+      if (!amplitudes.empty()) add("breathing_amplitude_median_m", percentile(amplitudes, 0.5));
+      add("breathing_residual_rms_m", model.residual_rms_3d);
+      add("breathing_static_rms_m", model.static_rms_3d);
+    }
+  }
+  return m;
+}
+
+std::vector<std::string> SlamStatistics::events() const {
+  std::vector<std::string> lines;
+  if (loop_closing)
+    for (const LoopClosure& c : loop_closing->loops) {
+      char line[200];
+      std::snprintf(line, sizeof line,
+                    "loop closed at t = %.3f s: keyframe %llu with %llu, correction %.2f mm %.2f deg", c.timestamp,
+                    static_cast<unsigned long long>(c.keyframe_id), static_cast<unsigned long long>(c.loop_keyframe_id),
+                    c.translation_m * 1000, c.rotation_deg);
+      lines.push_back(line);
+    }
+  if (breathing)
+    for (const std::string& line : breathing->report.log) lines.push_back("breathing model fit at " + line);
+  return lines;
+}
 
 }  // namespace mspipe::slam

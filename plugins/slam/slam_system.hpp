@@ -1,7 +1,8 @@
 // The whole SLAM as one plain object (what the slam.orb stage adapts): checks
 // and converts each input frame, extracts features, tracks, maps (in a
-// worker thread or inline), and gives the trajectory, the keyframes and the
-// map at the end.
+// worker thread or inline), relocalises and closes loops (when its options
+// say so), and gives the trajectory, the keyframes, the map and its
+// statistics at the end.
 //
 //   SlamOptions o;  o.mode = SensorMode::kStereo;
 //   SlamSystem slam(o, vocabulary);
@@ -19,11 +20,14 @@
 #include "bow_vocabulary.hpp"
 #include "dynamic/filter_stack.hpp"
 #include "local_mapping.hpp"
+#include "loop_closer.hpp"
 #include "map.hpp"
 #include "map_file.hpp"
+#include "mspipe/io/tum.hpp"
 #include "mspipe/payloads/frame.hpp"
 #include "mspipe/payloads/pose.hpp"
 #include "orb_extractor.hpp"
+#include "relocalizer.hpp"
 #include "stereo_matching.hpp"
 #include "tracking.hpp"
 
@@ -46,6 +50,11 @@ struct SlamOptions {
   double close_depth_baselines = 40.0;
   /// Local mapping in its own thread (parallel runs) or inline (deterministic).
   bool mapping_thread = true;
+  /// When tracking is lost: vocabulary candidates, PnP RANSAC, pose optimisation (BowRelocalizer).
+  bool relocalization = true;
+  /// Loop detection and correction (LoopCloser; Sim(3) for monocular, SE(3)
+  /// otherwise), in a thread when mapping_thread is set.
+  bool loop_closing = true;
   /// Dynamic-feature filters run on every frame before pose estimation.
   FilterStackOptions filters;
   /// Returns an empty string when valid, else the first problem (field, value, bound).
@@ -73,6 +82,49 @@ struct FrameResult {
   double time_ms = 0.0;     ///< wall time of process() without inline local mapping (tracking)
   double mapping_ms = 0.0;  ///< inline local mapping of the keyframes made here (0 with the mapping thread)
   double filter_ms = 0.0;   ///< the dynamic-feature filters, input included (part of time_ms)
+};
+
+/// What a run did, for reports (SlamSystem::statistics()).
+struct SlamStatistics {
+  std::size_t frames = 0;
+  std::size_t lost_frames = 0;     ///< frames that ended in state lost
+  std::size_t tracked_frames = 0;  ///< frames with a pose
+  bool initialized = false;
+  /// Frames before the first initialisation (a late start is invisible in tracked_fraction).
+  std::size_t frames_before_initialization = 0;
+  std::size_t tracked_after_initialization = 0;
+  /// Tracking and filter time per frame (FrameResult::time_ms, filter_ms), over every frame.
+  std::vector<double> track_ms, filter_ms;
+  std::int64_t rejected_mask = 0;                              ///< features on the frames' masks
+  std::vector<std::pair<std::string, std::int64_t>> rejected;  ///< per filter, in the filters' order
+  std::size_t keyframes = 0, map_points = 0;
+  double scale = 1.0, initial_scale = 1.0;
+  int initializations = 0;
+  LocalMappingStats mapping;
+  std::optional<RelocalizationStats> relocalization;  ///< with relocalization on
+  std::optional<LoopClosingStats> loop_closing;       ///< with loop_closing on
+  /// The dynamic-feature filters: per filter (FeatureFilterStack::counts()),
+  /// frames filtered, and the verdicts the stack degraded.
+  std::vector<FilterCount> filter_counts;
+  std::uint64_t filtered_frames = 0, filter_semantic_only_frames = 0, filter_overruled_frames = 0;
+  std::uint64_t filter_kept_by_degradation = 0;
+  /// With the breathing model on: its fitting report, the model, the frames refined by it.
+  struct Breathing {
+    BreathingCompensationReport report;
+    BreathingModel model;
+    int refined_frames = 0;
+  };
+  std::optional<Breathing> breathing;
+
+  /// Of the frames from the first initialisation on; 0 when it never was.
+  double tracked_fraction() const;
+  /// Of every frame; 0 without frames.
+  double tracked_fraction_all() const;
+  /// Every figure as (name, value), in a stable order: what slam.orb reports
+  /// as its metrics (docs/slam.md names them).
+  std::vector<std::pair<std::string, double>> metrics() const;
+  /// What happened, one line each: loops closed, breathing fits.
+  std::vector<std::string> events() const;
 };
 
 /// A map point for export.
@@ -113,7 +165,7 @@ class SlamSystem {
   /// Every frame with a pose, in input order, at the map's current state.
   Trajectory trajectory() const;
   /// Every frame, with nullopt where it has no pose.
-  std::vector<std::pair<double, std::optional<Eigen::Isometry3d>>> frame_poses() const;
+  std::vector<TumRow> frame_poses() const;
   /// The live keyframes, by id (keyframes_only set).
   Trajectory keyframe_trajectory() const;
   std::vector<ExportedPoint> map_points() const;
@@ -125,11 +177,19 @@ class SlamSystem {
   double initial_scale() const;
   int initializations() const;
   LocalMappingStats mapping_stats() const;
+  /// What process() returned for every frame so far, in input order.
+  const std::vector<FrameResult>& frame_results() const { return results_; }
+  /// The run's counts and times (call after finish() for the final ones).
+  SlamStatistics statistics() const;
   const SlamOptions& options() const { return options_; }
   /// The configured filters (names() in order; counts() per filter).
   const FeatureFilterStack& filters() const { return *filters_; }
 
-  /// For relocalisation, loop closing and map files built on top.
+  /// The relocaliser and loop closer the options asked for, else null.
+  const BowRelocalizer* relocalizer() const { return relocalizer_.get(); }
+  const LoopCloser* loop_closer() const { return closer_.get(); }
+
+  /// For map files and tools built on top.
   Map& map() { return *map_; }
   Tracker& tracker() { return *tracker_; }
   LocalMapper& mapper() { return *mapper_; }
@@ -145,10 +205,15 @@ class SlamSystem {
   std::shared_ptr<const ScalePyramid> pyramid_;
   std::shared_ptr<const SlamCamera> camera_;
   std::unique_ptr<FeatureFilterStack> filters_;
+  // Before the map, mapper and tracker, so that they outlive them (the tracker
+  // and mapper call them).
+  std::unique_ptr<BowRelocalizer> relocalizer_;
+  std::unique_ptr<LoopCloser> closer_;
   std::unique_ptr<Map> map_;
   std::unique_ptr<LocalMapper> mapper_;
   std::unique_ptr<Tracker> tracker_;
   std::uint64_t next_index_ = 0;
+  std::vector<FrameResult> results_;
   std::optional<LoadedMap> loaded_;  ///< the map file this run started from
   bool finished_ = false;
 };

@@ -14,7 +14,8 @@ list(APPEND SLAM_LIBRARY_SOURCES
   slam_system.cpp
   map_export.cpp)
 list(APPEND SLAM_STAGE_SOURCES
-  orb_slam_stage.cpp)
+  orb_slam_stage.cpp
+  orb_slam_params.cpp)
 list(APPEND SLAM_TEST_SOURCES
   tests/test_feature_grid.cpp
   tests/test_stereo_matching.cpp

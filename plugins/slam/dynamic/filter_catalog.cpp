@@ -56,8 +56,9 @@ std::unique_ptr<FeatureFilter> make_feature_filter(const std::string& name, cons
     for (std::size_t i = 0; i < problems.size(); ++i) message += (i ? "; " : "") + problems[i];
     throw ConfigError(message);
   }
-  if (!info->make) throw PluginError("feature filter '" + name + "' (from " +
-                                     catalog.extension_origin(kFeatureFilterKind, name) + ") has no factory");
+  if (!info->make)
+    throw PluginError("feature filter '" + name + "' (from " + catalog.extension_origin(kFeatureFilterKind, name) +
+                      ") has no factory");
   std::unique_ptr<FeatureFilter> filter = info->make(params);
   if (!filter)
     throw Error("feature filter '" + name + "' (from " + catalog.extension_origin(kFeatureFilterKind, name) +

@@ -25,57 +25,65 @@ std::string FilterStackOptions::validate() const {
   return {};
 }
 
+void FilterStackOptions::bind(OptionBinder& b, FilterStackOptions& o) {
+  b.texts("filters", o.filters)
+      .selects_extensions(kFeatureFilterKind)
+      .help(
+          "dynamic-feature filters, run before pose estimation: epipolar, reprojection, appearance, semantic "
+          "or any a plugin registers. A list of names (elements may be comma lists; none or empty: no "
+          "filtering) or a map with each filter's parameters, e.g. {epipolar: {threshold_px: 1.5}, "
+          "semantic: {}}; checked by mspipe validate");
+  b.texts("filter_params", o.filter_params)
+      .sets_extensions(kFeatureFilterKind)
+      .help("more filter parameters as FILTER.PARAM=VALUE, e.g. epipolar.threshold_px=1.5");
+  if (b.is_reading()) {
+    // `filters` holds the names, then the settings of its map form (NAME.PARAM=VALUE), which go first.
+    std::vector<std::string> names, settings;
+    for (const std::string& element : o.filters)
+      (element.find('=') != std::string::npos ? settings : names).push_back(element);
+    settings.insert(settings.end(), o.filter_params.begin(), o.filter_params.end());
+    o.filters = std::move(names);
+    o.filter_params = std::move(settings);
+  }
+  b.text("filter_combination", o.combination)
+      .one_of({"union", "intersection", "prior"})
+      .help(
+          "union: any filter (DynaSLAM); intersection: semantic objects confirmed by geometry (DS-SLAM); "
+          "prior: semantic objects unless geometry shows them static, plus geometric outliers");
+  b.real("filter_object_fraction", o.object_fraction)
+      .greater_than(0)
+      .max(1)
+      .help("fraction of an object's tested features that must be geometric outliers for it to be moving");
+  b.integer("filter_min_object_outliers", o.min_object_outliers)
+      .min(1)
+      .help("intersection: geometric outliers an object needs to be moving");
+  b.integer("filter_min_object_tested", o.min_object_tested)
+      .min(1)
+      .help("prior: tested features an object needs before geometry may clear it");
+  b.real("filter_max_rejected_fraction", o.max_rejected_fraction)
+      .greater_than(0)
+      .max(1)
+      .help(
+          "without a map (initialisation, tracking lost): largest share of a frame's features the filters "
+          "may reject; above it the semantic verdict alone, then none, is kept (counted in "
+          ".filter_degraded_frames); 1: no bound");
+  b.integer("filter_min_pose_support", o.min_pose_support)
+      .min(0)
+      .help("features with a map point the filters must leave for the pose; else degraded as above; 0: no bound");
+}
+
 std::vector<ParamSpec> FilterStackOptions::param_specs() {
-  const FilterStackOptions d;
-  return {
-      ParamSpec::texts("filters", {})
-          .selects_extensions("feature_filter")
-          .help("dynamic-feature filters, run before pose estimation: epipolar, reprojection, appearance, semantic "
-                "or any a plugin registers. A list of names (elements may be comma lists; none or empty: no "
-                "filtering) or a map with each filter's parameters, e.g. {epipolar: {threshold_px: 1.5}, "
-                "semantic: {}}; checked by mspipe validate"),
-      ParamSpec::texts("filter_params", {})
-          .sets_extensions("feature_filter")
-          .help("more filter parameters as FILTER.PARAM=VALUE, e.g. epipolar.threshold_px=1.5"),
-      ParamSpec::text("filter_combination", d.combination)
-          .one_of({"union", "intersection", "prior"})
-          .help("union: any filter (DynaSLAM); intersection: semantic objects confirmed by geometry (DS-SLAM); "
-                "prior: semantic objects unless geometry shows them static, plus geometric outliers"),
-      ParamSpec::real("filter_object_fraction", d.object_fraction)
-          .greater_than(0)
-          .max(1)
-          .help("fraction of an object's tested features that must be geometric outliers for it to be moving"),
-      ParamSpec::integer("filter_min_object_outliers", d.min_object_outliers)
-          .min(1)
-          .help("intersection: geometric outliers an object needs to be moving"),
-      ParamSpec::integer("filter_min_object_tested", d.min_object_tested)
-          .min(1)
-          .help("prior: tested features an object needs before geometry may clear it"),
-      ParamSpec::real("filter_max_rejected_fraction", d.max_rejected_fraction)
-          .greater_than(0)
-          .max(1)
-          .help("without a map (initialisation, tracking lost): largest share of a frame's features the filters "
-                "may reject; above it the semantic verdict alone, then none, is kept (counted in "
-                ".filter_degraded_frames); 1: no bound"),
-      ParamSpec::integer("filter_min_pose_support", d.min_pose_support)
-          .min(0)
-          .help("features with a map point the filters must leave for the pose; else degraded as above; 0: no bound"),
-  };
+  std::vector<ParamSpec> specs;
+  OptionBinder b = OptionBinder::declaring(specs);
+  FilterStackOptions defaults;
+  bind(b, defaults);
+  return specs;
 }
 
 FilterStackOptions FilterStackOptions::from_params(const Params& p) {
   FilterStackOptions o;
-  // `filters` holds the names, then the settings of its map form (NAME.PARAM=VALUE).
-  for (const std::string& element : p.texts("filters"))
-    (element.find('=') != std::string::npos ? o.filter_params : o.filters).push_back(element);
-  const auto& more = p.texts("filter_params");
-  o.filter_params.insert(o.filter_params.end(), more.begin(), more.end());
-  o.combination = p.text("filter_combination");
-  o.object_fraction = p.real("filter_object_fraction");
-  o.min_object_outliers = static_cast<int>(p.integer("filter_min_object_outliers"));
-  o.min_object_tested = static_cast<int>(p.integer("filter_min_object_tested"));
-  o.max_rejected_fraction = p.real("filter_max_rejected_fraction");
-  o.min_pose_support = static_cast<int>(p.integer("filter_min_pose_support"));
+  OptionBinder b = OptionBinder::reading(p);
+  bind(b, o);
   return o;
 }
 

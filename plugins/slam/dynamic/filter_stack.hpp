@@ -32,6 +32,7 @@
 #include <string>
 #include <vector>
 
+#include "mspipe/option_binder.hpp"
 #include "mspipe/params.hpp"
 #include "mspipe/slam/feature_filter.hpp"
 
@@ -62,6 +63,13 @@ struct FilterStackOptions {
   /// (the filter names and texts are checked when the stack is built).
   std::string validate() const;
 
+  /// Binds the stage parameters that configure a stack to `o`'s members
+  /// (option_binder.hpp): filters, filter_params, filter_combination,
+  /// filter_object_fraction, filter_min_object_outliers,
+  /// filter_min_object_tested, filter_max_rejected_fraction,
+  /// filter_min_pose_support. Reading, `filters`' map-form settings
+  /// (NAME.PARAM=VALUE) move to the front of filter_params.
+  static void bind(OptionBinder& b, FilterStackOptions& o);
   /// The stage parameters that configure a stack, for a SLAM stage's spec():
   /// filters, filter_params, filter_combination, filter_object_fraction,
   /// filter_min_object_outliers, filter_min_object_tested,

@@ -40,7 +40,7 @@ inline synthetic::SyntheticEndoscopeOptions static_scene_options(bool stereo) {
   synthetic::SyntheticEndoscopeOptions o = synthetic::SyntheticEndoscopeOptions::ideal();
   o.seed = 3;
   o.stereo = stereo;
-  o.instruments = 0;           // no moving objects
+  o.instruments = 0;            // no moving objects
   o.breathing.enabled = false;  // rigid scene
   o.tof = false;
   o.gt_points = 0;
@@ -49,18 +49,20 @@ inline synthetic::SyntheticEndoscopeOptions static_scene_options(bool stereo) {
 
 struct RunResult {
   std::vector<FrameResult> frames;
-  std::vector<Eigen::Isometry3d> groundtruth;  ///< per frame, T_world_camera
+  std::vector<Eigen::Isometry3d> groundtruth;              ///< per frame, T_world_camera
   std::vector<std::optional<Eigen::Isometry3d>> estimate;  ///< final, per frame
   double scale = 0.0, initial_scale = 0.0;
   std::size_t keyframes = 0, points = 0;
   int initializations = 0;
 };
 
-/// Runs the SLAM (inline mapping: deterministic) on frames [0, n) of the scene;
+/// Runs the SLAM (inline mapping: deterministic; tracking and mapping alone,
+/// without relocalisation and loop closing) on frames [0, n) of the scene;
 /// with `drop_mask` the SLAM is not told where the instruments are.
 inline RunResult run_on_scene(const synthetic::SyntheticEndoscope& scene, SlamOptions options, int n,
                               bool with_kinematics, bool drop_mask = false) {
   options.mapping_thread = false;
+  options.relocalization = options.loop_closing = false;
   SlamSystem slam(options, committed_vocabulary());
   RunResult r;
   for (int k = 0; k < n; ++k) {

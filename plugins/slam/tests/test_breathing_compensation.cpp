@@ -105,6 +105,7 @@ struct BreathingRun {
 
 BreathingRun run_breathing(const synthetic::SyntheticEndoscope& scene, bool with_model, int frames) {
   SlamOptions o;
+  o.relocalization = o.loop_closing = false;  // tracking and mapping alone
   o.mode = SensorMode::kRgbd;
   o.mapping_thread = false;
   o.tracking.breathing.enabled = with_model;

@@ -395,17 +395,18 @@ TEST(MapFileSystem, ALaterRunLocalisesInTheSavedMap) {
   SlamOptions o;
   o.mode = SensorMode::kRgbd;
   o.mapping_thread = false;
+  o.loop_closing = false;
   const Eigen::Isometry3d first_camera = frame_at(0.0, 0).second;
   {
+    o.relocalization = false;  // the first run maps; the second relocalises in its map
     SlamSystem first(o, vocabulary);
     for (int k = 0; k < 50; ++k) first.process(frame_at(M_PI * k / 50, static_cast<std::uint64_t>(k)).first);
     first.finish();
     ASSERT_GT(first.num_keyframes(), 2u);
     save_map(path, first.map(), SensorMode::kRgbd, *vocabulary);
   }
+  o.relocalization = true;
   SlamSystem second(o, vocabulary);
-  BowRelocalizer relocalizer(*vocabulary);
-  second.tracker().set_relocalizer(&relocalizer);
   const LoadedMap info = second.load_map(path);
   EXPECT_GT(info.header.keyframes, 2u);
   int tracked = 0;

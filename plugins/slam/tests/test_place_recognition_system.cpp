@@ -42,13 +42,8 @@ SystemRun run_system(SensorMode mode, int frames_per_turn, double turns, bool lo
   o.mode = mode;
   o.mapping_thread = false;  // deterministic
   auto vocabulary = std::make_shared<const BowVocabulary>(testing::test_vocabulary());
+  o.loop_closing = loop_closing;  // relocalization: on (the default)
   SlamSystem slam(o, vocabulary);
-  BowRelocalizer relocalizer(*vocabulary);
-  LoopClosingOptions lo;
-  lo.fix_scale = mode != SensorMode::kMonocular;
-  LoopCloser closer(*vocabulary, lo);
-  slam.tracker().set_relocalizer(&relocalizer);
-  if (loop_closing) slam.mapper().set_keyframe_consumer(&closer);
   const testing::LoopPath path;
   SystemRun run;
   const int n = static_cast<int>(std::lround(frames_per_turn * turns));
@@ -58,12 +53,11 @@ SystemRun run_system(SensorMode mode, int frames_per_turn, double turns, bool lo
     run.truth.push_back(view.T_world_camera);
   }
   slam.finish();
-  closer.finish();
   for (const auto& [t, pose] : slam.frame_poses()) {
     run.estimate.push_back(pose);
     run.tracked += pose.has_value();
   }
-  run.loops = closer.stats();
+  if (slam.loop_closer()) run.loops = slam.loop_closer()->stats();
   {
     std::lock_guard<std::mutex> lock(slam.map().mutex());
     for (const KeyFramePtr& k : slam.map().keyframes()) {
@@ -73,7 +67,7 @@ SystemRun run_system(SensorMode mode, int frames_per_turn, double turns, bool lo
       run.revisit_keyframes_joined += joined;
     }
   }
-  run.relocalization = relocalizer.stats();
+  run.relocalization = slam.relocalizer()->stats();
   return run;
 }
 

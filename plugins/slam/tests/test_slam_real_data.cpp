@@ -42,6 +42,7 @@ TEST(SlamRealData, RgbdFiveFramesAreAllTracked) {
   ASSERT_EQ(truth.size(), 5u);
 
   SlamOptions o;
+  o.relocalization = o.loop_closing = false;  // tracking and mapping alone
   o.mode = SensorMode::kRgbd;
   o.mapping_thread = false;
   SlamSystem slam(o, testing::committed_vocabulary());
@@ -91,6 +92,7 @@ TEST(SlamRealData, EurocStandingStillStereoHasNoDrift) {
   const std::optional<Trajectory> gt = sequence.groundtruth();
   ASSERT_TRUE(gt);
   SlamOptions o;
+  o.relocalization = o.loop_closing = false;  // tracking and mapping alone
   o.mode = SensorMode::kStereo;
   o.mapping_thread = false;
   SlamSystem slam(o, testing::committed_vocabulary());
@@ -107,8 +109,8 @@ TEST(SlamRealData, EurocStandingStillStereoHasNoDrift) {
   }
   slam.finish();
   const auto poses = slam.frame_poses();
-  ASSERT_TRUE(poses.front().second && poses.back().second);
-  const Eigen::Isometry3d est_rel = poses.front().second->inverse() * *poses.back().second;
+  ASSERT_TRUE(poses.front().T_world_camera && poses.back().T_world_camera);
+  const Eigen::Isometry3d est_rel = poses.front().T_world_camera->inverse() * *poses.back().T_world_camera;
   // Ground truth of the same two instants (nearest stamps), in the rectified camera frame.
   auto nearest = [&](double t) {
     const StampedPose* best = &gt->poses.front();

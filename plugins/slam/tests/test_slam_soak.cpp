@@ -25,14 +25,8 @@ TEST(SlamSoak, MapStaysBoundedOverLapsOfTheSamePathAndCulledKeyframesAreFreed) {
   const synthetic::SyntheticEndoscope scene(testing::static_scene_options(false));
   SlamOptions o;
   o.mode = SensorMode::kMonocular;
-  o.mapping_thread = false;  // deterministic
-  SlamSystem slam(o, testing::committed_vocabulary());
-  BowRelocalizer relocalizer(slam.vocabulary());
-  slam.tracker().set_relocalizer(&relocalizer);
-  LoopClosingOptions lo;
-  lo.threaded = false;
-  LoopCloser closer(slam.vocabulary(), lo);
-  slam.mapper().set_keyframe_consumer(&closer);
+  o.mapping_thread = false;                             // deterministic
+  SlamSystem slam(o, testing::committed_vocabulary());  // with relocalization and loop closing, as slam.orb
 
   std::map<std::uint64_t, std::weak_ptr<KeyFrame>> seen;  // every keyframe that was ever in the map
   std::vector<LapCounts> after_lap;
@@ -77,7 +71,6 @@ TEST(SlamSoak, MapStaysBoundedOverLapsOfTheSamePathAndCulledKeyframesAreFreed) {
   EXPECT_GT(culled, 0u);
   EXPECT_LE(culled_alive, 2u);
   slam.finish();
-  closer.finish();
 }
 
 }  // namespace

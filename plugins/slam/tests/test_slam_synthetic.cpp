@@ -177,6 +177,7 @@ TEST_F(SlamSynthetic, SequentialRunsAreIdentical) {
 TEST_F(SlamSynthetic, MappingThreadTracksToo) {
   const synthetic::SyntheticEndoscope scene(testing::static_scene_options(true));
   SlamOptions o;
+  o.relocalization = o.loop_closing = false;  // tracking and mapping alone
   o.mode = SensorMode::kStereo;
   o.mapping_thread = true;
   SlamSystem slam(o, testing::committed_vocabulary());
@@ -196,6 +197,7 @@ TEST_F(SlamSynthetic, MappingThreadTracksToo) {
 TEST_F(SlamSynthetic, MaskedPixelsCarryNoFeatures) {
   const synthetic::SyntheticEndoscope scene(testing::static_scene_options(true));
   SlamOptions o;
+  o.relocalization = o.loop_closing = false;  // tracking and mapping alone
   o.mode = SensorMode::kStereo;
   o.mapping_thread = false;
   SlamSystem slam(o, testing::committed_vocabulary());
@@ -217,6 +219,7 @@ TEST_F(SlamSynthetic, UnusableFramesGiveClearErrors) {
   const synthetic::SyntheticSample s = scene.render(0);
   auto expect_error = [&](SensorMode mode, Frame f, const std::string& fragment) {
     SlamOptions o;
+    o.relocalization = o.loop_closing = false;  // tracking and mapping alone
     o.mode = mode;
     o.mapping_thread = false;
     SlamSystem slam(o, testing::committed_vocabulary());

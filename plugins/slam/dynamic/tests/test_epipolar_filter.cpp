@@ -5,8 +5,8 @@
 #include <stdexcept>
 #include <vector>
 
-#include "dynamic/filter_catalog.hpp"
 #include "dynamic/epipolar_filter.hpp"
+#include "dynamic/filter_catalog.hpp"
 #include "synthetic_filter_input.hpp"
 #include "two_view_fixture.hpp"
 

@@ -144,8 +144,7 @@ TEST(FeatureFilterCatalog, DeclarationsAreCheckedWhenRegisteredAndTheInterfaceVe
   EXPECT_THROW(registry.add_extension(&feature_filter_extension<Counting>), PluginConflictError);
   registry.add_extension(&future_filter, "future.so");
   const std::string v = error_of([&] { find_feature_filter("from_the_future", registry); });
-  EXPECT_NE(v.find("feature filter 'from_the_future' (from future.so) was built against version 2"),
-            std::string::npos)
+  EXPECT_NE(v.find("feature filter 'from_the_future' (from future.so) was built against version 2"), std::string::npos)
       << v;
 }
 
@@ -164,17 +163,19 @@ TEST(FeatureFilterParams, NamesFromListsAndCommaTexts) {
       << unknown;
   EXPECT_NE(unknown.find("registered: appearance, epipolar, reprojection, semantic"), std::string::npos) << unknown;
   EXPECT_NE(error_of([&] { names({"epipolar,epipolar"}); }).find("'epipolar' is selected twice"), std::string::npos);
-  EXPECT_NE(error_of([&] { names({"none", "semantic"}); }).find("filters: 'none' cannot be combined"),
+  EXPECT_NE(error_of([&] {
+              names({"none", "semantic"});
+            }).find("filters: 'none' cannot be combined"),
             std::string::npos);
   EXPECT_THROW(names({"nope"}), ConfigError);
 }
 
 TEST(FeatureFilterParams, TextsBecomeValidatedParams) {
-  const auto sel = parse_feature_filter_params(
-      {"counting"},
-      {"counting.gain=2.5", " counting.steps = 7", "counting.on=true", "counting.ids=[3, 4,5]", "counting.mode=b",
-       "counting.weights=0.25,0.75"},
-      with_counting());
+  const auto sel =
+      parse_feature_filter_params({"counting"},
+                                  {"counting.gain=2.5", " counting.steps = 7", "counting.on=true",
+                                   "counting.ids=[3, 4,5]", "counting.mode=b", "counting.weights=0.25,0.75"},
+                                  with_counting());
   ASSERT_EQ(sel.size(), 1u);
   EXPECT_EQ(sel[0].name, "counting");
   const Params& p = sel[0].params;
@@ -185,7 +186,8 @@ TEST(FeatureFilterParams, TextsBecomeValidatedParams) {
   EXPECT_EQ(p.text("mode"), "b");
   EXPECT_EQ(p.reals("weights"), (std::vector<double>{0.25, 0.75}));
   // Defaults when nothing is set; texts for a registered filter that is not selected are checked, then dropped.
-  const auto defaults = parse_feature_filter_params({"counting", "epipolar"}, {"semantic.dilation_px=4"}, with_counting());
+  const auto defaults =
+      parse_feature_filter_params({"counting", "epipolar"}, {"semantic.dilation_px=4"}, with_counting());
   ASSERT_EQ(defaults.size(), 2u);
   EXPECT_DOUBLE_EQ(defaults[0].params.real("gain"), 1.0);
   EXPECT_DOUBLE_EQ(defaults[1].params.real("threshold_px"), 1.0);

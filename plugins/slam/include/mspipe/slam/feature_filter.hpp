@@ -41,9 +41,9 @@
 
 #include "mspipe/extension.hpp"
 #include "mspipe/params.hpp"
-#include "mspipe/plugin.hpp"
 #include "mspipe/payloads/camera_model.hpp"
 #include "mspipe/payloads/frame.hpp"
+#include "mspipe/plugin.hpp"
 
 namespace mspipe {
 
@@ -196,8 +196,8 @@ ExtensionSpec feature_filter_extension() {
   spec.params = info->params;
   spec.properties = {{"evidence", info->evidence == FeatureEvidence::kSemantic ? "semantic" : "geometric"},
                      {"reads the previous frame", info->reads_previous ? "yes" : "no"},
-                     {"set in slam.orb as", "filters: {" + info->name + ": {PARAM: VALUE}}, or filter_params: " +
-                                                info->name + ".PARAM=VALUE"}};
+                     {"set in slam.orb as", "filters: {" + info->name +
+                                                ": {PARAM: VALUE}}, or filter_params: " + info->name + ".PARAM=VALUE"}};
   spec.interface_version = kFeatureFilterInterfaceVersion;
   spec.details = std::move(info);
   return spec;
