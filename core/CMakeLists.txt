@@ -38,7 +38,22 @@ target_link_libraries(mspipe_core
   PRIVATE yaml-cpp ${CMAKE_DL_LIBS})
 target_compile_options(mspipe_core PRIVATE ${MSPIPE_WARNINGS})
 
-install(TARGETS mspipe_core EXPORT mspipeTargets
+# mspipe_testing: the stage test harness (mspipe/testing/stage_harness.hpp),
+# installed for third parties' stage tests.
+add_library(mspipe_stage_testing SHARED src/testing/stage_harness.cpp)
+add_library(mspipe::testing ALIAS mspipe_stage_testing)
+set_target_properties(mspipe_stage_testing PROPERTIES
+  OUTPUT_NAME mspipe_stage_testing
+  EXPORT_NAME testing
+  VERSION ${PROJECT_VERSION}
+  SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR}
+  CXX_VISIBILITY_PRESET hidden
+  VISIBILITY_INLINES_HIDDEN ON
+  INSTALL_RPATH "$ORIGIN")
+target_link_libraries(mspipe_stage_testing PUBLIC mspipe_core)
+target_compile_options(mspipe_stage_testing PRIVATE ${MSPIPE_WARNINGS})
+
+install(TARGETS mspipe_core mspipe_stage_testing EXPORT mspipeTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/mspipe DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -40,13 +40,13 @@ std::vector<double> to_vector(const cv::Mat& m) {
 
 }  // namespace
 
-std::optional<std::string> CameraCalibrationOptions::validate() const {
+std::string CameraCalibrationOptions::validate() const {
   if (min_views < 2) return "min_views = " + std::to_string(min_views) + " is below the minimum 2";
   if (min_points_per_view < 4) {
     return "min_points_per_view = " + std::to_string(min_points_per_view) + " is below the minimum 4";
   }
   if (max_iterations < 1) return "max_iterations = " + std::to_string(max_iterations) + " is below the minimum 1";
-  return std::nullopt;
+  return {};
 }
 
 int CameraCalibrationOptions::flags() const {
@@ -103,7 +103,7 @@ double reprojection_rms(const std::vector<cv::Point3f>& object, const std::vecto
 
 CameraCalibrationResult calibrate_camera(const ObjectViews& object, const ImageViews& image, cv::Size image_size,
                                          const CameraCalibrationOptions& options) {
-  if (const auto problem = options.validate()) throw std::invalid_argument(*problem);
+  if (const auto problem = options.validate(); !problem.empty()) throw std::invalid_argument(problem);
   check_views(object, image, options, "camera calibration");
   if (image_size.width <= 0 || image_size.height <= 0) {
     throw CalibrationInputError("camera calibration: image size " + std::to_string(image_size.width) + "x" +
@@ -138,7 +138,7 @@ StereoCalibrationResult calibrate_stereo(const ObjectViews& object, const ImageV
                                          const CameraCalibrationResult& left_camera,
                                          const CameraCalibrationResult& right_camera,
                                          const CameraCalibrationOptions& options) {
-  if (const auto problem = options.validate()) throw std::invalid_argument(*problem);
+  if (const auto problem = options.validate(); !problem.empty()) throw std::invalid_argument(problem);
   check_views(object, left, options, "stereo calibration (left)");
   check_views(object, right, options, "stereo calibration (right)");
   if (left_camera.image_size != right_camera.image_size) {

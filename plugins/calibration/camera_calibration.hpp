@@ -32,7 +32,7 @@ struct CameraCalibrationOptions {
   int max_iterations = 100;
 
   /// A description naming the field, its value and the bound it violates; nothing when valid.
-  std::optional<std::string> validate() const;
+  std::string validate() const;
   int flags() const;
 };
 

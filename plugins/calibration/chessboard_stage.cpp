@@ -82,7 +82,7 @@ class ChessboardStage : public Stage {
     options_.fix_k3 = p.flag("fix_k3");
     options_.zero_tangential = p.flag("zero_tangential");
     options_.stereo_refine_intrinsics = p.flag("stereo_refine_intrinsics");
-    if (const auto problem = options_.validate()) throw ConfigError(*problem);
+    if (const auto problem = options_.validate(); !problem.empty()) throw ConfigError(problem);
     if (p.has("left")) left_files_ = list_files(p.path("left"));
     if (p.has("right")) {
       if (!p.has("left")) throw ConfigError("'right' is set but 'left' is not");

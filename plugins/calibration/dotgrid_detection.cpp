@@ -51,7 +51,7 @@ cv::Point2f refine_centre(const cv::Mat& grey, cv::Point2f p, float diameter, in
 
 }  // namespace
 
-std::optional<std::string> DotGridOptions::validate() const {
+std::string DotGridOptions::validate() const {
   auto bad = [](const std::string& field, double value, const std::string& bound) {
     std::ostringstream ss;
     ss << field << " = " << value << " " << bound;
@@ -75,7 +75,7 @@ std::optional<std::string> DotGridOptions::validate() const {
     return bad("match_tolerance", match_tolerance, "is outside (0, 0.5)");
   }
   if (min_dots < 4) return bad("min_dots", min_dots, "is below the minimum 4");
-  return std::nullopt;
+  return {};
 }
 
 cv::Point3f dotgrid_model_point(int id, const DotGridOptions& o) {
@@ -83,7 +83,7 @@ cv::Point3f dotgrid_model_point(int id, const DotGridOptions& o) {
 }
 
 DotGridDetection detect_dotgrid(const cv::Mat& image, const DotGridOptions& o) {
-  if (const auto problem = o.validate()) throw std::invalid_argument(*problem);
+  if (const auto problem = o.validate(); !problem.empty()) throw std::invalid_argument(problem);
   DotGridDetection d;
   if (image.empty()) {
     d.reason = "empty image";

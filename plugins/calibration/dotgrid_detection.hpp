@@ -29,7 +29,7 @@ struct DotGridOptions {
   double match_tolerance = 0.35;  ///< accept a dot within this fraction of the local spacing of its prediction
   int min_dots = 20;              ///< fewer indexed dots: the view is rejected
 
-  std::optional<std::string> validate() const;
+  std::string validate() const;
 };
 
 struct DotGridDetection {

@@ -86,11 +86,11 @@ class DotGridStage : public Stage {
     dots_.min_circularity = p.real("min_circularity");
     dots_.blob_color = static_cast<int>(p.integer("blob_color"));
     dots_.min_dots = static_cast<int>(p.integer("min_dots"));
-    if (const auto problem = dots_.validate()) throw ConfigError(node + ": " + *problem);
+    if (const auto problem = dots_.validate(); !problem.empty()) throw ConfigError(node + ": " + problem);
     options_.min_views = static_cast<int>(p.integer("min_views"));
     options_.min_points_per_view = dots_.min_dots;
     options_.fix_k3 = p.flag("fix_k3");
-    if (const auto problem = options_.validate()) throw ConfigError(node + ": " + *problem);
+    if (const auto problem = options_.validate(); !problem.empty()) throw ConfigError(node + ": " + problem);
     left_files_ = list_files(p.path("left"));
     if (p.has("right")) {
       right_files_ = list_files(p.path("right"));

@@ -84,7 +84,7 @@ std::vector<HandEyeMethod> all_handeye_methods() {
           HandEyeMethod::kDaniilidis, HandEyeMethod::kShah, HandEyeMethod::kLi};
 }
 
-std::optional<std::string> HandEyeOptions::validate() const {
+std::string HandEyeOptions::validate() const {
   std::ostringstream ss;
   if (min_poses < 3) {
     ss << "min_poses = " << min_poses << " is below the minimum 3 (AX=XB needs two independent motions)";
@@ -93,7 +93,7 @@ std::optional<std::string> HandEyeOptions::validate() const {
   } else if (!(min_axis_spread_deg >= 0 && min_axis_spread_deg < 90)) {
     ss << "min_axis_spread_deg = " << min_axis_spread_deg << " is outside [0, 90)";
   } else {
-    return std::nullopt;
+    return {};
   }
   return ss.str();
 }
@@ -106,7 +106,7 @@ double rotation_difference_deg(const Eigen::Isometry3d& a, const Eigen::Isometry
 
 void check_handeye_motion(const std::vector<Eigen::Isometry3d>& T_base_hand,
                           const std::vector<Eigen::Isometry3d>& T_camera_target, const HandEyeOptions& options) {
-  if (const auto problem = options.validate()) throw std::invalid_argument(*problem);
+  if (const auto problem = options.validate(); !problem.empty()) throw std::invalid_argument(problem);
   if (T_base_hand.size() != T_camera_target.size()) {
     throw HandEyeInputError("hand-eye: " + std::to_string(T_base_hand.size()) + " hand poses but " +
                             std::to_string(T_camera_target.size()) + " camera-to-target poses");

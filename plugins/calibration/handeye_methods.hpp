@@ -37,7 +37,7 @@ struct HandEyeOptions {
   /// The rotation axes of the informative relative motions must spread at least this much.
   double min_axis_spread_deg = 5.0;
 
-  std::optional<std::string> validate() const;
+  std::string validate() const;
 };
 
 struct HandEyeResult {

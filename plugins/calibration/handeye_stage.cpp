@@ -131,7 +131,7 @@ class HandEyeStage : public Stage {
     options_.min_poses = static_cast<int>(p.integer("min_poses"));
     options_.min_rotation_deg = p.real("min_rotation_deg");
     options_.min_axis_spread_deg = p.real("min_axis_spread_deg");
-    if (const auto problem = options_.validate()) throw ConfigError(node + ": " + *problem);
+    if (const auto problem = options_.validate(); !problem.empty()) throw ConfigError(node + ": " + problem);
     if (p.has("hand_files")) hand_files_ = by_number(list_files(p.path("hand_files")));
     if (p.has("base_files")) {
       if (!p.has("hand_files")) throw ConfigError(node + ": base_files is set but hand_files is not");

@@ -31,14 +31,14 @@ double rotation_angle_deg(const Eigen::Matrix3d& R) {
 
 const char* to_string(DeltaUnit unit) { return unit == DeltaUnit::kFrames ? "frames" : "seconds"; }
 
-std::optional<std::string> TrajectoryEvalOptions::validate() const {
+std::string TrajectoryEvalOptions::validate() const {
   if (!(max_difference_s > 0.0) || !std::isfinite(max_difference_s))
     return "max_difference_s = " + number(max_difference_s) + " must be > 0 (and finite)";
   if (!(rpe_delta > 0.0) || !std::isfinite(rpe_delta))
     return "rpe_delta = " + number(rpe_delta) + " must be > 0 (and finite)";
   if (rpe_unit == DeltaUnit::kFrames && (rpe_delta < 1.0 || rpe_delta != std::floor(rpe_delta)))
     return "rpe_delta = " + number(rpe_delta) + " must be a whole number >= 1 when rpe_unit is frames";
-  return std::nullopt;
+  return {};
 }
 
 ErrorStatistics error_statistics(std::vector<double> errors) {
@@ -109,7 +109,7 @@ RelativePoseErrors relative_pose_errors(const std::vector<Eigen::Isometry3d>& gr
 TrajectoryEvaluation evaluate_trajectory(const Trajectory& groundtruth, const Trajectory& estimate,
                                          const TrajectoryEvalOptions& options,
                                          const std::optional<EstimateSpan>& span) {
-  if (const auto problem = options.validate()) throw std::invalid_argument(*problem);
+  if (const auto problem = options.validate(); !problem.empty()) throw std::invalid_argument(problem);
   std::vector<PosePair> pairs = associate(groundtruth, estimate, options.max_difference_s);
   if (pairs.size() < kMinMatches) throw TooFewMatches(pairs.size(), options.max_difference_s);
   // In the estimate's time order, for RPE and the per-pose outputs (associate()

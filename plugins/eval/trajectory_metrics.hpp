@@ -68,7 +68,7 @@ struct TrajectoryEvalOptions {
 
   /// The first violated constraint, naming the field, its value and the bound;
   /// nothing when the options are valid.
-  std::optional<std::string> validate() const;
+  std::string validate() const;
 };
 
 /// Statistics of a set of non-negative errors. All NaN when count is 0.

@@ -75,7 +75,7 @@ class TrajectoryStage : public Stage {
     options_.max_difference_s = p.real("max_difference_s");
     options_.rpe_delta = p.real("rpe_delta");
     options_.rpe_unit = p.text("rpe_unit") == "frames" ? DeltaUnit::kFrames : DeltaUnit::kSeconds;
-    if (const auto problem = options_.validate()) throw ConfigError(*problem);
+    if (const auto problem = options_.validate(); !problem.empty()) throw ConfigError(problem);
     if (p.has("fail_above")) fail_above_ = p.real("fail_above");
     aligned_file_ = p.text("aligned_file");
     plot_file_ = p.text("plot_file");

@@ -59,7 +59,7 @@ double rotation_angle_deg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
 
 }  // namespace
 
-std::optional<std::string> RansacOptions::validate() const {
+std::string RansacOptions::validate() const {
   auto bad = [](const std::string& field, double value, const std::string& bound) {
     return field + " = " + std::to_string(value) + " must be " + bound;
   };
@@ -74,7 +74,7 @@ std::optional<std::string> RansacOptions::validate() const {
     return bad("normal_max_angle_deg", normal_max_angle_deg, "in [0, 180]");
   if (hypotheses < 1) return bad("hypotheses", hypotheses, ">= 1");
   if (refinements < 0) return bad("refinements", refinements, ">= 0");
-  return std::nullopt;
+  return {};
 }
 
 Eigen::Isometry3d fit_rigid(const std::vector<Eigen::Vector3f>& source, const std::vector<Eigen::Vector3f>& target,
@@ -91,29 +91,38 @@ Eigen::Isometry3d fit_rigid(const std::vector<Eigen::Vector3f>& source, const st
   return T;
 }
 
-RansacResult ransac_rigid(const std::vector<Eigen::Vector3f>& source, const std::vector<Eigen::Vector3f>& source_normals,
-                          const std::vector<Eigen::Vector3f>& target, const std::vector<Eigen::Vector3f>& target_normals,
-                          const std::vector<PointMatch>& matches, const RansacOptions& o) {
-  if (const auto problem = o.validate()) throw std::invalid_argument("RANSAC: " + *problem);
+RansacResult ransac_rigid(const std::vector<Eigen::Vector3f>& source,
+                          const std::vector<Eigen::Vector3f>& source_normals,
+                          const std::vector<Eigen::Vector3f>& target,
+                          const std::vector<Eigen::Vector3f>& target_normals, const std::vector<PointMatch>& matches,
+                          const RansacOptions& o) {
+  if (const auto problem = o.validate(); !problem.empty()) throw std::invalid_argument("RANSAC: " + problem);
   for (const PointMatch& m : matches)
     if (m.source < 0 || m.target < 0 || static_cast<std::size_t>(m.source) >= source.size() ||
         static_cast<std::size_t>(m.target) >= target.size())
       throw std::invalid_argument("RANSAC: match (" + std::to_string(m.source) + ", " + std::to_string(m.target) +
                                   ") out of range");
-  const bool normals = o.normal_max_angle_deg > 0 && source_normals.size() == source.size() &&
-                       target_normals.size() == target.size();
+  const bool normals =
+      o.normal_max_angle_deg > 0 && source_normals.size() == source.size() && target_normals.size() == target.size();
   RansacResult result;
   const int n = static_cast<int>(matches.size());
   if (n < 3) return result;
 
   std::vector<int> order(matches.size());
   std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(),
-                   [&](int a, int b) { return matches[a].distance < matches[b].distance; });
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return matches[a].distance < matches[b].distance; });
   const float tau = static_cast<float>(o.inlier_distance);
   const float min_cos = normals ? static_cast<float>(std::cos(o.normal_max_angle_deg * M_PI / 180.0)) : -2.0f;
-  Scorer scorer{source, source_normals, target, target_normals, matches, order, tau * tau, min_cos,
-                std::vector<int>(source.size(), 0), std::vector<int>(target.size(), 0)};
+  Scorer scorer{source,
+                source_normals,
+                target,
+                target_normals,
+                matches,
+                order,
+                tau * tau,
+                min_cos,
+                std::vector<int>(source.size(), 0),
+                std::vector<int>(target.size(), 0)};
 
   // Distinct hypotheses: a rotation apart by more than 10 degrees, or the
   // matched source points' centroid moved apart by more than 2 inlier distances.

@@ -31,18 +31,18 @@ struct PointMatch {
 };
 
 struct RansacOptions {
-  double inlier_distance = 0.0;       ///< a match is an inlier when |T s - t| is below this (> 0)
-  int max_iterations = 200000;        ///< samples drawn at most
-  int min_iterations = 1000;          ///< samples drawn at least, whatever the confidence says
-  double confidence = 0.9999;         ///< stop when an all-inlier sample was drawn with this probability
-  double edge_similarity = 0.9;       ///< min ratio of corresponding sample edges, (0, 1]; 0 disables
-  double min_edge = 0.0;              ///< sample edges shorter than this are rejected (degenerate samples)
+  double inlier_distance = 0.0;        ///< a match is an inlier when |T s - t| is below this (> 0)
+  int max_iterations = 200000;         ///< samples drawn at most
+  int min_iterations = 1000;           ///< samples drawn at least, whatever the confidence says
+  double confidence = 0.9999;          ///< stop when an all-inlier sample was drawn with this probability
+  double edge_similarity = 0.9;        ///< min ratio of corresponding sample edges, (0, 1]; 0 disables
+  double min_edge = 0.0;               ///< sample edges shorter than this are rejected (degenerate samples)
   double normal_max_angle_deg = 45.0;  ///< normals must agree within this under T; 0 disables
-  int hypotheses = 5;                 ///< distinct best hypotheses returned
-  int refinements = 3;                ///< inliers -> SVD -> inliers rounds per returned hypothesis
-  std::uint64_t seed = 1;             ///< the sampling is deterministic for a seed
+  int hypotheses = 5;                  ///< distinct best hypotheses returned
+  int refinements = 3;                 ///< inliers -> SVD -> inliers rounds per returned hypothesis
+  std::uint64_t seed = 1;              ///< the sampling is deterministic for a seed
   /// Validation: nullopt, or the field, its value and the violated bound.
-  std::optional<std::string> validate() const;
+  std::string validate() const;
 };
 
 struct RigidHypothesis {
@@ -60,9 +60,11 @@ struct RansacResult {
 /// Points and (optionally, empty = none) unit normals of both sets; matches
 /// index into them. Throws std::invalid_argument on invalid options or
 /// out-of-range indices.
-RansacResult ransac_rigid(const std::vector<Eigen::Vector3f>& source, const std::vector<Eigen::Vector3f>& source_normals,
-                          const std::vector<Eigen::Vector3f>& target, const std::vector<Eigen::Vector3f>& target_normals,
-                          const std::vector<PointMatch>& matches, const RansacOptions& options);
+RansacResult ransac_rigid(const std::vector<Eigen::Vector3f>& source,
+                          const std::vector<Eigen::Vector3f>& source_normals,
+                          const std::vector<Eigen::Vector3f>& target,
+                          const std::vector<Eigen::Vector3f>& target_normals, const std::vector<PointMatch>& matches,
+                          const RansacOptions& options);
 
 /// Least-squares rigid fit (Umeyama, no scale) of target ~ T source over the
 /// given matches. Needs at least 3 non-collinear pairs; else identity.

@@ -9,7 +9,7 @@
 
 namespace mspipe::registration {
 
-std::optional<std::string> DepthCloudOptions::validate() const {
+std::string DepthCloudOptions::validate() const {
   auto bad = [](const std::string& field, double value, const std::string& bound) {
     return field + " = " + std::to_string(value) + " must be " + bound;
   };
@@ -19,17 +19,17 @@ std::optional<std::string> DepthCloudOptions::validate() const {
   if (max_depth_m > 0 && !(max_depth_m > min_depth_m)) return bad("max_depth_m", max_depth_m, "> min_depth_m or 0");
   if (!(noise_std_m >= 0)) return bad("noise_std_m", noise_std_m, ">= 0");
   if (!metres_per_unit(output_unit)) return "output_unit = '" + output_unit + "' must be m or mm";
-  return std::nullopt;
+  return {};
 }
 
 PointCloud depth_to_cloud(const Frame& frame, const DepthCloudOptions& o) {
-  if (const auto problem = o.validate()) throw std::invalid_argument("depth to cloud: " + *problem);
+  if (const auto problem = o.validate(); !problem.empty()) throw std::invalid_argument("depth to cloud: " + problem);
   if (frame.depth.empty() || frame.depth.type() != CV_32FC1)
     throw std::invalid_argument("depth to cloud: frame " + std::to_string(frame.index) +
                                 " has no CV_32FC1 depth image (metres)");
   const CameraModel& cam = frame.camera;
-  if (!cam.valid()) throw std::invalid_argument("depth to cloud: frame " + std::to_string(frame.index) +
-                                                " has no camera model");
+  if (!cam.valid())
+    throw std::invalid_argument("depth to cloud: frame " + std::to_string(frame.index) + " has no camera model");
   if (cam.distortion_model != CameraModel::Distortion::kNone)
     for (double k : cam.distortion)
       if (k != 0) throw std::invalid_argument("depth to cloud: the frame's camera has lens distortion; undistort it");

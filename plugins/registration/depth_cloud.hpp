@@ -21,7 +21,7 @@ struct DepthCloudOptions {
   bool use_mask = true;            ///< skip pixels where the frame's mask is set (instruments)
   std::string output_unit = "mm";  ///< "mm" or "m"
   /// Validation: nullopt, or the field, its value and the violated bound.
-  std::optional<std::string> validate() const;
+  std::string validate() const;
 };
 
 /// Back-projects every valid depth pixel (finite, > 0, within the range, not

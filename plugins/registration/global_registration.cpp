@@ -29,7 +29,8 @@ struct Described {
 
 Described describe(const PointCloud& cloud, const GlobalOptions& o) {
   std::vector<int> candidates;
-  if (o.use_iss) candidates = iss_keypoints(cloud, o.iss_salient_factor * o.voxel_size, o.iss_non_max_factor * o.voxel_size);
+  if (o.use_iss)
+    candidates = iss_keypoints(cloud, o.iss_salient_factor * o.voxel_size, o.iss_non_max_factor * o.voxel_size);
   if (static_cast<int>(candidates.size()) < o.min_keypoints) {
     candidates.resize(cloud.points->size());
     for (std::size_t i = 0; i < candidates.size(); ++i) candidates[i] = static_cast<int>(i);
@@ -100,7 +101,7 @@ std::optional<PartialCloud> parse_partial_cloud(const std::string& name) {
   return std::nullopt;
 }
 
-std::optional<std::string> GlobalOptions::validate() const {
+std::string GlobalOptions::validate() const {
   auto bad = [](const std::string& field, double value, const std::string& bound) {
     return field + " = " + std::to_string(value) + " must be " + bound;
   };
@@ -121,12 +122,13 @@ std::optional<std::string> GlobalOptions::validate() const {
   if (verify_iterations < 0) return bad("verify_iterations", verify_iterations, ">= 0");
   if (min_inliers < 3) return bad("min_inliers", min_inliers, ">= 3");
   if (!(min_fitness >= 0 && min_fitness <= 1)) return bad("min_fitness", min_fitness, "in [0, 1]");
-  return std::nullopt;
+  return {};
 }
 
 RegistrationResult global_registration(const PointCloud& source, const PointCloud& target,
                                        const GlobalOptions& options) {
-  if (const auto problem = options.validate()) throw std::invalid_argument("global registration: " + *problem);
+  if (const auto problem = options.validate(); !problem.empty())
+    throw std::invalid_argument("global registration: " + problem);
   if (!source.has_normals || !target.has_normals)
     throw std::invalid_argument("global registration needs normals on both clouds (preprocess them)");
   if (source.unit != target.unit)
@@ -190,8 +192,8 @@ RegistrationResult global_registration(const PointCloud& source, const PointClou
     }
     if (options.diagnostic_groundtruth) {
       const Eigen::Isometry3d& G = *options.diagnostic_groundtruth;
-      hyp_text << (h ? ", " : "") << ransac.hypotheses[h].inliers << "/" << std::setprecision(3) << loose.fitness
-               << "/" << tight.score / static_cast<double>(part_cloud.points->size())
+      hyp_text << (h ? ", " : "") << ransac.hypotheses[h].inliers << "/" << std::setprecision(3) << loose.fitness << "/"
+               << tight.score / static_cast<double>(part_cloud.points->size())
                << (rotation_error_deg(T_ts, G) < 5 && translation_error(T_ts, G) < 2 * tau ? " ok" : " wrong");
     }
   }
@@ -210,9 +212,9 @@ RegistrationResult global_registration(const PointCloud& source, const PointClou
   if (G_whole_part) {
     std::vector<std::pair<float, bool>> ranked;
     for (const PointMatch& m : matches)
-      ranked.emplace_back(m.distance, (*G_whole_part * part.xyz[m.source].cast<double>() -
-                                       whole.xyz[m.target].cast<double>())
-                                              .norm() < tau);
+      ranked.emplace_back(
+          m.distance,
+          (*G_whole_part * part.xyz[m.source].cast<double>() - whole.xyz[m.target].cast<double>()).norm() < tau);
     std::sort(ranked.begin(), ranked.end());
     int good = 0, good_quarter = 0;
     for (std::size_t i = 0; i < ranked.size(); ++i) {
@@ -230,8 +232,8 @@ RegistrationResult global_registration(const PointCloud& source, const PointClou
       r.message = "too few inliers (" + std::to_string(r.inliers) + " < " + std::to_string(options.min_inliers) +
                   "): " + r.message;
     else
-      r.message = "fitness " + std::to_string(r.fitness) + " below min_fitness " +
-                  std::to_string(options.min_fitness) + ": " + r.message;
+      r.message = "fitness " + std::to_string(r.fitness) + " below min_fitness " + std::to_string(options.min_fitness) +
+                  ": " + r.message;
   }
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return r;

@@ -58,7 +58,7 @@ struct GlobalOptions {
   /// hypotheses were right.
   std::optional<Eigen::Isometry3d> diagnostic_groundtruth;
   /// Validation: nullopt, or the field, its value and the violated bound.
-  std::optional<std::string> validate() const;
+  std::string validate() const;
 };
 
 /// Estimates T_target_source. `converged` is false (with a message) when too

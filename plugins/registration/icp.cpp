@@ -8,9 +8,9 @@
 #include <stdexcept>
 #include <vector>
 
+#include <pcl/kdtree/kdtree_flann.h>
 #include <Eigen/Cholesky>
 #include <Eigen/SVD>
-#include <pcl/kdtree/kdtree_flann.h>
 
 #include "worker_threads.hpp"
 
@@ -46,7 +46,7 @@ std::optional<IcpMethod> parse_icp_method(const std::string& name) {
   return std::nullopt;
 }
 
-std::optional<std::string> IcpOptions::validate() const {
+std::string IcpOptions::validate() const {
   auto bad = [](const std::string& field, double value, const std::string& bound) {
     return field + " = " + std::to_string(value) + " must be " + bound;
   };
@@ -58,12 +58,12 @@ std::optional<std::string> IcpOptions::validate() const {
   if (!(relative_mse_tolerance >= 0)) return bad("relative_mse_tolerance", relative_mse_tolerance, ">= 0");
   if (!(inlier_distance >= 0)) return bad("inlier_distance", inlier_distance, ">= 0");
   if (!(min_fitness >= 0 && min_fitness <= 1)) return bad("min_fitness", min_fitness, "in [0, 1]");
-  return std::nullopt;
+  return {};
 }
 
 RegistrationResult icp(const PointCloud& source, const PointCloud& target, const Eigen::Isometry3d& init,
                        const IcpOptions& options) {
-  if (const auto problem = options.validate()) throw std::invalid_argument("ICP: " + *problem);
+  if (const auto problem = options.validate(); !problem.empty()) throw std::invalid_argument("ICP: " + problem);
   if (source.unit != target.unit)
     throw std::invalid_argument("source unit '" + source.unit + "' differs from target unit '" + target.unit + "'");
   if (source.points->empty() || target.points->empty()) throw std::invalid_argument("ICP needs non-empty clouds");

@@ -30,7 +30,7 @@ struct IcpOptions {
   /// Fitness and inlier RMSE are then those of the target points. Point-to-plane then needs source normals.
   bool partial_target = false;
   /// Validation: nullopt, or the field, its value and the violated bound.
-  std::optional<std::string> validate() const;
+  std::string validate() const;
 };
 
 /// Refines `init` (T_target_source). Point-to-plane needs the normals of the fixed cloud (the target, or the

@@ -252,10 +252,10 @@ double unit_factor(const std::string& from, const std::string& to) {
   return *f / *t;
 }
 
-std::optional<std::string> LoadModelOptions::validate() const {
+std::string LoadModelOptions::validate() const {
   if (!metres_per_unit(file_unit)) return "file_unit must be m or mm, not '" + file_unit + "'";
   if (!metres_per_unit(output_unit)) return "output_unit must be m or mm, not '" + output_unit + "'";
-  return std::nullopt;
+  return {};
 }
 
 void compute_vertex_normals(TriangleMesh& mesh) {
@@ -272,7 +272,7 @@ void compute_vertex_normals(TriangleMesh& mesh) {
 }
 
 TriangleMesh load_model(const fs::path& path, const LoadModelOptions& options) {
-  if (const auto problem = options.validate()) throw std::invalid_argument(*problem);
+  if (const auto problem = options.validate(); !problem.empty()) throw std::invalid_argument(problem);
   const double scale = unit_factor(options.file_unit, options.output_unit);
   TriangleMesh model;
   if (fs::is_directory(path)) {

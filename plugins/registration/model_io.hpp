@@ -24,7 +24,7 @@ struct LoadModelOptions {
   std::string output_unit = "mm";  ///< unit of the returned model
   std::string frame = "model";
   /// Validation: an error message, or nullopt when the options are usable.
-  std::optional<std::string> validate() const;
+  std::string validate() const;
 };
 
 /// Loads a mesh or a cloud: PLY, PCD, OBJ, STL or legacy VTK (a cloud gives a

@@ -120,12 +120,12 @@ class VisibleSurfaceStage : public Stage {
     camera_.width = static_cast<int>(p.integers("size")[0]);
     camera_.height = static_cast<int>(p.integers("size")[1]);
     camera_.depth_tolerance = p.real("depth_tolerance");
-    if (const auto problem = camera_.validate()) throw ConfigError(*problem);
+    if (const auto problem = camera_.validate(); !problem.empty()) throw ConfigError(problem);
     poisson_depth_ = static_cast<int>(p.integer("poisson_depth"));
     poisson_.depth = std::max(2, poisson_depth_);
     poisson_.point_weight = p.real("poisson_point_weight");
     poisson_.trim_distance = p.real("poisson_trim");
-    if (const auto problem = poisson_.validate()) throw ConfigError(*problem);
+    if (const auto problem = poisson_.validate(); !problem.empty()) throw ConfigError(problem);
   }
   Flow process(const Inputs& in, Outputs& out) override {
     auto mesh = in.get<TriangleMesh>("mesh");
@@ -186,7 +186,7 @@ class DepthToCloudStage : public Stage {
     o_.use_mask = p.flag("use_mask");
     o_.output_unit = p.text("output_unit");
     pose_to_output_ = unit_factor(p.text("pose_unit"), o_.output_unit);
-    if (const auto problem = o_.validate()) throw ConfigError(*problem);
+    if (const auto problem = o_.validate(); !problem.empty()) throw ConfigError(problem);
   }
   Flow process(const Inputs& in, Outputs& out) override {
     const auto frame = in.get<Frame>("frame");

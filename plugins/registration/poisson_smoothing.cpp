@@ -34,7 +34,7 @@ double median_spacing(const TriangleMesh& mesh, const pcl::KdTreeFLANN<pcl::Poin
 
 }  // namespace
 
-std::optional<std::string> PoissonOptions::validate() const {
+std::string PoissonOptions::validate() const {
   auto bad = [](const std::string& field, double value, const std::string& bound) {
     return field + " = " + std::to_string(value) + " must be " + bound;
   };
@@ -42,11 +42,12 @@ std::optional<std::string> PoissonOptions::validate() const {
   if (!(point_weight >= 0)) return bad("point_weight", point_weight, ">= 0");
   if (!(samples_per_node >= 1)) return bad("samples_per_node", samples_per_node, ">= 1");
   if (!(trim_distance >= 0)) return bad("trim_distance", trim_distance, ">= 0");
-  return std::nullopt;
+  return {};
 }
 
 TriangleMesh poisson_smooth(const TriangleMesh& mesh, const PoissonOptions& options) {
-  if (const auto problem = options.validate()) throw std::invalid_argument("Poisson smoothing: " + *problem);
+  if (const auto problem = options.validate(); !problem.empty())
+    throw std::invalid_argument("Poisson smoothing: " + problem);
   if (mesh.vertices.size() < 10) throw std::invalid_argument("Poisson smoothing needs at least 10 vertices");
   TriangleMesh input = mesh;
   if (input.normals.size() != input.vertices.size()) {

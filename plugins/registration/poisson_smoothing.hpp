@@ -20,7 +20,7 @@ struct PoissonOptions {
   /// Poisson's closing hull, not the model. 0: 2 x the input's median edge length.
   double trim_distance = 0.0;
   /// Validation: nullopt, or the field, its value and the violated bound.
-  std::optional<std::string> validate() const;
+  std::string validate() const;
 };
 
 /// Needs triangles or per-vertex normals (oriented outwards, towards the camera

@@ -38,7 +38,7 @@ PointCloud with_points(const PointCloud& like, PointCloud::Cloud::Ptr points, st
 
 }  // namespace
 
-std::optional<std::string> PreprocessOptions::validate() const {
+std::string PreprocessOptions::validate() const {
   if (!(voxel_size >= 0) || !std::isfinite(voxel_size)) return "voxel_size must be >= 0";
   if (outlier_neighbours < 0) return "outlier_neighbours must be >= 0";
   if (outlier_neighbours > 0 && !(outlier_std_ratio > 0)) return "outlier_std_ratio must be > 0";
@@ -47,7 +47,7 @@ std::optional<std::string> PreprocessOptions::validate() const {
   if (estimate_normals && normal_radius == 0 && voxel_size == 0)
     return "normal_radius or voxel_size must be set to estimate normals";
   if (!viewpoint.allFinite()) return "viewpoint must be finite";
-  return std::nullopt;
+  return {};
 }
 
 PointCloud voxel_downsample(const PointCloud& cloud, double voxel_size) {
@@ -185,7 +185,7 @@ PointCloud estimate_normals(const PointCloud& cloud, double radius, const Eigen:
 }
 
 PreprocessResult preprocess(const PointCloud& cloud, const PreprocessOptions& options) {
-  if (const auto problem = options.validate()) throw std::invalid_argument(*problem);
+  if (const auto problem = options.validate(); !problem.empty()) throw std::invalid_argument(problem);
   PreprocessResult r;
   r.input_points = cloud.points->size();
   PointCloud current = voxel_downsample(cloud, options.voxel_size);

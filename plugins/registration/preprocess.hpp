@@ -20,7 +20,7 @@ struct PreprocessOptions {
   double normal_radius = 0.0;      ///< normal estimation radius; 0: 2 x voxel_size
   bool estimate_normals = true;    ///< false keeps the input's normals (when it has them)
   Eigen::Vector3d viewpoint = Eigen::Vector3d::Zero();  ///< normals are flipped to face it
-  std::optional<std::string> validate() const;
+  std::string validate() const;
 };
 
 struct PreprocessResult {

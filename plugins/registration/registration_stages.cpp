@@ -217,7 +217,7 @@ class GlobalStage : public Stage {
     if (!p.path("init_file").empty()) init_ = read_transform_file(p.path("init_file"));
     GlobalOptions check = o_;
     check.voxel_size = voxel_mm_;
-    if (const auto problem = check.validate()) throw ConfigError(*problem);
+    if (const auto problem = check.validate(); !problem.empty()) throw ConfigError(problem);
   }
   Flow process(const Inputs& in, Outputs& out) override {
     const auto source = in.get<PointCloud>("source");

@@ -8,15 +8,15 @@
 
 namespace mspipe::registration {
 
-std::optional<std::string> VisibilityCamera::validate() const {
+std::string VisibilityCamera::validate() const {
   if (!(fx > 0) || !(fy > 0)) return "focal lengths must be > 0";
   if (width < 1 || height < 1 || width > 16384 || height > 16384) return "image size must be in [1, 16384]";
   if (!(near >= 0) || !(depth_tolerance >= 0)) return "near and depth_tolerance must be >= 0";
-  return std::nullopt;
+  return {};
 }
 
 TriangleMesh visible_surface(const TriangleMesh& mesh, const VisibilityCamera& cam) {
-  if (const auto problem = cam.validate()) throw std::invalid_argument(*problem);
+  if (const auto problem = cam.validate(); !problem.empty()) throw std::invalid_argument(problem);
   if (mesh.triangles.empty()) throw std::invalid_argument("visible_surface needs a mesh with triangles");
   const Eigen::Isometry3d T_camera_model = cam.T_model_camera.inverse();
   const std::size_t n = mesh.vertices.size();

@@ -18,7 +18,7 @@ struct VisibilityCamera {
   int width = 640, height = 480;
   double near = 0.0;           ///< closer vertices are invisible (mesh unit)
   double depth_tolerance = 0;  ///< a vertex is visible within this of the z-buffer; 0: 1% of its depth
-  std::optional<std::string> validate() const;
+  std::string validate() const;
 };
 
 /// Vertices in front of the camera, inside the image and not occluded; the

@@ -34,7 +34,7 @@ cv::Mat colour_purity(const cv::Mat& bgr, PurityMeasure measure) {
   return out;
 }
 
-std::optional<std::string> InstrumentSegmentationOptions::validate() const {
+std::string InstrumentSegmentationOptions::validate() const {
   if (!(max_purity > 0 && max_purity < 1)) return "max_purity = " + std::to_string(max_purity) + " must lie in (0, 1)";
   if (min_brightness < 0 || min_brightness > 254)
     return "min_brightness = " + std::to_string(min_brightness) + " must lie in [0, 254]";
@@ -43,7 +43,7 @@ std::optional<std::string> InstrumentSegmentationOptions::validate() const {
   if (open_px < 0 || open_px > 101) return "open_px = " + std::to_string(open_px) + " must lie in [0, 101]";
   if (close_px < 0 || close_px > 101) return "close_px = " + std::to_string(close_px) + " must lie in [0, 101]";
   if (min_area_px < 0) return "min_area_px = " + std::to_string(min_area_px) + " must be >= 0";
-  return std::nullopt;
+  return {};
 }
 
 namespace {
@@ -70,7 +70,7 @@ void drop_small_components(cv::Mat& mask, int min_area) {
 }  // namespace
 
 cv::Mat segment_instruments(const cv::Mat& bgr, const InstrumentSegmentationOptions& options) {
-  if (const auto problem = options.validate()) throw std::invalid_argument(*problem);
+  if (const auto problem = options.validate(); !problem.empty()) throw std::invalid_argument(problem);
   const cv::Mat purity = colour_purity(bgr, options.measure);
   cv::Mat mask(bgr.size(), CV_8UC1);
   const float threshold = static_cast<float>(options.max_purity);

@@ -42,7 +42,7 @@ struct InstrumentSegmentationOptions {
   int min_area_px = 300;  ///< smaller connected components are dropped, 0: keep all
 
   /// The first violated bound, naming the field and the value; nothing when valid.
-  std::optional<std::string> validate() const;
+  std::string validate() const;
 };
 
 /// The instrument mask of a BGR image: CV_8UC1, 255 on instruments, 0 elsewhere.

@@ -8,7 +8,7 @@
 
 namespace mspipe::segmentation {
 
-std::optional<std::string> InstrumentTrackerOptions::validate() const {
+std::string InstrumentTrackerOptions::validate() const {
   if (max_features < 1) return "max_features = " + std::to_string(max_features) + " must be >= 1";
   if (!(feature_quality > 0 && feature_quality < 1))
     return "feature_quality = " + std::to_string(feature_quality) + " must lie in (0, 1)";
@@ -23,11 +23,11 @@ std::optional<std::string> InstrumentTrackerOptions::validate() const {
   if (!(reseed_fraction >= 0 && reseed_fraction <= 1))
     return "reseed_fraction = " + std::to_string(reseed_fraction) + " must lie in [0, 1]";
   if (cloud_stride_px < 1) return "cloud_stride_px = " + std::to_string(cloud_stride_px) + " must be >= 1";
-  return std::nullopt;
+  return {};
 }
 
 InstrumentTracker::InstrumentTracker(const InstrumentTrackerOptions& options) : options_(options) {
-  if (const auto problem = options_.validate()) throw std::invalid_argument(*problem);
+  if (const auto problem = options_.validate(); !problem.empty()) throw std::invalid_argument(problem);
 }
 
 InstrumentTrack InstrumentTracker::update(const cv::Mat& image, const cv::Mat& mask, const cv::Mat& depth,

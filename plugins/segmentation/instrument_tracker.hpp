@@ -29,7 +29,7 @@ struct InstrumentTrackerOptions {
   double reseed_fraction = 0.7;    ///< top up when fewer than this fraction of max_features remain
   int cloud_stride_px = 2;         ///< every n-th masked pixel in x and y goes into the cloud
 
-  std::optional<std::string> validate() const;
+  std::string validate() const;
 };
 
 struct TrackedFeature {

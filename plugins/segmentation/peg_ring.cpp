@@ -123,10 +123,10 @@ std::vector<ColourClass> default_peg_ring_colours() {
           {"blue", 200, 260, 0.4, 0.2}};
 }
 
-std::optional<std::string> PegRingOptions::validate() const {
-  auto positive = [](const char* name, double v) -> std::optional<std::string> {
+std::string PegRingOptions::validate() const {
+  auto positive = [](const char* name, double v) -> std::string {
     if (!(v > 0)) return std::string(name) + " = " + std::to_string(v) + " must be > 0";
-    return std::nullopt;
+    return {};
   };
   if (colours.empty()) return std::string("colours is empty: at least one colour class is needed");
   for (const ColourClass& c : colours) {
@@ -140,7 +140,7 @@ std::optional<std::string> PegRingOptions::validate() const {
                                 {"normal_radius_m", normal_radius_m},
                                 {"ring_radius_min_m", ring_radius_min_m},
                                 {"peg_radius_min_m", peg_radius_min_m}}) {
-    if (auto p = positive(name, v)) return p;
+    if (std::string p = positive(name, v); !p.empty()) return p;
   }
   if (ring_radius_max_m <= ring_radius_min_m)
     return "ring_radius_max_m = " + std::to_string(ring_radius_max_m) + " must exceed ring_radius_min_m";
@@ -150,7 +150,7 @@ std::optional<std::string> PegRingOptions::validate() const {
   if (!(min_inlier_fraction > 0 && min_inlier_fraction <= 1))
     return "min_inlier_fraction = " + std::to_string(min_inlier_fraction) + " must lie in (0, 1]";
   if (ransac_iterations < 1) return "ransac_iterations = " + std::to_string(ransac_iterations) + " must be >= 1";
-  return std::nullopt;
+  return {};
 }
 
 double axis_angle_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
@@ -180,7 +180,7 @@ bool on_known_peg(const CloudRGB& cluster, const std::vector<PegRingObject>& peg
 
 std::vector<PegRingObject> detect_pegs_rings(const CloudRGB& input, const PegRingOptions& o, bool rings, bool pegs,
                                              const std::vector<PegRingObject>& known_pegs) {
-  if (const auto problem = o.validate()) throw std::invalid_argument(*problem);
+  if (const auto problem = o.validate(); !problem.empty()) throw std::invalid_argument(problem);
   std::vector<PegRingObject> found;
   if (input.empty() || (!rings && !pegs)) return found;
 

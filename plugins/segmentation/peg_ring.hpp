@@ -46,7 +46,7 @@ struct PegRingOptions {
   int ransac_iterations = 500;
   bool refine_torus = true;  ///< least-squares torus fit after the circle
 
-  std::optional<std::string> validate() const;
+  std::string validate() const;
 };
 
 struct PegRingObject {

@@ -9,13 +9,13 @@
 
 namespace mspipe::segmentation {
 
-std::optional<std::string> SemanticModelOptions::validate() const {
+std::string SemanticModelOptions::validate() const {
   if (input_width < 8 || input_width > 4096)
     return "input_width = " + std::to_string(input_width) + " must lie in [8, 4096]";
   if (input_height < 8 || input_height > 4096)
     return "input_height = " + std::to_string(input_height) + " must lie in [8, 4096]";
   if (!(scale > 0)) return "scale = " + std::to_string(scale) + " must be > 0";
-  return std::nullopt;
+  return {};
 }
 
 namespace {
@@ -30,7 +30,7 @@ std::string first_line(const std::string& text) {
 SemanticSegmenter::SemanticSegmenter(const std::filesystem::path& model_file, std::vector<LabelInfo> table,
                                      const SemanticModelOptions& options)
     : file_(model_file), table_(std::move(table)), options_(options) {
-  if (const auto problem = options_.validate()) throw std::invalid_argument(*problem);
+  if (const auto problem = options_.validate(); !problem.empty()) throw std::invalid_argument(problem);
   if (table_.empty()) throw std::invalid_argument("the label table is empty");
   for (const LabelInfo& l : table_) {
     if (l.id < 0 || l.id > 255) throw std::invalid_argument("label id " + std::to_string(l.id) + " outside [0, 255]");

@@ -27,7 +27,7 @@ struct SemanticModelOptions {
   /// labels (faster, blocky).
   bool upsample_scores = true;
 
-  std::optional<std::string> validate() const;
+  std::string validate() const;
 };
 
 class SemanticSegmenter {

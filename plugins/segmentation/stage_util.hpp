@@ -16,7 +16,7 @@ namespace mspipe::segmentation {
 /// Throws ConfigError "<node>: <problem>" when an options struct is invalid.
 template <class Options>
 void check_options(const StageContext& ctx, const Options& options) {
-  if (const auto problem = options.validate()) throw ConfigError(ctx.node_name() + ": " + *problem);
+  if (const auto problem = options.validate(); !problem.empty()) throw ConfigError(ctx.node_name() + ": " + problem);
 }
 
 /// Writes an image artifact atomically (PNG by its name).

@@ -39,7 +39,7 @@ bool inside(const cv::Rect2d& box, const cv::Size& size) {
 
 }  // namespace
 
-std::optional<std::string> TemplateTrackerOptions::validate() const {
+std::string TemplateTrackerOptions::validate() const {
   if (match_method != 3 && match_method != 5)
     return "match_method = " + std::to_string(match_method) + " must be TM_CCORR_NORMED (3) or TM_CCOEFF_NORMED (5)";
   if (!(match_threshold > -1 && match_threshold <= 1))
@@ -62,11 +62,11 @@ std::optional<std::string> TemplateTrackerOptions::validate() const {
     return "reseed_fraction = " + std::to_string(reseed_fraction) + " must lie in [0, 1]";
   if (depth_window_px < 0 || depth_window_px > 100)
     return "depth_window_px = " + std::to_string(depth_window_px) + " must lie in [0, 100]";
-  return std::nullopt;
+  return {};
 }
 
 TemplateTracker::TemplateTracker(const cv::Mat& templ, const TemplateTrackerOptions& options) : options_(options) {
-  if (const auto problem = options_.validate()) throw std::invalid_argument(*problem);
+  if (const auto problem = options_.validate(); !problem.empty()) throw std::invalid_argument(problem);
   if (templ.empty()) throw std::invalid_argument("the template image is empty");
   template_ = to_grey(templ).clone();
   if (template_.cols < 4 || template_.rows < 4)

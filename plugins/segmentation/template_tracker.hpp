@@ -36,7 +36,7 @@ struct TemplateTrackerOptions {
   double reseed_fraction = 0.5;    ///< reseed the features when fewer than this fraction survive
   int depth_window_px = 5;         ///< half side of the window whose median depth is the box's
 
-  std::optional<std::string> validate() const;
+  std::string validate() const;
 };
 
 struct TemplateTrack {

@@ -79,7 +79,7 @@ class ClosedLoopStage : public Stage {
     o.object = object_observer_options(p, node);
     o.simulate_grasp = p.flag("simulate_grasp");
     o.timeout = p.real("timeout_s");
-    if (auto problem = o.validate()) throw ConfigError(node + ": " + *problem);
+    if (auto problem = o.validate(); !problem.empty()) throw ConfigError(node + ": " + problem);
     loop_.emplace(procedure_, o);
     expect_ = p.text("expect_outcome");
     target_state_ = p.text("target_state");

@@ -11,26 +11,27 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-void require(bool ok, const std::string& field, double value, const std::string& bound) {
-  if (ok) return;
+std::string violation(const std::string& field, double value, const std::string& bound) {
   std::ostringstream s;
   s << "displacement: " << field << " = " << value << " violates " << bound;
-  throw ConfigError(s.str());
+  return s.str();
 }
 
 }  // namespace
 
-void DisplacementOptions::validate() const {
-  require(max_yaw_deg >= 0 && max_yaw_deg <= 180, "max_yaw_deg", max_yaw_deg, "[0, 180]");
-  require(max_tilt_deg >= 0 && max_tilt_deg <= 90, "max_tilt_deg", max_tilt_deg, "[0, 90]");
-  require(min_translation_m >= 0, "min_translation_m", min_translation_m, ">= 0");
-  require(max_translation_m >= min_translation_m, "max_translation_m", max_translation_m,
-          ">= min_translation_m (" + std::to_string(min_translation_m) + ")");
-  require(up.norm() > 0, "up (norm)", up.norm(), "> 0");
+std::string DisplacementOptions::validate() const {
+  if (!(max_yaw_deg >= 0 && max_yaw_deg <= 180)) return violation("max_yaw_deg", max_yaw_deg, "[0, 180]");
+  if (!(max_tilt_deg >= 0 && max_tilt_deg <= 90)) return violation("max_tilt_deg", max_tilt_deg, "[0, 90]");
+  if (!(min_translation_m >= 0)) return violation("min_translation_m", min_translation_m, ">= 0");
+  if (!(max_translation_m >= min_translation_m))
+    return violation("max_translation_m", max_translation_m,
+                     ">= min_translation_m (" + std::to_string(min_translation_m) + ")");
+  if (!(up.norm() > 0)) return violation("up (norm)", up.norm(), "> 0");
+  return {};
 }
 
 Eigen::Isometry3d seeded_displacement(const DisplacementOptions& o) {
-  o.validate();
+  if (const std::string e = o.validate(); !e.empty()) throw ConfigError(e);
   std::mt19937_64 rng(o.seed);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
   const Eigen::Vector3d up = o.up.normalized();

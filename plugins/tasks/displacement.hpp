@@ -21,8 +21,8 @@ struct DisplacementOptions {
   double max_translation_m = 0.03;
   Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
 
-  /// Throws ConfigError naming the field, the value and the bound.
-  void validate() const;
+  /// Empty when valid, else the field, the value and the bound.
+  std::string validate() const;
 };
 
 /// The displacement T_model_world (metres): a point p of the world lies at

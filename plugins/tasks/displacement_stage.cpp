@@ -44,11 +44,7 @@ class DisplaceModelStage : public Stage {
     o_.max_translation_m = p.real("max_translation_mm") * 1e-3;
     const auto& u = p.reals("up");
     o_.up = Eigen::Vector3d(u[0], u[1], u[2]);
-    try {
-      o_.validate();
-    } catch (const ConfigError& e) {
-      throw ConfigError(e.what());
-    }
+    if (const std::string e = o_.validate(); !e.empty()) throw ConfigError(e);
     frame_ = p.text("frame");
     unit_ = p.text("unit");
     unit_per_m_ = unit_ == "mm" ? 1e3 : 1.0;

@@ -119,7 +119,7 @@ class ObserveRegistration : public Stage {
       viewpoint_ = Eigen::Vector3d(vp[0], vp[1], vp[2]) * 1e-3;
     else if (!vp.empty())
       throw ConfigError("viewpoint_mm needs 3 numbers (x y z), got " + std::to_string(vp.size()));
-    if (auto problem = o.validate()) throw ConfigError(*problem);
+    if (auto problem = o.validate(); !problem.empty()) throw ConfigError(problem);
     options_ = o;
   }
   Flow process(const Inputs& in, Outputs& out) override {

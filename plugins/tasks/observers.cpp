@@ -14,11 +14,11 @@ std::string mm(double metres) {
 }
 }  // namespace
 
-std::optional<std::string> RegistrationObserverOptions::validate() const {
+std::string RegistrationObserverOptions::validate() const {
   if (!(min_fitness >= 0 && min_fitness <= 1))
     return "min_fitness must be in [0, 1], got " + std::to_string(min_fitness);
   if (!(max_rmse > 0)) return "max_rmse must be > 0, got " + std::to_string(max_rmse);
-  return std::nullopt;
+  return {};
 }
 
 RegistrationObserver::RegistrationObserver(RegistrationObserverOptions options) : options_(options) {}
@@ -39,10 +39,10 @@ std::vector<TaskEvent> RegistrationObserver::observe_verdict(double t, bool ok, 
   return out;
 }
 
-std::optional<std::string> TrackingObserverOptions::validate() const {
+std::string TrackingObserverOptions::validate() const {
   if (lost_frames < 1) return "lost_frames must be >= 1, got " + std::to_string(lost_frames);
   if (regained_frames < 1) return "regained_frames must be >= 1, got " + std::to_string(regained_frames);
-  return std::nullopt;
+  return {};
 }
 
 TrackingObserver::TrackingObserver(TrackingObserverOptions options) : options_(options) {}
@@ -62,7 +62,7 @@ std::vector<TaskEvent> TrackingObserver::observe(double t, bool valid) {
   return out;
 }
 
-std::optional<std::string> ObjectObserverOptions::validate() const {
+std::string ObjectObserverOptions::validate() const {
   if (recognise_frames < 1) return "recognise_frames must be >= 1, got " + std::to_string(recognise_frames);
   if (lost_frames < 1) return "lost_frames must be >= 1, got " + std::to_string(lost_frames);
   if (!(lift > 0)) return "lift must be > 0 m, got " + std::to_string(lift);
@@ -70,7 +70,7 @@ std::optional<std::string> ObjectObserverOptions::validate() const {
   if (!(rest_time >= 0)) return "rest_time must be >= 0 s, got " + std::to_string(rest_time);
   if (!(up.norm() > 0)) return "up must be a non-zero vector";
   if (!(grasp_reach > 0)) return "grasp_reach must be > 0 m, got " + std::to_string(grasp_reach);
-  return std::nullopt;
+  return {};
 }
 
 ObjectObserver::ObjectObserver(ObjectObserverOptions options) : options_(options) { options_.up.normalize(); }
@@ -143,12 +143,12 @@ std::vector<TaskEvent> ObjectObserver::observe(const TrackedObject& object, cons
   return out;
 }
 
-std::optional<std::string> ToolObserverOptions::validate() const {
+std::string ToolObserverOptions::validate() const {
   if (!(tolerance > 0)) return "tolerance must be > 0 m, got " + std::to_string(tolerance);
   if (!(open_threshold > closed_threshold && open_threshold <= 1 && closed_threshold >= 0))
     return "need 0 <= closed_threshold < open_threshold <= 1, got " + std::to_string(closed_threshold) + " and " +
            std::to_string(open_threshold);
-  return std::nullopt;
+  return {};
 }
 
 ToolObserver::ToolObserver(ToolObserverOptions options) : options_(options) {}

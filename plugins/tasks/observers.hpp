@@ -21,7 +21,7 @@ namespace mspipe::tasks {
 struct RegistrationObserverOptions {
   double min_fitness = 0.5;                                   ///< a NaN fitness fails unless this is 0
   double max_rmse = std::numeric_limits<double>::infinity();  ///< in the transform's unit; a NaN RMSE passes
-  std::optional<std::string> validate() const;
+  std::string validate() const;
 };
 
 class RegistrationObserver {
@@ -41,7 +41,7 @@ class RegistrationObserver {
 struct TrackingObserverOptions {
   int lost_frames = 1;      ///< consecutive invalid poses before tracking_lost
   int regained_frames = 1;  ///< consecutive valid poses before tracking_regained
-  std::optional<std::string> validate() const;
+  std::string validate() const;
 };
 
 class TrackingObserver {
@@ -66,7 +66,7 @@ struct ObjectObserverOptions {
   double rest_time = 0.3;                         ///< s at rest before re-arming
   Eigen::Vector3d up = Eigen::Vector3d::UnitZ();  ///< world's vertical (normalised on use)
   double grasp_reach = 0.004;  ///< m: object_at_tool within this distance of the tip (left beyond 1.5x)
-  std::optional<std::string> validate() const;
+  std::string validate() const;
 };
 
 class ObjectObserver {
@@ -97,7 +97,7 @@ struct ToolObserverOptions {
   double tolerance = 0.003;  ///< m between the tip and the command's goal
   double open_threshold = 0.95;
   double closed_threshold = 0.05;
-  std::optional<std::string> validate() const;
+  std::string validate() const;
 };
 
 class ToolObserver {

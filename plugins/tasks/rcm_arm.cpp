@@ -24,7 +24,7 @@ const char* joint_name(int i) {
   return i >= 0 && i < 4 ? names[i] : "?";
 }
 
-std::optional<std::string> RcmArmLimits::validate() const {
+std::string RcmArmLimits::validate() const {
   for (int i = 0; i < 4; ++i)
     if (!(lower[i] < upper[i]))
       return std::string(joint_name(i)) + " limits: lower " + format_joint(i, lower[i]) + " must be below upper " +
@@ -35,7 +35,7 @@ std::optional<std::string> RcmArmLimits::validate() const {
              ", " + format_joint(i, upper[i]) + "]";
   if (!(lower[2] > 0))
     return "insertion lower limit must be > 0 mm (the tip beyond the RCM), got " + format_joint(2, lower[2]);
-  return std::nullopt;
+  return {};
 }
 
 RcmArm::RcmArm(RcmArmLimits limits) : limits_(limits) {}

@@ -23,7 +23,7 @@ struct RcmArmLimits {
   Joints lower = Joints(-70.0 * M_PI / 180.0, -50.0 * M_PI / 180.0, 0.02, -175.0 * M_PI / 180.0);
   Joints upper = Joints(70.0 * M_PI / 180.0, 50.0 * M_PI / 180.0, 0.24, 175.0 * M_PI / 180.0);
   /// Names the joint and both bounds when lower >= upper, or yaw/pitch exceed +-89 deg (where the IK is unique).
-  std::optional<std::string> validate() const;
+  std::string validate() const;
 };
 
 /// "yaw", "pitch", "insertion", "roll".

@@ -28,7 +28,7 @@ std::int64_t cell_key(std::int64_t iu, std::int64_t iv) {
 
 }  // namespace
 
-std::optional<std::string> RegistrationCheckOptions::validate() const {
+std::string RegistrationCheckOptions::validate() const {
   if (!(min_fitness >= 0 && min_fitness <= 1)) return "min_fitness must be in [0, 1], got " + num(min_fitness);
   if (!(max_rmse > 0)) return "max_rmse must be > 0 m, got " + num(max_rmse);
   if (!(max_tilt_deg >= 0 && max_tilt_deg <= 180))
@@ -44,7 +44,7 @@ std::optional<std::string> RegistrationCheckOptions::validate() const {
   if (!(max_scene_motion > 0)) return "max_scene_motion must be > 0 m, got " + num(max_scene_motion);
   if (!(scene_motion_window_s > 0 && std::isfinite(scene_motion_window_s)))
     return "scene_motion_window_s must be > 0 s and finite, got " + num(scene_motion_window_s);
-  return std::nullopt;
+  return {};
 }
 
 bool is_length_check(const std::string& name) {

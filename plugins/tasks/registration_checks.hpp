@@ -55,7 +55,7 @@ struct RegistrationCheckOptions {
   double max_scene_motion = std::numeric_limits<double>::infinity();
   double scene_motion_window_s = 0.5;  ///< > 0
   /// Returns a message naming the field, its value and the violated bound.
-  std::optional<std::string> validate() const;
+  std::string validate() const;
 };
 
 /// What a registration is judged on; metres. Empty vectors / unset optionals

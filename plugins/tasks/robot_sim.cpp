@@ -29,8 +29,8 @@ Eigen::Isometry3d RobotSimOptions::default_base() {
   return T;
 }
 
-std::optional<std::string> RobotSimOptions::validate() const {
-  if (auto p = limits.validate()) return p;
+std::string RobotSimOptions::validate() const {
+  if (auto p = limits.validate(); !p.empty()) return p;
   if (!(dt > 0 && dt <= 1)) return "dt must be in (0, 1] s, got " + num(dt);
   if (!(max_speed > 0)) return "max_speed must be > 0 m/s, got " + num(max_speed);
   for (int i = 0; i < 4; ++i)
@@ -48,11 +48,11 @@ std::optional<std::string> RobotSimOptions::validate() const {
   const Eigen::Matrix3d R = T_world_base.linear();
   if (!(R.transpose() * R).isApprox(Eigen::Matrix3d::Identity(), 1e-6) || R.determinant() < 0)
     return "T_world_base must be a rigid transform (orthonormal rotation, determinant +1)";
-  return std::nullopt;
+  return {};
 }
 
 RobotSim::RobotSim(const RobotSimOptions& options) : options_(options), arm_(options.limits), rng_(options.seed) {
-  if (auto problem = options_.validate()) throw UsageError("RobotSim: " + *problem);
+  if (auto problem = options_.validate(); !problem.empty()) throw UsageError("RobotSim: " + problem);
   q_ = options_.initial_joints;
   gripper_ = options_.initial_gripper;
   fill_state(RcmArm::forward(q_).translation());

@@ -56,7 +56,7 @@ struct RobotSimOptions {
   /// above the synthetic scene's pelvis (docs/synthetic_scene.md).
   static Eigen::Isometry3d default_base();
   /// Names the field, the value and the bound.
-  std::optional<std::string> validate() const;
+  std::string validate() const;
 };
 
 class RobotSim {

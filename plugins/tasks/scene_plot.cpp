@@ -136,12 +136,12 @@ void draw_legend(cv::Mat& img, const ScenePlotInput& in, cv::Point at) {
 
 }  // namespace
 
-std::optional<std::string> ScenePlotOptions::validate() const {
+std::string ScenePlotOptions::validate() const {
   const int min_width = kLegend + kLeft + kRight + 100, min_height = kTop + kGap + kBottom + 100;
   if (width < min_width) return "width must be >= " + std::to_string(min_width) + " px, got " + std::to_string(width);
   if (height < min_height)
     return "height must be >= " + std::to_string(min_height) + " px, got " + std::to_string(height);
-  return std::nullopt;
+  return {};
 }
 
 cv::Point ScenePanel::to_pixel(const Eigen::Vector3d& p) const {
@@ -187,7 +187,7 @@ ScenePlotLayout scene_plot_layout(const ScenePlotInput& in, const ScenePlotOptio
 }
 
 cv::Mat render_scene_plot(const ScenePlotInput& in, const ScenePlotOptions& o) {
-  if (auto problem = o.validate()) throw std::invalid_argument("scene plot: " + *problem);
+  if (auto problem = o.validate(); !problem.empty()) throw std::invalid_argument("scene plot: " + problem);
   if (!in.model_colours.empty() && in.model_colours.size() != in.model.size())
     throw std::invalid_argument("scene plot: " + std::to_string(in.model_colours.size()) + " model colours for " +
                                 std::to_string(in.model.size()) + " model points");

@@ -18,7 +18,7 @@ struct ScenePlotOptions {
   int height = 1000;
   std::string title;  ///< drawn above the panels
   /// Returns a message naming the field, its value and the violated bound.
-  std::optional<std::string> validate() const;
+  std::string validate() const;
 };
 
 /// World frame, metres. `model_colours` (BGR) has one entry per model point, or is empty (grey).

@@ -44,7 +44,7 @@ class ScenePlotStage : public Stage {
     options_.title = p.text("title").empty() ? context().node_name() : p.text("title");
     options_.width = static_cast<int>(p.integer("width"));
     options_.height = static_cast<int>(p.integer("height"));
-    if (auto problem = options_.validate()) throw ConfigError(*problem);
+    if (auto problem = options_.validate(); !problem.empty()) throw ConfigError(problem);
     input_.target_name = target_;
   }
 

@@ -30,7 +30,7 @@ std::vector<ScriptedEvent> Script::parse_events(const std::vector<std::string>& 
   return out;
 }
 
-std::optional<std::string> Script::validate() const {
+std::string Script::validate() const {
   for (std::size_t i = 1; i < object_keyframes.size(); ++i)
     if (!(object_keyframes[i].time > object_keyframes[i - 1].time))
       return "object keyframe times must increase: keyframe " + std::to_string(i) + " at " +
@@ -42,7 +42,7 @@ std::optional<std::string> Script::validate() const {
   for (const auto& [a, b] : tracking_lost)
     if (!(b > a)) return "tracking-lost interval [" + std::to_string(a) + ", " + std::to_string(b) + ") is empty";
   if (!(fitness >= 0 && fitness <= 1)) return "fitness must be in [0, 1], got " + std::to_string(fitness);
-  return std::nullopt;
+  return {};
 }
 
 std::vector<TaskEvent> Script::events_between(double from, double to) const {

@@ -42,7 +42,7 @@ struct Script {
 
   /// Parses "TIME EVENT [SUBJECT]" lines; the error names the line and what is wrong.
   static std::vector<ScriptedEvent> parse_events(const std::vector<std::string>& lines);
-  std::optional<std::string> validate() const;
+  std::string validate() const;
 
   /// The events with time in [from, to).
   std::vector<TaskEvent> events_between(double from, double to) const;

@@ -92,7 +92,7 @@ class ScriptStage : public Stage {
     if (!script_.object_name.empty() || !script_.object_keyframes.empty()) {
       if (script_.object_name.empty()) throw ConfigError(node + ": 'object_keyframes' is set but 'object_name' is not");
     }
-    if (auto problem = script_.validate()) throw ConfigError(node + ": " + *problem);
+    if (auto problem = script_.validate(); !problem.empty()) throw ConfigError(node + ": " + problem);
   }
 
   Flow process(const Inputs&, Outputs& out) override {

@@ -138,7 +138,7 @@ RobotSimOptions robot_options(const Params& p, const std::string& node) {
       o.T_tool_camera = h->second;
     }
   }
-  if (auto problem = o.validate()) throw ConfigError(node + ": " + *problem);
+  if (auto problem = o.validate(); !problem.empty()) throw ConfigError(node + ": " + problem);
   return o;
 }
 
@@ -152,7 +152,7 @@ void add_tool_observer_params(StageSpec& spec) {
 ToolObserverOptions tool_observer_options(const Params& p, const std::string& node) {
   ToolObserverOptions o;
   o.tolerance = p.real("tool_tolerance_mm") * 1e-3;
-  if (auto problem = o.validate()) throw ConfigError(node + ": " + *problem);
+  if (auto problem = o.validate(); !problem.empty()) throw ConfigError(node + ": " + problem);
   return o;
 }
 
@@ -183,7 +183,7 @@ ObjectObserverOptions object_observer_options(const Params& p, const std::string
   o.grasp_reach = p.real("grasp_reach_mm") * 1e-3;
   const auto& u = p.reals("up");
   o.up = Eigen::Vector3d(u[0], u[1], u[2]);
-  if (auto problem = o.validate()) throw ConfigError(node + ": " + *problem);
+  if (auto problem = o.validate(); !problem.empty()) throw ConfigError(node + ": " + problem);
   o.up.normalize();
   return o;
 }

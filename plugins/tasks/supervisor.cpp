@@ -21,15 +21,15 @@ const char* to_string(Outcome outcome) {
   return "running";
 }
 
-std::optional<std::string> SupervisorOptions::validate() const {
+std::string SupervisorOptions::validate() const {
   if (max_chain < 1) return "max_chain must be >= 1, got " + std::to_string(max_chain);
-  return std::nullopt;
+  return {};
 }
 
 Supervisor::Supervisor(std::shared_ptr<const Procedure> procedure, SupervisorOptions options)
     : procedure_(std::move(procedure)), options_(options) {
   if (!procedure_) throw UsageError("Supervisor: no procedure");
-  if (auto problem = options_.validate()) throw UsageError("Supervisor: " + *problem);
+  if (auto problem = options_.validate(); !problem.empty()) throw UsageError("Supervisor: " + problem);
 }
 
 std::vector<std::string> Supervisor::matching_triggers(const TaskEvent& event) const {

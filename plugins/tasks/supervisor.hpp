@@ -45,7 +45,7 @@ struct SupervisorOptions {
   /// Transitions one instant may chain (held conditions, completions) before
   /// the procedure is declared to loop.
   int max_chain = 64;
-  std::optional<std::string> validate() const;
+  std::string validate() const;
 };
 
 class Supervisor {

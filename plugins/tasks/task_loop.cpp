@@ -6,14 +6,14 @@
 
 namespace mspipe::tasks {
 
-std::optional<std::string> TaskLoopOptions::validate() const {
-  if (auto p = supervisor.validate()) return p;
-  if (auto p = robot.validate()) return p;
-  if (auto p = tool.validate()) return p;
-  if (auto p = object.validate()) return p;
+std::string TaskLoopOptions::validate() const {
+  if (auto p = supervisor.validate(); !p.empty()) return p;
+  if (auto p = robot.validate(); !p.empty()) return p;
+  if (auto p = tool.validate(); !p.empty()) return p;
+  if (auto p = object.validate(); !p.empty()) return p;
   if (!(timeout > 0)) return "timeout must be > 0 s, got " + std::to_string(timeout);
   if (!(perception_period > 0)) return "perception_period must be > 0 s, got " + std::to_string(perception_period);
-  return std::nullopt;
+  return {};
 }
 
 TaskLoop::TaskLoop(std::shared_ptr<const Procedure> procedure, const TaskLoopOptions& options)
@@ -26,7 +26,7 @@ TaskLoop::TaskLoop(std::shared_ptr<const Procedure> procedure, const TaskLoopOpt
       robot_(options.robot),
       tool_observer_(options.tool),
       object_observer_(options.object) {
-  if (auto problem = options_.validate()) throw UsageError("TaskLoop: " + *problem);
+  if (auto problem = options_.validate(); !problem.empty()) throw UsageError("TaskLoop: " + problem);
 }
 
 void TaskLoop::set_groundtruth(const TargetPoints& points) {

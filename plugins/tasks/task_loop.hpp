@@ -41,7 +41,7 @@ struct TaskLoopOptions {
   bool simulate_grasp = true;
   double timeout = 300.0;                 ///< s after the start; then the run stops, outcome "incomplete"
   double perception_period = 1.0 / 30.0;  ///< s between object observations once the inputs ended
-  std::optional<std::string> validate() const;
+  std::string validate() const;
 };
 
 /// A command finished by the tool: where the tip stopped.

@@ -13,6 +13,9 @@ cmake -S "$source_dir/examples/out-of-tree-plugin" -B "$work/build" -G Ninja \
   -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release > "$work/configure.log" \
   || { cat "$work/configure.log"; exit 1; }
 cmake --build "$work/build" > "$work/build.log" || { cat "$work/build.log"; exit 1; }
+# Its own tests, written with the installed stage harness.
+ctest --test-dir "$work/build" --output-on-failure > "$work/test.log" 2>&1 || { cat "$work/test.log"; exit 1; }
+grep -q "100% tests passed, 0 tests failed out of 3" "$work/test.log" || { echo "the example's tests did not run:"; cat "$work/test.log"; exit 1; }
 
 export MSPIPE_PLUGIN_PATH="$work/build/plugins"
 "$work/prefix/bin/mspipe" plugins | grep -q "example.scale"

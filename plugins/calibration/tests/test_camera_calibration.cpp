@@ -133,8 +133,8 @@ TEST(CameraCalibration, BadInputsGiveClearErrors) {
   EXPECT_THROW(calibrate_camera(object, image, cv::Size(640, 480), {}), CalibrationInputError);
   CameraCalibrationOptions bad;
   bad.min_views = 1;
-  ASSERT_TRUE(bad.validate());
-  EXPECT_EQ(*bad.validate(), "min_views = 1 is below the minimum 2");
+  ASSERT_NE(bad.validate(), "");
+  EXPECT_EQ(bad.validate(), "min_views = 1 is below the minimum 2");
   EXPECT_THROW(calibrate_camera(object, image, cv::Size(640, 480), bad), std::invalid_argument);
 }
 

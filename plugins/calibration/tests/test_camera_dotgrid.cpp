@@ -75,8 +75,8 @@ TEST(DotGrid, NoGridAndBadOptionsAreReported) {
   EXPECT_FALSE(d.found);
   EXPECT_FALSE(d.reason.empty());
   o.min_circularity = 1.5;
-  ASSERT_TRUE(o.validate());
-  EXPECT_NE(o.validate()->find("min_circularity = 1.5"), std::string::npos);
+  ASSERT_NE(o.validate(), "");
+  EXPECT_NE(o.validate().find("min_circularity = 1.5"), std::string::npos);
   EXPECT_THROW(detect_dotgrid(cv::Mat(10, 10, CV_8UC1), o), std::invalid_argument);
 }
 

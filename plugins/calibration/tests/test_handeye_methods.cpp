@@ -114,7 +114,7 @@ TEST(HandEye, NearlyIdenticalPosesAreDegenerate) {
   }
   HandEyeOptions bad;
   bad.min_poses = 2;
-  EXPECT_NE(bad.validate()->find("min_poses = 2"), std::string::npos);
+  EXPECT_NE(bad.validate().find("min_poses = 2"), std::string::npos);
 }
 
 // A reference written hand-to-camera (SciKit-Surgery's "handeye", T_camera_hand) must be inverted before it is

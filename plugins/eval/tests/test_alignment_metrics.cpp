@@ -203,17 +203,17 @@ TEST(Metrics, TooFewMatches) {
 
 TEST(Options, ValidationNamesFieldValueAndBound) {
   TrajectoryEvalOptions o;
-  EXPECT_FALSE(o.validate());
+  EXPECT_EQ(o.validate(), "");
   o.max_difference_s = -0.5;
-  ASSERT_TRUE(o.validate());
-  EXPECT_EQ(*o.validate(), "max_difference_s = -0.5 must be > 0 (and finite)");
+  ASSERT_NE(o.validate(), "");
+  EXPECT_EQ(o.validate(), "max_difference_s = -0.5 must be > 0 (and finite)");
   o = {};
   o.rpe_delta = 0;
-  EXPECT_EQ(*o.validate(), "rpe_delta = 0 must be > 0 (and finite)");
+  EXPECT_EQ(o.validate(), "rpe_delta = 0 must be > 0 (and finite)");
   o = {};
   o.rpe_unit = DeltaUnit::kFrames;
   o.rpe_delta = 2.5;
-  EXPECT_EQ(*o.validate(), "rpe_delta = 2.5 must be a whole number >= 1 when rpe_unit is frames");
+  EXPECT_EQ(o.validate(), "rpe_delta = 2.5 must be a whole number >= 1 when rpe_unit is frames");
   EXPECT_THROW(evaluate_trajectory(synthetic(), synthetic(), o), std::invalid_argument);
 }
 

@@ -19,7 +19,7 @@ TEST(Units, Factors) {
   EXPECT_THROW(unit_factor("cm", "m"), std::invalid_argument);
   LoadModelOptions o;
   o.file_unit = "inch";
-  EXPECT_TRUE(o.validate().has_value());
+  EXPECT_NE(o.validate(), "");
 }
 
 TEST(ModelIo, PlyRoundTripKeepsLabelsAndConvertsUnits) {

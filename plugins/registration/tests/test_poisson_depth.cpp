@@ -54,7 +54,7 @@ TEST(Poisson, RejectsUnusableInput) {
   EXPECT_THROW(poisson_smooth(m, {}), std::invalid_argument);
   PoissonOptions o;
   o.depth = 1;
-  EXPECT_NE(o.validate()->find("depth = 1"), std::string::npos);
+  EXPECT_NE(o.validate().find("depth = 1"), std::string::npos);
 }
 
 Frame plane_frame(float depth_m) {
@@ -119,7 +119,7 @@ TEST(DepthCloud, RefusesFramesItCannotUse) {
   EXPECT_THROW(depth_to_cloud(g, {}), std::invalid_argument);
   DepthCloudOptions o;
   o.stride = 0;
-  EXPECT_NE(o.validate()->find("stride = 0"), std::string::npos);
+  EXPECT_NE(o.validate().find("stride = 0"), std::string::npos);
 }
 
 }  // namespace

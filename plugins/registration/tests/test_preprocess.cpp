@@ -49,11 +49,11 @@ TEST(Preprocess, StatisticalOutlierRemovalDropsFarPoints) {
 
 TEST(Preprocess, OptionsValidation) {
   PreprocessOptions o;
-  EXPECT_TRUE(o.validate().has_value());  // normals without any radius
+  EXPECT_NE(o.validate(), "");  // normals without any radius
   o.voxel_size = 1;
-  EXPECT_FALSE(o.validate().has_value());
+  EXPECT_EQ(o.validate(), "");
   o.outlier_neighbours = -1;
-  EXPECT_TRUE(o.validate().has_value());
+  EXPECT_NE(o.validate(), "");
 }
 
 }  // namespace

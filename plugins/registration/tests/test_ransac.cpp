@@ -92,12 +92,12 @@ TEST(Ransac, NormalsRejectWrongSamples) {
 TEST(Ransac, ValidationNamesTheFieldAndBadIndicesThrow) {
   RansacOptions o;
   const auto problem = o.validate();
-  ASSERT_TRUE(problem.has_value());
-  EXPECT_NE(problem->find("inlier_distance"), std::string::npos);
+  ASSERT_NE(problem, "");
+  EXPECT_NE(problem.find("inlier_distance"), std::string::npos);
   o.inlier_distance = 1;
-  EXPECT_FALSE(o.validate().has_value());
+  EXPECT_EQ(o.validate(), "");
   o.edge_similarity = 1.5;
-  EXPECT_NE(o.validate()->find("edge_similarity = 1.5"), std::string::npos);
+  EXPECT_NE(o.validate().find("edge_similarity = 1.5"), std::string::npos);
   o.edge_similarity = 0.9;
   const std::vector<Eigen::Vector3f> pts(3, Eigen::Vector3f::Zero());
   EXPECT_THROW(ransac_rigid(pts, {}, pts, {}, {{0, 0, 0}, {1, 1, 0}, {2, 7, 0}}, o), std::invalid_argument);

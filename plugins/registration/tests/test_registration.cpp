@@ -140,20 +140,20 @@ TEST(Icp, ReportsFailureInsteadOfSilentIdentity) {
 
 TEST(Options, ValidationNamesFieldValueAndBound) {
   GlobalOptions g;
-  ASSERT_TRUE(g.validate().has_value());  // voxel_size unset
-  EXPECT_NE(g.validate()->find("voxel_size = 0"), std::string::npos) << *g.validate();
+  ASSERT_NE(g.validate(), "");  // voxel_size unset
+  EXPECT_NE(g.validate().find("voxel_size = 0"), std::string::npos) << g.validate();
   g.voxel_size = 1;
-  EXPECT_FALSE(g.validate().has_value());
+  EXPECT_EQ(g.validate(), "");
   g.normal_max_angle_deg = 200;
-  EXPECT_NE(g.validate()->find("normal_max_angle_deg = 200"), std::string::npos);
+  EXPECT_NE(g.validate().find("normal_max_angle_deg = 200"), std::string::npos);
   g.normal_max_angle_deg = 45;
   g.candidates = 0;
-  EXPECT_NE(g.validate()->find("candidates"), std::string::npos);
+  EXPECT_NE(g.validate().find("candidates"), std::string::npos);
   IcpOptions o;
-  ASSERT_TRUE(o.validate().has_value());
-  EXPECT_NE(o.validate()->find("max_correspondence_distance"), std::string::npos);
+  ASSERT_NE(o.validate(), "");
+  EXPECT_NE(o.validate().find("max_correspondence_distance"), std::string::npos);
   o.max_correspondence_distance = 1;
-  EXPECT_FALSE(o.validate().has_value());
+  EXPECT_EQ(o.validate(), "");
   EXPECT_EQ(parse_icp_method("point_to_point"), IcpMethod::kPointToPoint);
   EXPECT_FALSE(parse_icp_method("plane").has_value());
   EXPECT_EQ(parse_partial_cloud("target"), PartialCloud::kTarget);

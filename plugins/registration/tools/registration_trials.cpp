@@ -20,7 +20,8 @@ namespace {
   std::cerr << "mspipe_registration_trials: " << problem
             << "\nusage: mspipe_registration_trials [--case partial|lookalike|sparse] "
                "[--chain global_icp|global|icp|global_p2p] [--trials N] [--seed S] [--field-seed F] "
-               "[--max-noise MM] [--labels] [--voxel MM] [--smoothing F] [--normal-factor F] [--icp-model-voxel MM] [--candidates K] [--hypotheses H] "
+               "[--max-noise MM] [--labels] [--voxel MM] [--smoothing F] [--normal-factor F] [--icp-model-voxel MM] "
+               "[--candidates K] [--hypotheses H] "
                "[--fpfh F] [--iterations N] [--verify N] [--mutual] [--no-iss] [--verbose]\n";
   std::exit(2);
 }
@@ -103,12 +104,14 @@ int main(int argc, char** argv) {
     }
   }
   if (c.trials < 1) usage("--trials must be >= 1");
-  if (const auto problem = [&] {
-        GlobalOptions g = c.global;
-        g.voxel_size = c.voxel;
-        return g.validate();
-      }())
-    usage(*problem);
+  if (const auto problem =
+          [&] {
+            GlobalOptions g = c.global;
+            g.voxel_size = c.voxel;
+            return g.validate();
+          }();
+      !problem.empty())
+    usage(problem);
   const TrialFigures f = run_trials(c);
   std::cout << summary(f) << "\n";
   return 0;

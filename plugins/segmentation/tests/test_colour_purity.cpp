@@ -31,13 +31,13 @@ TEST(ColourPurity, KnownValuesOfBothMeasures) {
 
 TEST(ColourPurity, OptionsNameTheViolatedField) {
   InstrumentSegmentationOptions o;
-  EXPECT_FALSE(o.validate().has_value());
+  EXPECT_EQ(o.validate(), "");
   o.median_px = 4;
-  ASSERT_TRUE(o.validate().has_value());
-  EXPECT_NE(o.validate()->find("median_px = 4"), std::string::npos);
+  ASSERT_NE(o.validate(), "");
+  EXPECT_NE(o.validate().find("median_px = 4"), std::string::npos);
   o = {};
   o.max_purity = 1.5;
-  EXPECT_NE(o.validate()->find("max_purity"), std::string::npos);
+  EXPECT_NE(o.validate().find("max_purity"), std::string::npos);
   EXPECT_THROW(segment_instruments(cv::Mat(8, 8, CV_8UC3, cv::Scalar::all(0)), o), std::invalid_argument);
 }
 

@@ -77,12 +77,12 @@ TEST(PegRing, RingsOnlyAndColourSubsets) {
 
 TEST(PegRing, OptionsAndAxisAngle) {
   PegRingOptions o;
-  EXPECT_FALSE(o.validate().has_value());
+  EXPECT_EQ(o.validate(), "");
   o.ring_radius_max_m = 0.001;
-  EXPECT_NE(o.validate()->find("ring_radius_max_m"), std::string::npos);
+  EXPECT_NE(o.validate().find("ring_radius_max_m"), std::string::npos);
   o = {};
   o.colours.clear();
-  EXPECT_TRUE(o.validate().has_value());
+  EXPECT_NE(o.validate(), "");
   EXPECT_NEAR(axis_angle_deg({0, 0, 1}, {0, 0, -1}), 0.0, 1e-9);
   EXPECT_NEAR(axis_angle_deg({0, 0, 1}, {1, 0, 1}), 45.0, 1e-9);
   pcl::PointXYZRGB red;

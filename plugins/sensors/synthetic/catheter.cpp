@@ -30,7 +30,7 @@ std::string num(double v) {
 
 }  // namespace
 
-std::optional<std::string> CatheterOptions::validate() const {
+std::string CatheterOptions::validate() const {
   const SurgeonScript& k = surgeon;
   if (!(radius_m >= 0.0005 && radius_m <= 0.01))
     return "catheter radius_m = " + num(radius_m) + " must lie in [0.0005, 0.01] m";
@@ -63,11 +63,11 @@ std::optional<std::string> CatheterOptions::validate() const {
   if (!(k.fall_s > 0)) return "surgeon fall_s = " + num(k.fall_s) + " must be > 0";
   if (!k.trocar.allFinite() || !k.park_offset.allFinite() || !k.occlude_offset.allFinite())
     return "surgeon trocar, park_offset and occlude_offset must be finite";
-  return std::nullopt;
+  return {};
 }
 
 Catheter::Catheter(const CatheterOptions& options, const Scene& scene) : options_(options), scene_(&scene) {
-  if (auto problem = options_.validate()) throw std::invalid_argument(*problem);
+  if (auto problem = options_.validate(); !problem.empty()) throw std::invalid_argument(problem);
   heading_ = Eigen::Vector2d(std::cos(options_.heading_deg * kDeg), std::sin(options_.heading_deg * kDeg));
   grasp_rest_ = rest(options_.grasp_at_m);
   marker_rest_ = rest(options_.marker_centre_m);

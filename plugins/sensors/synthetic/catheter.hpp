@@ -58,7 +58,7 @@ struct CatheterOptions {
   double grasp_at_m = 0.040;  ///< arc length where the surgeon grasps it
   SurgeonScript surgeon;
   /// Names the field, the value and the bound.
-  std::optional<std::string> validate() const;
+  std::string validate() const;
 };
 
 /// The ground truth of one instant.

@@ -313,7 +313,7 @@ class SyntheticEndoscopeStage : public Stage {
     k.occlude_s = p.real("surgeon_occlude_s");
     k.occlude_duration_s = p.real("surgeon_occlude_duration_s");
     if (o.catheter.enabled)
-      if (auto problem = o.catheter.validate()) throw ConfigError(*problem);
+      if (auto problem = o.catheter.validate(); !problem.empty()) throw ConfigError(problem);
     o.realism = p.text("realism") == "ideal" ? Realism::kIdeal : Realism::kRealistic;
     o.real_texture.enabled = p.flag("real_texture");
     o.real_texture.source = p.text("tissue_textures");

@@ -111,16 +111,12 @@ TEST(Displacement, MeshInUnitConvertsVerticesOnly) {
 
 TEST(Displacement, InvalidOptionsNameTheField) {
   DisplacementOptions o;
+  EXPECT_EQ(o.validate(), "");
   o.max_yaw_deg = 200;
-  try {
-    o.validate();
-    FAIL() << "no error";
-  } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("max_yaw_deg = 200"), std::string::npos) << e.what();
-  }
+  EXPECT_NE(o.validate().find("max_yaw_deg = 200"), std::string::npos) << o.validate();
   o = DisplacementOptions{};
   o.min_translation_m = 0.05;
-  EXPECT_THROW(o.validate(), ConfigError);
+  EXPECT_NE(o.validate().find("max_translation_m"), std::string::npos) << o.validate();
   o = DisplacementOptions{};
   o.up = Eigen::Vector3d::Zero();
   EXPECT_THROW(seeded_displacement(o), ConfigError);

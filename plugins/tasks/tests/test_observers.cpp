@@ -32,7 +32,7 @@ TEST(RegistrationObserver, EdgesOnTheThresholds) {
   ASSERT_EQ(names(e), Names{"target_registered"});
   EXPECT_DOUBLE_EQ(e[0].time, 5.0);
   o.min_fitness = 2;
-  EXPECT_TRUE(o.validate());
+  EXPECT_NE(o.validate(), "");
 }
 
 TEST(TrackingObserver, DebouncedLossAndRecovery) {

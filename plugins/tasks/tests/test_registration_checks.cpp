@@ -199,20 +199,20 @@ TEST(RegistrationChecks, TheModelNowhereInTheFootprintHasNoCoverage) {
 
 TEST(RegistrationChecks, ValidateNamesFieldValueAndBound) {
   RegistrationCheckOptions o;
-  EXPECT_FALSE(o.validate());
+  EXPECT_EQ(o.validate(), "");
   o.max_tilt_deg = 200;
-  ASSERT_TRUE(o.validate());
-  EXPECT_NE(o.validate()->find("max_tilt_deg"), std::string::npos);
-  EXPECT_NE(o.validate()->find("200"), std::string::npos);
-  EXPECT_NE(o.validate()->find("[0, 180]"), std::string::npos);
+  ASSERT_NE(o.validate(), "");
+  EXPECT_NE(o.validate().find("max_tilt_deg"), std::string::npos);
+  EXPECT_NE(o.validate().find("200"), std::string::npos);
+  EXPECT_NE(o.validate().find("[0, 180]"), std::string::npos);
   o = {};
   o.min_coverage = -0.1;
-  ASSERT_TRUE(o.validate());
-  EXPECT_NE(o.validate()->find("min_coverage"), std::string::npos);
+  ASSERT_NE(o.validate(), "");
+  EXPECT_NE(o.validate().find("min_coverage"), std::string::npos);
   o = {};
   o.coverage_cell = 0;
-  ASSERT_TRUE(o.validate());
-  EXPECT_NE(o.validate()->find("coverage_cell"), std::string::npos);
+  ASSERT_NE(o.validate(), "");
+  EXPECT_NE(o.validate().find("coverage_cell"), std::string::npos);
 }
 
 namespace mspipe::tasks {
@@ -261,7 +261,7 @@ TEST(SceneMotion, TooFewPairsLeaveItUnevaluated) {
   EXPECT_TRUE(std::isnan(scene_motion(few, rigid.second, 0.5)));
   RegistrationCheckOptions o;
   o.scene_motion_window_s = 0;
-  EXPECT_TRUE(o.validate().has_value());
+  EXPECT_NE(o.validate(), "");
 }
 
 }  // namespace

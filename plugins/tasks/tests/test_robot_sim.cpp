@@ -67,8 +67,8 @@ TEST(RcmArm, ForwardAndInverseAgreeAndTheShaftPassesThroughTheRcm) {
   EXPECT_EQ(why.rfind("yaw 84.3 deg outside [-70.0, 70.0] deg", 0), 0u) << why;
   RcmArmLimits bad;
   bad.upper[1] = bad.lower[1];
-  ASSERT_TRUE(bad.validate());
-  EXPECT_NE(bad.validate()->find("pitch limits"), std::string::npos);
+  ASSERT_NE(bad.validate(), "");
+  EXPECT_NE(bad.validate().find("pitch limits"), std::string::npos);
 }
 
 TEST(RobotSim, ReachesWaypointsWithinTheNoiseAndKeepsTheRcm) {
@@ -245,7 +245,7 @@ TEST(RobotSim, FramesAndHandEye) {
   EXPECT_LT((exact.tip_world() - goal).norm(), 1e-9);
   RobotSimOptions bad;
   bad.dt = 0;
-  EXPECT_EQ(*bad.validate(), "dt must be in (0, 1] s, got 0");
+  EXPECT_EQ(bad.validate(), "dt must be in (0, 1] s, got 0");
 }
 
 TEST(RobotSim, ClearanceCheckAgainstTheModel) {

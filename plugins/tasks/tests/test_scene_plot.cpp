@@ -89,9 +89,9 @@ TEST(ScenePlot, RejectsBadInput) {
   EXPECT_THROW(render_scene_plot(in), std::invalid_argument);
   ScenePlotOptions o;
   o.width = 50;
-  ASSERT_TRUE(o.validate());
-  EXPECT_NE(o.validate()->find("width"), std::string::npos);
-  EXPECT_NE(o.validate()->find("50"), std::string::npos);
+  ASSERT_NE(o.validate(), "");
+  EXPECT_NE(o.validate().find("width"), std::string::npos);
+  EXPECT_NE(o.validate().find("50"), std::string::npos);
   // An empty scene still gives a picture (nothing drawn but the axes).
   EXPECT_EQ(render_scene_plot(ScenePlotInput{}).rows, ScenePlotOptions{}.height);
 }

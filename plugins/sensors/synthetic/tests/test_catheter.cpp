@@ -202,14 +202,14 @@ TEST(Catheter, OcclusionHidesTheMarkedSegment) {
 TEST(Catheter, InvalidOptionsNameTheField) {
   CatheterOptions o;
   o.surgeon.grasp_s = 1.2;
-  ASSERT_TRUE(o.validate().has_value());
-  EXPECT_NE(o.validate()->find("grasp_s = 1.2"), std::string::npos) << *o.validate();
+  ASSERT_NE(o.validate(), "");
+  EXPECT_NE(o.validate().find("grasp_s = 1.2"), std::string::npos) << o.validate();
   o = CatheterOptions{};
   o.surgeon.release_s = 9;
-  EXPECT_NE(o.validate()->find("release_s = 9"), std::string::npos) << *o.validate();
+  EXPECT_NE(o.validate().find("release_s = 9"), std::string::npos) << o.validate();
   o = CatheterOptions{};
   o.grasp_at_m = 0.05;
-  EXPECT_NE(o.validate()->find("grasp_at_m = 0.05"), std::string::npos) << *o.validate();
+  EXPECT_NE(o.validate().find("grasp_at_m = 0.05"), std::string::npos) << o.validate();
   const Scene scene{SceneOptions{}};
   EXPECT_THROW(Catheter(o, scene), std::invalid_argument);
 }
