@@ -97,6 +97,8 @@ endif()
 
 # --- install: headers, core library, plugins, CMake package -----------------
 include(CMakePackageConfigHelpers)
+# The canned pipelines, which find the installed models as ${MSPIPE_DATA}/models/...
+install(DIRECTORY pipelines/ DESTINATION ${CMAKE_INSTALL_DATADIR}/mspipe/pipelines)
 install(EXPORT mspipeTargets NAMESPACE mspipe:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/mspipe)
 configure_package_config_file(cmake/mspipeConfig.cmake.in
   ${CMAKE_BINARY_DIR}/mspipeConfig.cmake

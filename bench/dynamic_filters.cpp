@@ -20,7 +20,7 @@
 #include <opencv2/core/utility.hpp>
 #include <opencv2/features2d.hpp>
 
-#include "breathing_model.hpp"
+#include "breathing/breathing_model.hpp"
 #include "dynamic/filter_stack.hpp"
 #include "mspipe/statistics.hpp"
 #include "synthetic_filter_input.hpp"

@@ -22,8 +22,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "bow_vocabulary.hpp"
-#include "orb_extractor.hpp"
+#include "features/bow_vocabulary.hpp"
+#include "features/orb_extractor.hpp"
 #include "synthetic_endoscope.hpp"
 
 namespace {

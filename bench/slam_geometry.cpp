@@ -14,9 +14,9 @@
 #include <random>
 #include <vector>
 
-#include "bundle_adjustment.hpp"
+#include "geometry/bundle_adjustment.hpp"
+#include "geometry/two_view_initializer.hpp"
 #include "geometry_scene.hpp"
-#include "two_view_initializer.hpp"
 
 namespace {
 

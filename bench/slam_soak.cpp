@@ -29,9 +29,9 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "loop_closer.hpp"
 #include "mspipe/statistics.hpp"
-#include "relocalizer.hpp"
+#include "place_recognition/loop_closer.hpp"
+#include "place_recognition/relocalizer.hpp"
 #include "slam_test_support.hpp"
 
 namespace {

@@ -76,13 +76,13 @@ mspipe_fuzz_harness(euroc SOURCE fuzz_euroc.cpp
   INCLUDES ${_sen})
 
 mspipe_fuzz_harness(bow_vocabulary SOURCE fuzz_bow_vocabulary.cpp
-  FUZZ_SOURCES ${_slam}/bow_vocabulary.cpp
+  FUZZ_SOURCES ${_slam}/features/bow_vocabulary.cpp
   LIBRARIES mspipe_slam_lib
   INCLUDES ${_slam})
 mspipe_fuzz_harness(map_file SOURCE fuzz_map_file.cpp
-  FUZZ_SOURCES ${_slam}/map_file.cpp ${_slam}/bow_vocabulary.cpp ${_slam}/map.cpp ${_slam}/slam_frame.cpp
-               ${_slam}/keyframe_database.cpp ${_slam}/point_motion.cpp ${_slam}/sim3.cpp ${_slam}/orb_extractor.cpp
-               ${_slam}/stereo_matching.cpp
+  FUZZ_SOURCES ${_slam}/map_files/map_file.cpp ${_slam}/features/bow_vocabulary.cpp ${_slam}/tracking/map.cpp ${_slam}/tracking/slam_frame.cpp
+               ${_slam}/place_recognition/keyframe_database.cpp ${_slam}/breathing/point_motion.cpp ${_slam}/geometry/sim3.cpp ${_slam}/features/orb_extractor.cpp
+               ${_slam}/features/stereo_matching.cpp
   FUZZ_LIBRARIES opencv_features2d opencv_calib3d opencv_imgproc
   LIBRARIES mspipe_slam_lib
   DEFINITIONS MSPIPE_FUZZ_VOCABULARY="${_slam}/vocabulary/orb_k10_l4.msvoc"

@@ -1,4 +1,4 @@
-// The BoW vocabulary reader (plugins/slam/bow_vocabulary.cpp). The checksum is
+// The BoW vocabulary reader (plugins/slam/features/bow_vocabulary.cpp). The checksum is
 // recomputed over the input (fuzz_support.hpp says why). Any bytes give a
 // vocabulary or a DataError; a vocabulary loaded must turn descriptors into
 // words without reading outside its tree.
@@ -6,7 +6,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "bow_vocabulary.hpp"
+#include "features/bow_vocabulary.hpp"
 #include "fuzz_support.hpp"
 #include "mspipe/error.hpp"
 

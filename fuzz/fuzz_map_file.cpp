@@ -1,4 +1,4 @@
-// The SLAM map-file loader (plugins/slam/map_file.cpp), against the
+// The SLAM map-file loader (plugins/slam/map_files/map_file.cpp), against the
 // repository's vocabulary. Before loading, the harness writes into the input
 // what a fuzzer cannot guess: the file size of the preamble, the vocabulary's
 // fingerprint and word count in the header (when the header is long enough
@@ -8,7 +8,7 @@
 #include <cstring>
 
 #include "fuzz_support.hpp"
-#include "map_file.hpp"
+#include "map_files/map_file.hpp"
 #include "mspipe/error.hpp"
 
 #ifndef MSPIPE_FUZZ_VOCABULARY

@@ -44,8 +44,8 @@ nodes:
   # Labels from the shipped network (never the generator's): each map point takes its most frequent label.
   segment:
     type: segmentation.semantic
-    params: {model: ../plugins/segmentation/models/surgical_unet.onnx,
-             label_table: ../plugins/segmentation/models/surgical_labels.txt}
+    params: {model: "${MSPIPE_DATA}/models/surgical_unet.onnx",
+             label_table: "${MSPIPE_DATA}/models/surgical_labels.txt"}
   slam:
     type: slam.orb
     params: {mode: "${mode}", parallel: false, seed: "${seed}", filters: "${filters}", use_frame_mask: "${frame_mask}",

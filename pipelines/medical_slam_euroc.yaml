@@ -16,7 +16,7 @@ args:
   alignment: {default: se3, help: "ATE alignment: se3 (stereo) or sim3 (monocular, whose scale is arbitrary)"}
   parallel: {default: false, help: "local mapping in its own thread (true) or inline, deterministic (false)"}
   network: {default: "", help: "ONNX segmentation model run on the left frames before the SLAM, for the semantic filter on real frames (e.g. --set network=plugins/segmentation/models/endoscapes_unet.onnx from the repository root: trained on real surgery; with --set filters=semantic,epipolar); empty: none"}
-  network_labels: {default: ../plugins/segmentation/models/endoscapes_unet_labels.txt, help: "the network's label table"}
+  network_labels: {default: "${MSPIPE_DATA}/models/endoscapes_unet_labels.txt", help: "the network's label table"}
   network_width: {default: 320, help: "the network's input width (px)"}
   network_height: {default: 192, help: "the network's input height (px)"}
 nodes:

@@ -25,8 +25,8 @@ nodes:
     params: {realism: ideal, frames: "${frames}", seed: "${seed}", instruments: "${instruments}", tof: false, gt_points: 0}
   segment:
     type: segmentation.semantic
-    params: {model: ../plugins/segmentation/models/surgical_unet.onnx,
-             label_table: ../plugins/segmentation/models/surgical_labels.txt}
+    params: {model: "${MSPIPE_DATA}/models/surgical_unet.onnx",
+             label_table: "${MSPIPE_DATA}/models/surgical_labels.txt"}
   slam:
     type: slam.orb
     params: {mode: monocular, parallel: false, seed: "${seed}", use_frame_mask: false, filters: ["${filters}"],

@@ -33,8 +33,8 @@ nodes:
              tof: false, gt_points: 0}
   segment:
     type: segmentation.semantic
-    params: {model: ../plugins/segmentation/models/surgical_unet.onnx,
-             label_table: ../plugins/segmentation/models/surgical_labels.txt}
+    params: {model: "${MSPIPE_DATA}/models/surgical_unet.onnx",
+             label_table: "${MSPIPE_DATA}/models/surgical_labels.txt"}
   slam:
     type: slam.orb
     params: {mode: "${mode}", parallel: false, use_frame_mask: false, filters: ["${filters}"],

@@ -5,8 +5,8 @@ description: >-
   input's size), labels/<stem>.png (mspipe label ids) and overlays/<stem>.jpg for the first frames.
 args:
   images: {help: "folder of frames, or a glob such as 'frames/*.png'"}
-  model: {default: ../plugins/segmentation/models/endoscapes_unet.onnx, help: ONNX model}
-  label_table: {default: ../plugins/segmentation/models/endoscapes_unet_labels.txt, help: the model's label table}
+  model: {default: "${MSPIPE_DATA}/models/endoscapes_unet.onnx", help: ONNX model}
+  label_table: {default: "${MSPIPE_DATA}/models/endoscapes_unet_labels.txt", help: the model's label table}
   input_width: {default: 320, help: the model's input width (px)}
   input_height: {default: 192, help: the model's input height (px)}
   instrument_classes: {default: [instrument, saras_instrument], help: labels that make up the instrument mask}

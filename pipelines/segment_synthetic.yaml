@@ -5,8 +5,8 @@ description: >-
 args:
   frames: {default: 30, help: number of frames}
   seed: {default: 5, help: scene seed (the network was trained on seeds 11-16)}
-  model: {default: ../plugins/segmentation/models/surgical_unet.onnx, help: ONNX model}
-  label_table: {default: ../plugins/segmentation/models/surgical_labels.txt, help: the model's label table}
+  model: {default: "${MSPIPE_DATA}/models/surgical_unet.onnx", help: ONNX model}
+  label_table: {default: "${MSPIPE_DATA}/models/surgical_labels.txt", help: the model's label table}
 nodes:
   scene:
     type: sensors.synthetic_endoscope

@@ -78,9 +78,7 @@ std::optional<ParamValue> parse_value(ParamType type, const std::string& raw, st
   const ParamType element = type == ParamType::kIntList    ? ParamType::kInt
                             : type == ParamType::kRealList ? ParamType::kReal
                                                            : ParamType::kString;
-  std::vector<std::int64_t> ints;
-  std::vector<double> reals;
-  std::vector<std::string> texts;
+  ParamListBuilder list;
   bool ok = true;
   if (!inner.empty()) {
     for_each_item(inner, [&](const std::string& item) {
@@ -91,15 +89,11 @@ std::optional<ParamValue> parse_value(ParamType type, const std::string& raw, st
         ok = false;
         return;
       }
-      if (auto i = std::get_if<std::int64_t>(&*v)) ints.push_back(*i);
-      if (auto d = std::get_if<double>(&*v)) reals.push_back(*d);
-      if (auto s = std::get_if<std::string>(&*v)) texts.push_back(*s);
+      list.add(*v);
     });
   }
   if (!ok) return std::nullopt;
-  if (type == ParamType::kIntList) return ParamValue{ints};
-  if (type == ParamType::kRealList) return ParamValue{reals};
-  return ParamValue{texts};
+  return list.value(type);
 }
 
 std::string unknown_extension(const ExtensionCatalog& catalog, const std::string& kind, const std::string& name) {

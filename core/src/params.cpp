@@ -379,4 +379,16 @@ std::vector<std::string> validate_params(const std::vector<ParamSpec>& schema, c
   return problems;
 }
 
+void ParamListBuilder::add(const ParamValue& element) {
+  if (auto i = std::get_if<std::int64_t>(&element)) ints_.push_back(*i);
+  if (auto d = std::get_if<double>(&element)) reals_.push_back(*d);
+  if (auto s = std::get_if<std::string>(&element)) texts_.push_back(*s);
+}
+
+ParamValue ParamListBuilder::value(ParamType list_type) const {
+  if (list_type == ParamType::kIntList) return ParamValue{ints_};
+  if (list_type == ParamType::kRealList) return ParamValue{reals_};
+  return ParamValue{texts_};
+}
+
 }  // namespace mspipe

@@ -218,6 +218,10 @@ class Parser {
             error(a.location, "argument name '" + a.name + "' must be letters, digits and '_'");
             continue;
           }
+          if (a.name == "MSPIPE_DATA") {
+            error(a.location, "argument name 'MSPIPE_DATA' is taken: ${MSPIPE_DATA} is mspipe's data folder");
+            continue;
+          }
           const YAML::Node def = it->second;  // a copy: the iterator yields a temporary
           bool has_default = false;
           if (def.IsMap()) {
@@ -294,7 +298,17 @@ class Parser {
       }
       const std::string name = text.substr(open + 2, close - open - 2);
       out += text.substr(pos, open - pos);
-      if (const PipelineArg* a = find_arg(name)) {
+      if (name == "MSPIPE_DATA") {
+        const fs::path data = mspipe_data_dir();
+        std::error_code ec;
+        if (!fs::is_directory(data, ec)) {
+          error(here, "${MSPIPE_DATA} is " + data.string() +
+                          ", which is not a folder: set the environment variable MSPIPE_DATA to mspipe's data "
+                          "folder (PREFIX/share/mspipe)");
+          ok = false;
+        }
+        out += data.string();
+      } else if (const PipelineArg* a = find_arg(name)) {
         if (open == 0 && a->overridden) {
           from_command_line = true;
           cli_arg_ = a->name;
@@ -539,9 +553,7 @@ class Parser {
     const ParamType element = type == ParamType::kIntList    ? ParamType::kInt
                               : type == ParamType::kRealList ? ParamType::kReal
                                                              : ParamType::kString;
-    std::vector<std::int64_t> ints;
-    std::vector<double> reals;
-    std::vector<std::string> texts;
+    ParamListBuilder list;
     bool ok = true;
     for (const auto& item : seq) {
       // Elements of a list that came from substituted text have no position of
@@ -568,14 +580,10 @@ class Parser {
         ok = false;
         continue;
       }
-      if (auto i = std::get_if<std::int64_t>(&*v)) ints.push_back(*i);
-      if (auto d = std::get_if<double>(&*v)) reals.push_back(*d);
-      if (auto s = std::get_if<std::string>(&*v)) texts.push_back(*s);
+      list.add(*v);
     }
     if (!ok) return std::nullopt;
-    if (type == ParamType::kIntList) return ParamValue{ints};
-    if (type == ParamType::kRealList) return ParamValue{reals};
-    return ParamValue{texts};
+    return list.value(type);
   }
 
   void parse_nodes(const YAML::Node& root) {
@@ -900,6 +908,14 @@ void emit_value(YAML::Emitter& out, const ParamValue& v) { std::visit(ValueEmitt
 Pipeline parse_pipeline(const std::string& text, const fs::path& file, const PipelineOverrides& overrides,
                         const Registry& registry, Diagnostics& diags) {
   return Parser(file, overrides, registry, diags).parse(text);
+}
+
+fs::path mspipe_data_dir() {
+  if (const char* env = std::getenv("MSPIPE_DATA"); env != nullptr && env[0] != '\0') return fs::path(env);
+  std::error_code ec;
+  const fs::path exe = fs::canonical("/proc/self/exe", ec);
+  if (ec) return fs::path("share") / "mspipe";
+  return exe.parent_path().parent_path() / "share" / "mspipe";
 }
 
 Pipeline load_pipeline(const fs::path& file, const PipelineOverrides& overrides, const Registry& registry,

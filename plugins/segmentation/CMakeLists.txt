@@ -40,8 +40,15 @@ mspipe_add_plugin(segmentation
   LIBRARIES ${SEGMENTATION_OPENCV} ${SEGMENTATION_PCL})
 target_include_directories(mspipe_segmentation PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(mspipe_segmentation SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
-install(FILES models/surgical_labels.txt models/surgical_unet.onnx models/endoscapes_unet.onnx
-              models/endoscapes_unet_labels.txt DESTINATION ${CMAKE_INSTALL_DATADIR}/mspipe/models)
+set(SEGMENTATION_MODELS models/surgical_labels.txt models/surgical_unet.onnx models/endoscapes_unet.onnx
+                        models/endoscapes_unet_labels.txt)
+install(FILES ${SEGMENTATION_MODELS} DESTINATION ${CMAKE_INSTALL_DATADIR}/mspipe/models)
+# The build tree has the installed layout: pipelines name the models ${MSPIPE_DATA}/models/...
+list(TRANSFORM SEGMENTATION_MODELS PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
+add_custom_command(TARGET mspipe_segmentation POST_BUILD
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_DATADIR}/mspipe/models
+  COMMAND ${CMAKE_COMMAND} -E copy_if_different ${SEGMENTATION_MODELS} ${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_DATADIR}/mspipe/models/
+  COMMENT "Copying the segmentation models next to the build's plugins")
 install(DIRECTORY models/datasets DESTINATION ${CMAKE_INSTALL_DATADIR}/mspipe/models)
 
 if(MSPIPE_BUILD_TESTS)

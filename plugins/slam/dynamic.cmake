@@ -21,7 +21,7 @@ add_library(mspipe_slam_dynamic OBJECT
   dynamic/semantic_filter.cpp
   dynamic/filter_catalog.cpp
   dynamic/filter_stack.cpp
-  breathing_model.cpp)
+  breathing/breathing_model.cpp)
 target_include_directories(mspipe_slam_dynamic PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mspipe_slam_dynamic PUBLIC mspipe_core mspipe_slam_filter_interface opencv_calib3d opencv_imgproc opencv_imgcodecs Ceres::ceres)
 target_compile_options(mspipe_slam_dynamic PRIVATE ${MSPIPE_WARNINGS})

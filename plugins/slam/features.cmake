@@ -2,9 +2,9 @@
 # bag-of-words vocabulary, the keyframe database and the slam.train_vocabulary
 # stage. Included by CMakeLists.txt.
 list(APPEND SLAM_LIBRARY_SOURCES
-  orb_extractor.cpp
-  bow_vocabulary.cpp
-  keyframe_database.cpp)
+  features/orb_extractor.cpp
+  features/bow_vocabulary.cpp
+  place_recognition/keyframe_database.cpp)
 list(APPEND SLAM_STAGE_SOURCES
   train_vocabulary_stage.cpp)
 list(APPEND SLAM_TEST_SOURCES

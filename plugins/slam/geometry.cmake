@@ -2,13 +2,13 @@
 # triangulation, PnP, Sim(3) and the Ceres back end (pose optimisation, bundle
 # adjustment, pose graphs). Included by CMakeLists.txt.
 list(APPEND SLAM_LIBRARY_SOURCES
-  two_view_initializer.cpp
-  multi_motion_initializer.cpp
-  triangulation.cpp
-  pnp_solver.cpp
-  sim3.cpp
-  bundle_adjustment.cpp
-  pose_graph.cpp)
+  geometry/two_view_initializer.cpp
+  geometry/multi_motion_initializer.cpp
+  geometry/triangulation.cpp
+  geometry/pnp_solver.cpp
+  geometry/sim3.cpp
+  geometry/bundle_adjustment.cpp
+  geometry/pose_graph.cpp)
 list(APPEND SLAM_TEST_SOURCES
   tests/test_two_view_initializer.cpp
   tests/test_multi_motion_initializer.cpp

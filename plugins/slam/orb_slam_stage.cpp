@@ -1,53 +1,30 @@
 // slam.orb: the stage adapter over SlamSystem (slam_system.hpp).
 #include <algorithm>
 #include <chrono>
-#include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <iomanip>
 #include <map>
 #include <memory>
-#include <sstream>
 #include <string>
 #include <vector>
 
-#include <boost/dll/runtime_symbol_info.hpp>
-
-#include "bow_vocabulary.hpp"
-#include "map_export.hpp"
-#include "map_file.hpp"
+#include "features/bow_vocabulary.hpp"
+#include "map_files/map_export.hpp"
+#include "map_files/map_file.hpp"
 #include "mspipe/io/tum.hpp"
 #include "mspipe/payloads/frame.hpp"
 #include "mspipe/payloads/point_cloud.hpp"
 #include "mspipe/payloads/pose.hpp"
 #include "mspipe/payloads/surgical_labels.hpp"
 #include "mspipe/plugin.hpp"
-#include "mspipe/statistics.hpp"
 #include "orb_slam_params.hpp"
 #include "slam_system.hpp"
+#include "vocabulary_location.hpp"
 
 namespace mspipe::slam {
 namespace {
 
 namespace fs = std::filesystem;
-
-// The committed vocabulary: next to the plugin (installed or built), else in
-// the source tree this plugin was built from.
-fs::path builtin_vocabulary() {
-  std::vector<fs::path> tried;
-  try {
-    const fs::path here = fs::path(boost::dll::this_line_location().string()).parent_path();
-    tried.push_back((here / MSPIPE_SLAM_DATA_FROM_PLUGIN / MSPIPE_SLAM_VOCABULARY_NAME).lexically_normal());
-  } catch (const std::exception&) {
-  }
-  tried.emplace_back(MSPIPE_SLAM_SOURCE_VOCABULARY);
-  for (const fs::path& p : tried)
-    if (fs::is_regular_file(p)) return p;
-  std::string list;
-  for (const fs::path& p : tried) list += (list.empty() ? "" : ", ") + p.string();
-  throw ConfigError("the built-in SLAM vocabulary is missing (looked in " + list +
-                    "): set 'vocabulary' to a .msvoc file");
-}
 
 // The map as a PointCloud payload: positions, normals, colours, and the labels when every point has one.
 PointCloud map_cloud(const std::vector<ExportedPoint>& points, double timestamp) {

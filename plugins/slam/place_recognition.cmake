@@ -2,12 +2,12 @@
 # closing (Sim(3) matching and refinement, loop correction, essential graph,
 # global BA) and map files. Included by CMakeLists.txt.
 list(APPEND SLAM_LIBRARY_SOURCES
-  place_recognition.cpp
-  relocalizer.cpp
-  sim3_matching.cpp
-  sim3_refinement.cpp
-  loop_closer.cpp
-  map_file.cpp)
+  place_recognition/place_recognition.cpp
+  place_recognition/relocalizer.cpp
+  place_recognition/sim3_matching.cpp
+  place_recognition/sim3_refinement.cpp
+  place_recognition/loop_closer.cpp
+  map_files/map_file.cpp)
 list(APPEND SLAM_TEST_SOURCES
   tests/path_scene.cpp
   tests/test_relocalizer.cpp

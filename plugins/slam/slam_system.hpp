@@ -17,19 +17,19 @@
 #include <string>
 #include <vector>
 
-#include "bow_vocabulary.hpp"
 #include "dynamic/filter_stack.hpp"
-#include "local_mapping.hpp"
-#include "loop_closer.hpp"
-#include "map.hpp"
-#include "map_file.hpp"
+#include "features/bow_vocabulary.hpp"
+#include "features/orb_extractor.hpp"
+#include "features/stereo_matching.hpp"
+#include "map_files/map_file.hpp"
 #include "mspipe/io/tum.hpp"
 #include "mspipe/payloads/frame.hpp"
 #include "mspipe/payloads/pose.hpp"
-#include "orb_extractor.hpp"
-#include "relocalizer.hpp"
-#include "stereo_matching.hpp"
-#include "tracking.hpp"
+#include "place_recognition/loop_closer.hpp"
+#include "place_recognition/relocalizer.hpp"
+#include "tracking/local_mapping.hpp"
+#include "tracking/map.hpp"
+#include "tracking/tracking.hpp"
 
 namespace mspipe::slam {
 

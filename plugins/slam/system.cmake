@@ -1,21 +1,22 @@
 # The SLAM system (issue 5): frames, the map, the matcher, tracking, local
 # mapping, the kinematic scale and the slam.orb stage. Included by CMakeLists.txt.
 list(APPEND SLAM_LIBRARY_SOURCES
-  slam_frame.cpp
-  stereo_matching.cpp
-  map.cpp
-  point_motion.cpp
-  breathing_compensation.cpp
-  orb_matcher.cpp
-  frame_pose.cpp
-  kinematic_scale.cpp
-  local_mapping.cpp
-  tracking.cpp
+  tracking/slam_frame.cpp
+  features/stereo_matching.cpp
+  tracking/map.cpp
+  breathing/point_motion.cpp
+  breathing/breathing_compensation.cpp
+  tracking/orb_matcher.cpp
+  tracking/frame_pose.cpp
+  tracking/kinematic_scale.cpp
+  tracking/local_mapping.cpp
+  tracking/tracking.cpp
   slam_system.cpp
-  map_export.cpp)
+  map_files/map_export.cpp)
 list(APPEND SLAM_STAGE_SOURCES
   orb_slam_stage.cpp
-  orb_slam_params.cpp)
+  orb_slam_params.cpp
+  vocabulary_location.cpp)
 list(APPEND SLAM_TEST_SOURCES
   tests/test_feature_grid.cpp
   tests/test_stereo_matching.cpp

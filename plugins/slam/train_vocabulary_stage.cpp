@@ -10,10 +10,10 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "bow_vocabulary.hpp"
+#include "features/bow_vocabulary.hpp"
+#include "features/orb_extractor.hpp"
 #include "mspipe/payloads/frame.hpp"
 #include "mspipe/plugin.hpp"
-#include "orb_extractor.hpp"
 
 namespace mspipe::slam {
 namespace {

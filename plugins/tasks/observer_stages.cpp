@@ -25,13 +25,21 @@ double stamp(const Inputs& in, const char* port, double fallback) {
   return std::isnan(t) ? fallback : t;
 }
 
-TaskEvents tagged(std::vector<TaskEvent> events, double t, const std::string& node) {
-  TaskEvents out;
-  out.timestamp = t;
-  for (auto& e : events) e.source = node;
-  out.events = std::move(events);
-  return out;
-}
+// The shape every observer stage shares: an observer (observers.hpp) made in
+// configure(), and one TaskEvents per input item, stamped with the item's time
+// and each event tagged with the node that saw it.
+template <class Observer>
+class ObserverStage : public Stage {
+ protected:
+  void emit_events(Outputs& out, std::vector<TaskEvent> events, double t) {
+    TaskEvents item;
+    item.timestamp = t;
+    for (auto& e : events) e.source = context().node_name();
+    item.events = std::move(events);
+    out.emit("events", std::move(item), t);
+  }
+  std::optional<Observer> observer_;
+};
 
 // Points of a cloud in metres.
 std::vector<Eigen::Vector3d> cloud_points_m(const PointCloud& c) {
@@ -49,7 +57,7 @@ Eigen::Isometry3d metric_transform(const Transform& T, double unit_to_m) {
   return out;
 }
 
-class ObserveRegistration : public Stage {
+class ObserveRegistration : public ObserverStage<RegistrationObserver> {
  public:
   static StageSpec spec() {
     return StageSpec("tasks.observe_registration", "target_registered / registration_lost from registration quality")
@@ -121,6 +129,7 @@ class ObserveRegistration : public Stage {
       throw ConfigError("viewpoint_mm needs 3 numbers (x y z), got " + std::to_string(vp.size()));
     if (auto problem = o.validate(); !problem.empty()) throw ConfigError(problem);
     options_ = o;
+    observer_.emplace();
   }
   Flow process(const Inputs& in, Outputs& out) override {
     const auto T = in.get<Transform>("transform");
@@ -166,20 +175,19 @@ class ObserveRegistration : public Stage {
       context().warn("registration not trusted: " + detail);
     else
       context().info("registration plausible: " + detail);
-    out.emit("events", tagged(observer_.observe_verdict(t, failed == nullptr, detail), t, context().node_name()), t);
+    emit_events(out, observer_->observe_verdict(t, failed == nullptr, detail), t);
     return Flow::kContinue;
   }
 
  private:
   RegistrationCheckOptions options_;
-  RegistrationObserver observer_;
   double unit_to_m_ = 1.0;
   std::optional<Eigen::Vector3d> viewpoint_;
   std::optional<std::vector<Eigen::Vector3d>> map_;
   std::vector<Eigen::Vector3d> model_;
 };
 
-class ObserveTracking : public Stage {
+class ObserveTracking : public ObserverStage<TrackingObserver> {
  public:
   static StageSpec spec() {
     return StageSpec("tasks.observe_tracking", "tracking_lost / tracking_regained from a pose stream's valid flags")
@@ -198,15 +206,12 @@ class ObserveTracking : public Stage {
   Flow process(const Inputs& in, Outputs& out) override {
     const auto pose = in.get<CameraPose>("poses");
     const double t = stamp(in, "poses", pose->timestamp);
-    out.emit("events", tagged(observer_->observe(t, pose->valid), t, context().node_name()), t);
+    emit_events(out, observer_->observe(t, pose->valid), t);
     return Flow::kContinue;
   }
-
- private:
-  std::optional<TrackingObserver> observer_;
 };
 
-class ObserveObject : public Stage {
+class ObserveObject : public ObserverStage<ObjectObserver> {
  public:
   static StageSpec spec() {
     StageSpec s("tasks.observe_object", "object_recognised / lost / lifted (and at_tool) from a tracked object");
@@ -231,17 +236,12 @@ class ObserveObject : public Stage {
     sample.timestamp = stamp(in, "object", o->timestamp);
     std::optional<Eigen::Vector3d> tip;
     if (auto r = in.get<RobotState>("robot")) tip = r->T_world_tool.translation();
-    out.emit("events",
-             tagged(observer_->observe(sample, tip ? &*tip : nullptr), sample.timestamp, context().node_name()),
-             sample.timestamp);
+    emit_events(out, observer_->observe(sample, tip ? &*tip : nullptr), sample.timestamp);
     return Flow::kContinue;
   }
-
- private:
-  std::optional<ObjectObserver> observer_;
 };
 
-class ObserveTool : public Stage {
+class ObserveTool : public ObserverStage<ToolObserver> {
  public:
   static StageSpec spec() {
     StageSpec s("tasks.observe_tool", "tool_at_target, target_not_reachable, collision_warning, gripper events");
@@ -258,12 +258,9 @@ class ObserveTool : public Stage {
   Flow process(const Inputs& in, Outputs& out) override {
     const auto r = in.get<RobotState>("robot");
     const double t = stamp(in, "robot", r->timestamp);
-    out.emit("events", tagged(observer_->observe(*r), t, context().node_name()), t);
+    emit_events(out, observer_->observe(*r), t);
     return Flow::kContinue;
   }
-
- private:
-  std::optional<ToolObserver> observer_;
 };
 
 class MergeEvents : public Stage {

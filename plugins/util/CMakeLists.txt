@@ -15,4 +15,11 @@ if(MSPIPE_BUILD_TESTS)
   target_link_libraries(mspipe_util_tests PRIVATE mspipe_util_lib GTest::gtest_main)
   target_compile_options(mspipe_util_tests PRIVATE ${MSPIPE_WARNINGS})
   gtest_discover_tests(mspipe_util_tests DISCOVERY_TIMEOUT 30)
+  # The stages themselves, through the stage harness.
+  add_executable(mspipe_util_stage_tests tests/test_util_stages.cpp signal_source.cpp passthrough.cpp statistics.cpp
+                                         write_csv.cpp $<TARGET_OBJECTS:mspipe_util_lib>)
+  target_include_directories(mspipe_util_stage_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(mspipe_util_stage_tests PRIVATE mspipe_util_lib mspipe::testing GTest::gtest_main)
+  target_compile_options(mspipe_util_stage_tests PRIVATE ${MSPIPE_WARNINGS})
+  gtest_discover_tests(mspipe_util_stage_tests DISCOVERY_TIMEOUT 30)
 endif()

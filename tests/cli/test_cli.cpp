@@ -281,8 +281,9 @@ TEST(Cli, InspectShowsFeatureFilters) {
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_TRUE(contains(r.output, "feature filter, from ")) << r.output;
   EXPECT_TRUE(contains(r.output, "mspipe_slam.so")) << r.output;
-  EXPECT_TRUE(contains(r.output, "set in slam.orb as: filters: {epipolar: {PARAM: VALUE}}, or filter_params: "
-                                 "epipolar.PARAM=VALUE"))
+  EXPECT_TRUE(contains(r.output,
+                       "set in slam.orb as: filters: {epipolar: {PARAM: VALUE}}, or filter_params: "
+                       "epipolar.PARAM=VALUE"))
       << r.output;
   EXPECT_TRUE(contains(r.output, "threshold_px (real) = 1  > 0  [px]")) << r.output;
   EXPECT_TRUE(contains(r.output, "full_search_every (int) = 10  >= 1")) << r.output;
@@ -373,6 +374,27 @@ TEST(Cli, TheMapFormOfFiltersRunsAsTheListFormWithFilterParams) {
   const std::string resolved = read(dir / "map" / "pipeline.resolved.yaml");
   EXPECT_TRUE(contains(resolved, "epipolar.threshold_px=1.5")) << resolved;
   EXPECT_EQ(run_mspipe("validate " + (dir / "map" / "pipeline.resolved.yaml").string()).code, 0);
+}
+
+// A canned pipeline copied anywhere still finds mspipe's models: it names them
+// ${MSPIPE_DATA}/models/... (the build tree has the installed layout).
+TEST(Cli, ACopiedPipelineFindsTheModels) {
+  const fs::path dir = temp_dir("copied");
+  fs::copy_file(fs::path(MSPIPE_SOURCE_DIR) / "pipelines" / "segment_synthetic.yaml", dir / "mine.yaml",
+                fs::copy_options::overwrite_existing);
+  const Result r = run_mspipe("run " + (dir / "mine.yaml").string() + " --set frames=16 --out " +
+                              (dir / "out").string() + " --quiet");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(contains(read(dir / "out" / "metrics.json"), "\"semantic.items\": 16"))
+      << read(dir / "out" / "metrics.json");
+  // Elsewhere, or with MSPIPE_DATA pointing nowhere, the problem is named at its line and column.
+  const Result nowhere = mspipe::testing::run_command("MSPIPE_DATA=/nonexistent " + shell_quote(MSPIPE_BIN) +
+                                                      " validate " + (dir / "mine.yaml").string() + " 2>&1");
+  EXPECT_EQ(nowhere.code, 78) << nowhere.output;
+  EXPECT_TRUE(contains(nowhere.output, "mine.yaml:8:21: error: ${MSPIPE_DATA} is /nonexistent, which is not a folder"))
+      << nowhere.output;
+  const fs::path taken = write(dir / "taken.yaml", "mspipe: 1\nargs:\n  MSPIPE_DATA: {default: x}\nnodes: {}\n");
+  EXPECT_TRUE(contains(run_mspipe("validate " + taken.string()).output, "argument name 'MSPIPE_DATA' is taken"));
 }
 
 TEST(Cli, RunWritesOutputsAndSetOverrides) {

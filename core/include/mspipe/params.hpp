@@ -160,6 +160,21 @@ class MSPIPE_API Params {
 
 /// Every problem of `params` against `schema`: unknown names, missing required
 /// values, wrong types, violated bounds. Empty when valid.
+/// Collects the elements of a list parameter, parsed one by one as scalars
+/// (parse_param_scalar), into the list's value.
+class MSPIPE_API ParamListBuilder {
+ public:
+  /// An int, real or string element (anything else is ignored).
+  void add(const ParamValue& element);
+  /// The list of `list_type` (kIntList, kRealList or kStringList).
+  ParamValue value(ParamType list_type) const;
+
+ private:
+  std::vector<std::int64_t> ints_;
+  std::vector<double> reals_;
+  std::vector<std::string> texts_;
+};
+
 MSPIPE_API std::vector<std::string> validate_params(const std::vector<ParamSpec>& schema, const Params& params);
 
 }  // namespace mspipe

@@ -9,8 +9,8 @@
 #include <Eigen/Dense>
 
 #include "dynamic/verdict_filter.hpp"
-#include "random_sampling.hpp"
-#include "two_view_dlt.hpp"
+#include "geometry/random_sampling.hpp"
+#include "geometry/two_view_dlt.hpp"
 
 namespace mspipe::slam {
 

@@ -2,17 +2,17 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <fstream>
+#include <limits>
 #include <mutex>
 #include <string>
 
 #include <opencv2/imgproc.hpp>
 
-#include "orb_matcher.hpp"
+#include "features/stereo_matching.hpp"
+#include "geometry/sim3.hpp"
 #include "rasterizer.hpp"
-#include "sim3.hpp"
-#include "stereo_matching.hpp"
+#include "tracking/orb_matcher.hpp"
 
 namespace mspipe::slam::testing {
 
@@ -86,11 +86,11 @@ Eigen::Isometry3d LoopPath::pose(double theta, double dz, double roll_deg) const
   down.col(0) = Eigen::Vector3d::UnitX();
   down.col(1) = -Eigen::Vector3d::UnitY();
   down.col(2) = -Eigen::Vector3d::UnitZ();
-  const Eigen::Matrix3d wobble = (Eigen::AngleAxisd(wobble_deg * kDeg * std::sin(theta), Eigen::Vector3d::UnitX()) *
-                                  Eigen::AngleAxisd(wobble_deg * kDeg * std::cos(2 * theta), Eigen::Vector3d::UnitY()) *
-                                  Eigen::AngleAxisd((roll_deg + roll_per_turn_deg * turns) * kDeg,
-                                                    Eigen::Vector3d::UnitZ()))
-                                     .toRotationMatrix();
+  const Eigen::Matrix3d wobble =
+      (Eigen::AngleAxisd(wobble_deg * kDeg * std::sin(theta), Eigen::Vector3d::UnitX()) *
+       Eigen::AngleAxisd(wobble_deg * kDeg * std::cos(2 * theta), Eigen::Vector3d::UnitY()) *
+       Eigen::AngleAxisd((roll_deg + roll_per_turn_deg * turns) * kDeg, Eigen::Vector3d::UnitZ()))
+          .toRotationMatrix();
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.linear() = down * wobble;
   T.translation() = Eigen::Vector3d(a * std::cos(theta), b * std::sin(theta), height + climb_per_turn * turns + dz);
@@ -130,8 +130,8 @@ const PathRenderer& test_renderer() {
 const RenderedView& render_on_path(const LoopPath& path, double theta, double dz, double roll_deg) {
   static std::mutex mutex;
   static std::map<std::vector<double>, std::unique_ptr<RenderedView>> cache;
-  const std::vector<double> key{path.a,          path.b,          path.height, path.wobble_deg, path.climb_per_turn,
-                                path.roll_per_turn_deg, theta, dz, roll_deg};
+  const std::vector<double> key{
+      path.a, path.b, path.height, path.wobble_deg, path.climb_per_turn, path.roll_per_turn_deg, theta, dz, roll_deg};
   std::lock_guard<std::mutex> lock(mutex);
   auto& slot = cache[key];
   if (!slot) {
@@ -287,8 +287,8 @@ std::vector<KeyFramePtr> build_loop_map(GroundTruthMapper& mapper, const LoopMap
     const double theta = 2 * M_PI * k / o.keyframes_per_turn;
     const RenderedView& view = render_on_path(o.path, theta);
     const double progress = n > 1 ? static_cast<double>(k) / (n - 1) : 0.0;
-    SlamFrame frame = make_frame(static_cast<std::uint64_t>(k), 0.1 * k, view.colour, o.rgbd ? view.depth : cv::Mat(),
-                                 camera);
+    SlamFrame frame =
+        make_frame(static_cast<std::uint64_t>(k), 0.1 * k, view.colour, o.rgbd ? view.depth : cv::Mat(), camera);
     const Sim3 now = drift_at(progress, o.drift_angle_deg, o.drift_shift, o.drift_scale);
     out.push_back(mapper.add(std::move(frame), view.depth, view.T_world_camera, now * previous.inverse()));
     previous = now;

@@ -18,14 +18,14 @@
 #include <Eigen/Geometry>
 #include <opencv2/core.hpp>
 
-#include "bow_vocabulary.hpp"
-#include "map.hpp"
+#include "features/bow_vocabulary.hpp"
+#include "features/orb_extractor.hpp"
+#include "geometry/sim3.hpp"
 #include "mspipe/payloads/camera_model.hpp"
-#include "orb_extractor.hpp"
 #include "scene.hpp"
-#include "sim3.hpp"
-#include "slam_frame.hpp"
 #include "texture.hpp"
+#include "tracking/map.hpp"
+#include "tracking/slam_frame.hpp"
 
 namespace mspipe::slam::testing {
 

@@ -14,8 +14,8 @@
 #include <Eigen/Geometry>
 #include <opencv2/imgproc.hpp>
 
-#include "bow_vocabulary.hpp"
-#include "orb_extractor.hpp"
+#include "features/bow_vocabulary.hpp"
+#include "features/orb_extractor.hpp"
 #include "slam_system.hpp"
 #include "synthetic_endoscope.hpp"
 

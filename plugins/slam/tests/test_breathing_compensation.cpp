@@ -9,9 +9,9 @@
 #include <cstdio>
 #include <vector>
 
-#include "breathing_compensation.hpp"
-#include "bundle_adjustment.hpp"
-#include "point_motion.hpp"
+#include "breathing/breathing_compensation.hpp"
+#include "breathing/point_motion.hpp"
+#include "geometry/bundle_adjustment.hpp"
 #include "slam_test_support.hpp"
 
 namespace mspipe::slam {

@@ -7,7 +7,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
-#include "breathing_model.hpp"
+#include "breathing/breathing_model.hpp"
 #include "synthetic_endoscope.hpp"
 
 namespace mspipe::slam {

@@ -7,9 +7,9 @@
 
 #include <ceres/gradient_checker.h>
 
-#include "bundle_adjustment.hpp"
+#include "geometry/bundle_adjustment.hpp"
+#include "geometry/reprojection_cost.hpp"
 #include "geometry_scene.hpp"
-#include "reprojection_cost.hpp"
 
 namespace mspipe::slam {
 namespace {

@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "pinhole_test_camera.hpp"
-#include "slam_frame.hpp"
+#include "tracking/slam_frame.hpp"
 
 namespace mspipe::slam {
 namespace {

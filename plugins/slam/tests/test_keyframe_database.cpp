@@ -5,7 +5,7 @@
 #include <set>
 #include <vector>
 
-#include "keyframe_database.hpp"
+#include "place_recognition/keyframe_database.hpp"
 
 namespace mspipe::slam {
 namespace {

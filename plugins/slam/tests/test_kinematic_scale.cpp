@@ -4,7 +4,7 @@
 #include <random>
 #include <vector>
 
-#include "kinematic_scale.hpp"
+#include "tracking/kinematic_scale.hpp"
 
 namespace mspipe::slam {
 namespace {

@@ -6,8 +6,8 @@
 #include <cmath>
 #include <cstdio>
 
-#include "loop_closer.hpp"
 #include "path_scene.hpp"
+#include "place_recognition/loop_closer.hpp"
 
 namespace mspipe::slam {
 namespace {
@@ -16,12 +16,12 @@ using testing::LoopMapOptions;
 
 struct LoopRun {
   LoopClosingStats stats;
-  double ate_before = 0.0;  ///< just before the keyframe that closed the loop
-  double ate_after = 0.0;   ///< at the end
+  double ate_before = 0.0;   ///< just before the keyframe that closed the loop
+  double ate_after = 0.0;    ///< at the end
   double ate_no_loop = 0.0;  ///< at the end, without loop closing
   std::uint64_t first_loop_keyframe = 0;
-  int loop_weight = 0;       ///< covisibility between the two ends of the first loop, at the end
-  bool loop_edge = false;    ///< the two ends are linked by a loop edge
+  int loop_weight = 0;     ///< covisibility between the two ends of the first loop, at the end
+  bool loop_edge = false;  ///< the two ends are linked by a loop edge
 };
 
 LoopRun run_loop(const LoopMapOptions& o, const LoopClosingOptions& lo, bool compare_without_loops) {
@@ -102,12 +102,13 @@ TEST(LoopCloser, RgbdLoopIsClosedAndLowersTheAte) {
   RecordProperty("ate_before_mm", std::to_string(run.ate_before * 1000));
   RecordProperty("ate_after_mm", std::to_string(run.ate_after * 1000));
   RecordProperty("ate_without_loop_closing_mm", std::to_string(run.ate_no_loop * 1000));
-  std::printf("rgbd loop: keyframe %llu with %llu, ATE %.3f mm before, %.3f mm after (%.3f mm without loop closing); "
-              "keyframe moved %.2f mm, %.3f deg; correction %.1f ms, global BA %.1f ms\n",
-              static_cast<unsigned long long>(run.stats.loops[0].keyframe_id),
-              static_cast<unsigned long long>(run.stats.loops[0].loop_keyframe_id), run.ate_before * 1000,
-              run.ate_after * 1000, run.ate_no_loop * 1000, run.stats.loops[0].translation_m * 1000,
-              run.stats.loops[0].rotation_deg, run.stats.loops[0].correction_ms, run.stats.loops[0].global_ba_ms);
+  std::printf(
+      "rgbd loop: keyframe %llu with %llu, ATE %.3f mm before, %.3f mm after (%.3f mm without loop closing); "
+      "keyframe moved %.2f mm, %.3f deg; correction %.1f ms, global BA %.1f ms\n",
+      static_cast<unsigned long long>(run.stats.loops[0].keyframe_id),
+      static_cast<unsigned long long>(run.stats.loops[0].loop_keyframe_id), run.ate_before * 1000, run.ate_after * 1000,
+      run.ate_no_loop * 1000, run.stats.loops[0].translation_m * 1000, run.stats.loops[0].rotation_deg,
+      run.stats.loops[0].correction_ms, run.stats.loops[0].global_ba_ms);
 }
 
 TEST(LoopCloser, MonocularLoopCorrectsScaleDriftWithSim3) {

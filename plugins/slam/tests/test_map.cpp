@@ -7,9 +7,9 @@
 #include <sstream>
 #include <vector>
 
-#include "map.hpp"
-#include "map_export.hpp"
+#include "map_files/map_export.hpp"
 #include "pinhole_test_camera.hpp"
+#include "tracking/map.hpp"
 
 namespace mspipe::slam {
 namespace {

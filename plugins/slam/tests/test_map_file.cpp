@@ -9,10 +9,10 @@
 
 #include <unistd.h>
 
-#include "map_file.hpp"
+#include "map_files/map_file.hpp"
 #include "mspipe/error.hpp"
 #include "path_scene.hpp"
-#include "relocalizer.hpp"
+#include "place_recognition/relocalizer.hpp"
 #include "slam_system.hpp"
 
 namespace mspipe::slam {

@@ -5,8 +5,8 @@
 
 #include <random>
 
+#include "geometry/multi_motion_initializer.hpp"
 #include "geometry_scene.hpp"
-#include "multi_motion_initializer.hpp"
 
 namespace mspipe::slam {
 namespace {

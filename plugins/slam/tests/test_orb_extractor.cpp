@@ -13,7 +13,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "orb_extractor.hpp"
+#include "features/orb_extractor.hpp"
 #include "synthetic_endoscope.hpp"
 
 namespace mspipe::slam {

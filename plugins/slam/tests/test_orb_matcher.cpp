@@ -7,9 +7,9 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "orb_matcher.hpp"
+#include "geometry/triangulation.hpp"
 #include "slam_test_support.hpp"
-#include "triangulation.hpp"
+#include "tracking/orb_matcher.hpp"
 
 namespace mspipe::slam {
 namespace {
@@ -50,7 +50,8 @@ class SyntheticFrames {
     const Eigen::Vector3d ray = X - v.frame.center();
     p->normal = ray.normalized();
     const ScalePyramid& pyr = *v.frame.pyramid;
-    p->max_distance = static_cast<float>(ray.norm() * pyr.scale[static_cast<std::size_t>(v.frame.features.keys_un[i].octave)]);
+    p->max_distance =
+        static_cast<float>(ray.norm() * pyr.scale[static_cast<std::size_t>(v.frame.features.keys_un[i].octave)]);
     p->min_distance = p->max_distance / pyr.scale.back();
     return p;
   }
@@ -111,7 +112,8 @@ TEST(OrbMatcher, ProjectionFromTheLastFrameFindsTheTrueFeatures) {
   SyntheticFrames::View last = s.view(0), current = s.view(4);
   std::uint64_t id = 0;
   for (std::size_t i = 0; i < last.frame.size(); ++i)
-    if (auto X = SyntheticFrames::point_of(last, i)) last.frame.points[i] = SyntheticFrames::point_for(last, i, *X, id++);
+    if (auto X = SyntheticFrames::point_of(last, i))
+      last.frame.points[i] = SyntheticFrames::point_for(last, i, *X, id++);
   ASSERT_GT(id, 500u);
   const OrbMatcher matcher(0.9, true);
   const int n = matcher.search_by_projection(current.frame, last.frame, 15, true);

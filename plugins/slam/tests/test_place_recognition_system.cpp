@@ -8,9 +8,9 @@
 #include <mutex>
 #include <optional>
 
-#include "loop_closer.hpp"
 #include "path_scene.hpp"
-#include "relocalizer.hpp"
+#include "place_recognition/loop_closer.hpp"
+#include "place_recognition/relocalizer.hpp"
 #include "slam_system.hpp"
 
 namespace mspipe::slam {

@@ -3,8 +3,8 @@
 
 #include <random>
 
+#include "geometry/pnp_solver.hpp"
 #include "geometry_scene.hpp"
-#include "pnp_solver.hpp"
 
 namespace mspipe::slam {
 namespace {

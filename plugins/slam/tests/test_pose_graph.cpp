@@ -5,7 +5,7 @@
 
 #include <random>
 
-#include "bundle_adjustment.hpp"
+#include "geometry/bundle_adjustment.hpp"
 #include "geometry_scene.hpp"
 
 namespace mspipe::slam {

@@ -6,8 +6,8 @@
 #include <cmath>
 
 #include "path_scene.hpp"
-#include "place_recognition.hpp"
-#include "relocalizer.hpp"
+#include "place_recognition/place_recognition.hpp"
+#include "place_recognition/relocalizer.hpp"
 
 namespace mspipe::slam {
 namespace {

@@ -4,8 +4,8 @@
 
 #include <random>
 
+#include "geometry/sim3.hpp"
 #include "geometry_scene.hpp"
-#include "sim3.hpp"
 
 namespace mspipe::slam {
 namespace {

@@ -3,7 +3,7 @@
 #include <random>
 
 #include "geometry_scene.hpp"
-#include "sim3_refinement.hpp"
+#include "place_recognition/sim3_refinement.hpp"
 
 namespace mspipe::slam {
 namespace {

@@ -6,8 +6,8 @@
 #include <map>
 #include <memory>
 
-#include "loop_closer.hpp"
-#include "relocalizer.hpp"
+#include "place_recognition/loop_closer.hpp"
+#include "place_recognition/relocalizer.hpp"
 #include "slam_test_support.hpp"
 
 namespace mspipe::slam {

@@ -8,8 +8,8 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "orb_extractor.hpp"
-#include "stereo_matching.hpp"
+#include "features/orb_extractor.hpp"
+#include "features/stereo_matching.hpp"
 #include "synthetic_endoscope.hpp"
 
 namespace mspipe::slam {
@@ -74,13 +74,15 @@ TEST(StereoMatching, MatchesRenderedDepthOnTheSyntheticEndoscope) {
   std::vector<double> relative;
   for (std::size_t i = 0; i < l.keypoints.size(); ++i) {
     if (m.depth[i] < 0) continue;
-    const int u = static_cast<int>(std::lround(l.keypoints[i].pt.x)), v = static_cast<int>(std::lround(l.keypoints[i].pt.y));
+    const int u = static_cast<int>(std::lround(l.keypoints[i].pt.x)),
+              v = static_cast<int>(std::lround(l.keypoints[i].pt.y));
     // The rendered depth nearest to the estimate within +-1 px (the keypoint's
     // position is uncertain by about a pixel, and surfaces have edges).
     double best = std::numeric_limits<double>::infinity();
     for (int dv = -1; dv <= 1; ++dv)
       for (int du = -1; du <= 1; ++du) {
-        const int uu = std::clamp(u + du, 0, s.frame.depth.cols - 1), vv = std::clamp(v + dv, 0, s.frame.depth.rows - 1);
+        const int uu = std::clamp(u + du, 0, s.frame.depth.cols - 1),
+                  vv = std::clamp(v + dv, 0, s.frame.depth.rows - 1);
         const float truth = s.frame.depth.at<float>(vv, uu);
         if (truth > 0) best = std::min(best, static_cast<double>(std::fabs(m.depth[i] - truth) / truth));
       }
@@ -115,9 +117,9 @@ TEST(StereoMatching, OptionsNameTheBadField) {
   EXPECT_EQ(o.validate(), "");
   o.patch_radius = 0;
   EXPECT_NE(o.validate().find("patch_radius = 0"), std::string::npos);
-  EXPECT_THROW(match_stereo(cv::Mat(10, 10, CV_8UC1), cv::Mat(10, 12, CV_8UC1), {}, cv::Mat(), {}, cv::Mat(), {1.0f},
-                            100, 10),
-               std::invalid_argument);
+  EXPECT_THROW(
+      match_stereo(cv::Mat(10, 10, CV_8UC1), cv::Mat(10, 12, CV_8UC1), {}, cv::Mat(), {}, cv::Mat(), {1.0f}, 100, 10),
+      std::invalid_argument);
 }
 
 }  // namespace

@@ -4,8 +4,8 @@
 
 #include <random>
 
+#include "geometry/triangulation.hpp"
 #include "geometry_scene.hpp"
-#include "triangulation.hpp"
 
 namespace mspipe::slam {
 namespace {

@@ -6,8 +6,8 @@
 
 #include <random>
 
+#include "geometry/two_view_initializer.hpp"
 #include "geometry_scene.hpp"
-#include "two_view_initializer.hpp"
 
 namespace mspipe::slam {
 namespace {

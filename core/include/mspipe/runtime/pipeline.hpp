@@ -61,6 +61,13 @@ struct PipelineOverrides {
   std::filesystem::path working_dir = std::filesystem::current_path();
 };
 
+/// What `${MSPIPE_DATA}` stands for in every pipeline: the folder of
+/// mspipe's data (models, the SLAM vocabulary, the canned pipelines), so that a
+/// pipeline copied anywhere still finds them. The environment variable
+/// MSPIPE_DATA when set, else share/mspipe beside the executable's folder
+/// (PREFIX/share/mspipe when installed; the build tree has the same layout).
+MSPIPE_API std::filesystem::path mspipe_data_dir();
+
 /// Parses and validates. On any problem `diags` has errors and the returned
 /// pipeline must not be run.
 MSPIPE_API Pipeline load_pipeline(const std::filesystem::path& file, const PipelineOverrides& overrides,
