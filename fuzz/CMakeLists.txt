@@ -78,7 +78,7 @@ mspipe_fuzz_harness(euroc SOURCE fuzz_euroc.cpp
 mspipe_fuzz_harness(bow_vocabulary SOURCE fuzz_bow_vocabulary.cpp
   FUZZ_SOURCES ${_slam}/features/bow_vocabulary.cpp
   LIBRARIES mspipe_slam_lib
-  INCLUDES ${_slam})
+  INCLUDES ${_slam} ${_slam}/include)
 mspipe_fuzz_harness(map_file SOURCE fuzz_map_file.cpp
   FUZZ_SOURCES ${_slam}/map_files/map_file.cpp ${_slam}/features/bow_vocabulary.cpp ${_slam}/tracking/map.cpp ${_slam}/tracking/slam_frame.cpp
                ${_slam}/place_recognition/keyframe_database.cpp ${_slam}/breathing/point_motion.cpp ${_slam}/geometry/sim3.cpp ${_slam}/features/orb_extractor.cpp
@@ -86,4 +86,4 @@ mspipe_fuzz_harness(map_file SOURCE fuzz_map_file.cpp
   FUZZ_LIBRARIES opencv_features2d opencv_calib3d opencv_imgproc
   LIBRARIES mspipe_slam_lib
   DEFINITIONS MSPIPE_FUZZ_VOCABULARY="${_slam}/vocabulary/orb_k10_l4.msvoc"
-  INCLUDES ${_slam})
+  INCLUDES ${_slam} ${_slam}/include)
