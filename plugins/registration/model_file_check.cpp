@@ -719,6 +719,7 @@ class VtkWalker {
       const std::size_t at = c_.pos();
       const std::string key = c_.token();
       if (key == "POINTS") {
+        if (points) c_.fail_at(at, "legacy VTK: a second POINTS section (VTK would read one, this check the other)");
         const auto n = count_token(key);
         const std::string type = type_token(key);
         c_.rest_of_line();
@@ -911,11 +912,34 @@ class VtkWalker {
     values(n, k, type, "FIELD array " + printable(name));
   }
   // METADATA: text lines up to an empty line.
+  // A METADATA block (COMPONENT_NAMES, INFORMATION ...) is skipped up to the
+  // blank line that ends it, so it must be what VTK skips too: text lines
+  // that hold no section. Found by fuzzing: 'METADATA eed' followed by binary
+  // data and a POLYGONS section this walk skipped, whose cells VTK then read
+  // past their end (SEGV in vtkCellArray::AppendLegacyFormat).
   void metadata() {
-    c_.rest_of_line();
+    const std::size_t at = c_.pos();
+    if (const std::string rest = c_.rest_of_line(); !rest.empty())
+      c_.fail_at(at, "legacy VTK: METADATA takes nothing on its line, got '" + printable(rest) + "'");
     std::string line;
-    while (c_.line(line))
-      if (line.find_first_not_of(" \t") == std::string::npos) return;
+    while (true) {
+      const std::size_t line_at = c_.pos();
+      if (!c_.line(line)) return;
+      if (line.find_first_not_of(" \t\r") == std::string::npos) return;
+      if (line.size() > 255)
+        c_.fail_at(line_at,
+                   "legacy VTK: a METADATA line of " + std::to_string(line.size()) + " bytes (VTK reads 256 at most)");
+      for (const unsigned char ch : line)
+        if ((ch < 0x20 || ch > 0x7e) && ch != '\t' && ch != '\r')
+          c_.fail_at(line_at, "legacy VTK: METADATA holds a byte that is not text (" + printable(line) +
+                                  "); a blank line must end the block");
+      const std::string first = line.substr(0, line.find_first_of(" \t\r"));
+      for (const char* section : {"POINTS", "VERTICES", "LINES", "POLYGONS", "TRIANGLE_STRIPS", "POINT_DATA",
+                                  "CELL_DATA", "DATASET", "FIELD", "SCALARS", "VECTORS", "NORMALS", "METADATA"})
+        if (first == section)
+          c_.fail_at(line_at, "legacy VTK: the METADATA block runs into section " + first +
+                                  " (a blank line must end the block)");
+    }
   }
 
   Cursor& c_;

@@ -206,6 +206,26 @@ TEST(ModelFileCheck, VtkWithWrongPolygonCountsIsRefused) {
   EXPECT_FALSE(load_error(write("cut_late.vtk", bytes.substr(0, bytes.size() - 1000))).empty());
 }
 
+// A METADATA block is skipped to the blank line that ends it, so it must hold
+// text and no section; found by fuzzing: binary data and a POLYGONS section
+// inside one, which VTK then read past its cells' end (SEGV).
+TEST(ModelFileCheck, VtkMetadataHoldsTextOnlyAndPointsComeOnce) {
+  const std::string head =
+      "# vtk DataFile Version 3.0\nt\nASCII\nDATASET POLYDATA\nPOINTS 4 float\n0 0 0 1 0 0 0 1 0 0 0 1\n";
+  const std::string cells = "POLYGONS 2 8\n3 0 1 2\n3 0 2 3\n";
+  // VTK's own kind of block still loads.
+  EXPECT_EQ(load_error(write("meta.vtk", head + "METADATA\nINFORMATION 0\n\n" + cells)), "");
+  const std::string trailing = load_error(write("meta_text.vtk", head + "METADATA eed\n\n" + cells));
+  EXPECT_NE(trailing.find("meta_text.vtk:7:"), std::string::npos) << trailing;
+  EXPECT_NE(trailing.find("METADATA takes nothing on its line"), std::string::npos) << trailing;
+  const std::string runs = load_error(write("meta_runs.vtk", head + "METADATA\nINFORMATION 0\n" + cells));
+  EXPECT_NE(runs.find("runs into section POLYGONS"), std::string::npos) << runs;
+  const std::string bytes = load_error(write("meta_bin.vtk", head + "METADATA\nINFO\x01\xff\n\n" + cells));
+  EXPECT_NE(bytes.find("not text"), std::string::npos) << bytes;
+  const std::string twice = load_error(write("points2.vtk", head + "POINTS 4 float\n0 0 0 1 0 0 0 1 0 0 0 1\n"));
+  EXPECT_NE(twice.find("a second POINTS section"), std::string::npos) << twice;
+}
+
 TEST(ModelFileCheck, GarbagePcdStlAndObjAreRefused) {
   // garbage.pcd segfaulted in PCDReader::read; garbage STL and OBJ gave a VTK log line or made-up vertices.
   EXPECT_NE(load_error(write("garbage.pcd", "garbage\n")).find("not a PCD header line: 'garbage'"), std::string::npos);
