@@ -21,6 +21,37 @@ std::vector<double> values(const std::vector<std::shared_ptr<const Scalar>>& v) 
   return out;
 }
 
+// A stage class of the test itself, made by the harness (StageHarness::of).
+class Doubler : public Stage {
+ public:
+  static StageSpec spec() {
+    return StageSpec("test.doubler", "in x factor")
+        .input<Scalar>("in", "numbers")
+        .output<Scalar>("out", "scaled")
+        .param(ParamSpec::real("factor", 2.0).range(-10, 10));
+  }
+  void configure(const Params& p) override { factor_ = p.real("factor"); }
+  Flow process(const Inputs& in, Outputs& out) override {
+    out.emit("out", Scalar{in.get<Scalar>("in")->value * factor_}, in.timestamp("in"));
+    return Flow::kContinue;
+  }
+
+ private:
+  double factor_ = 1;
+};
+
+TEST(StageHarness, AStageClassIsMadeAndConfiguredFromItsSpec) {
+  auto h = StageHarness::of<Doubler>();
+  h.set("factor", 3.0);
+  h.push("in", Scalar{2.0}, 0.25);
+  h.finish();
+  EXPECT_EQ(values(h.outputs<Scalar>("out")), (std::vector<double>{6.0}));
+  EXPECT_DOUBLE_EQ(h.packets("out")[0].timestamp, 0.25);
+  auto bad = StageHarness::of<Doubler>();
+  bad.set("factor", 11.0);
+  EXPECT_THROW(bad.configure(), ConfigError);
+}
+
 TEST(StageHarness, ASourceRunsToTheEndOfItsStream) {
   auto h = StageHarness::from(test_registry(), "test.counter");
   h.set("count", std::int64_t{4}).set("scale", 0.5).configure();

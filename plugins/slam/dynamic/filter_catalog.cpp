@@ -43,13 +43,10 @@ std::vector<ExtensionSelection> parse_feature_filter_params(const std::vector<st
 
 std::unique_ptr<FeatureFilter> make_feature_filter(const std::string& name, const Params& params,
                                                    const ExtensionCatalog& catalog) {
+  // An unknown name is refused by the shared parser (with "did you mean" and the registered names).
+  parse_extension_names(catalog, kFeatureFilterKind, {name}, kFilterParamNames);
   const FeatureFilterInfo* info = find_feature_filter(name, catalog);
-  if (info == nullptr)
-    throw ConfigError("unknown feature filter '" + name + "'; registered: " + [&] {
-      std::string all;
-      for (const std::string& n : catalog.extension_names(kFeatureFilterKind)) all += (all.empty() ? "" : ", ") + n;
-      return all.empty() ? std::string("none") : all;
-    }());
+  if (info == nullptr) throw ConfigError("no feature filter is named '" + name + "'");  // "", "none"
   const std::vector<std::string> problems = validate_params(info->params, params);
   if (!problems.empty()) {
     std::string message = "feature filter '" + name + "': ";
