@@ -46,7 +46,7 @@ if(TARGET mspipe_slam_dynamic)
   target_include_directories(mspipe_bench_filters PRIVATE ${CMAKE_SOURCE_DIR}/plugins/slam
     ${CMAKE_SOURCE_DIR}/plugins/slam/dynamic/tests)
   target_link_libraries(mspipe_bench_filters PRIVATE mspipe_core mspipe_slam_filter_interface mspipe::synthetic_scene opencv_features2d
-    opencv_calib3d opencv_imgproc opencv_imgcodecs Ceres::ceres)
+    opencv_calib3d opencv_video opencv_imgproc opencv_imgcodecs Ceres::ceres)
   target_compile_options(mspipe_bench_filters PRIVATE ${MSPIPE_WARNINGS})
 endif()
 

@@ -5,11 +5,13 @@
 // fit at the sizes a SLAM map reaches.
 //
 //   mspipe_bench_filters [--frames N] [--repeats R]
+//   MSPIPE_BENCH_ONLY=LABEL mspipe_bench_filters ...   (one configuration, e.g. under perf)
 //
 // Times are CPU time of the process (one OpenCV thread) and wall time.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <ctime>
 #include <random>
@@ -76,6 +78,14 @@ int main(int argc, char** argv) {
       {"intersection semantic+reprojection", {"semantic", "reprojection"}, "intersection"},
       {"prior semantic+epipolar", {"semantic", "epipolar"}, "prior"},
       {"union of all four", {"epipolar", "reprojection", "appearance", "semantic"}, "union"},
+      {"flow", {"flow"}, "union"},
+      {"flow full scale, grid 12, window 15",
+       {"flow"},
+       "union",
+       {"flow.image_scale=1", "flow.grid_step_px=12", "flow.window_px=15", "flow.pyramid_levels=3"}},
+      {"flow grid 20", {"flow"}, "union", {"flow.grid_step_px=20"}},
+      {"flow 1 pyramid level", {"flow"}, "union", {"flow.pyramid_levels=1"}},
+      {"union semantic+flow", {"semantic", "flow"}, "union"},
   };
 
   for (int gap : {1, 10}) {
@@ -107,6 +117,7 @@ int main(int argc, char** argv) {
     std::printf("%-36s %9s %9s %9s %9s %9s %9s %9s\n", "filters", "cpu_ms", "cpu_p95", "wall_ms", "rejected", "recall",
                 "false", "recall3");
     for (const Config& c : configs) {
+      if (const char* only = std::getenv("MSPIPE_BENCH_ONLY"); only && std::string(c.label) != only) continue;
       FilterStackOptions o;
       o.filters = c.filters;
       o.combination = c.combination;

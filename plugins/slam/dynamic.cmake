@@ -19,11 +19,12 @@ add_library(mspipe_slam_dynamic OBJECT
   dynamic/reprojection_filter.cpp
   dynamic/appearance_filter.cpp
   dynamic/semantic_filter.cpp
+  dynamic/flow_filter.cpp
   dynamic/filter_catalog.cpp
   dynamic/filter_stack.cpp
   breathing/breathing_model.cpp)
 target_include_directories(mspipe_slam_dynamic PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(mspipe_slam_dynamic PUBLIC mspipe_core mspipe_slam_filter_interface opencv_calib3d opencv_imgproc opencv_imgcodecs Ceres::ceres)
+target_link_libraries(mspipe_slam_dynamic PUBLIC mspipe_core mspipe_slam_filter_interface opencv_calib3d opencv_video opencv_imgproc opencv_imgcodecs Ceres::ceres)
 target_compile_options(mspipe_slam_dynamic PRIVATE ${MSPIPE_WARNINGS})
 set_target_properties(mspipe_slam_dynamic PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 
@@ -47,12 +48,13 @@ if(MSPIPE_BUILD_TESTS)
     dynamic/tests/test_reprojection_filter.cpp
     dynamic/tests/test_appearance_filter.cpp
     dynamic/tests/test_semantic_filter.cpp
+    dynamic/tests/test_flow_filter.cpp
     dynamic/tests/test_filter_stack.cpp
     tests/test_breathing_model.cpp
     $<TARGET_OBJECTS:mspipe_slam_dynamic>)
   target_include_directories(mspipe_slam_dynamic_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(mspipe_slam_dynamic_tests PRIVATE mspipe_core mspipe_slam_filter_interface mspipe::synthetic_scene opencv_features2d
-    opencv_calib3d opencv_imgproc opencv_imgcodecs Ceres::ceres ${CMAKE_DL_LIBS} GTest::gtest_main)
+    opencv_calib3d opencv_video opencv_imgproc opencv_imgcodecs Ceres::ceres ${CMAKE_DL_LIBS} GTest::gtest_main)
   target_compile_options(mspipe_slam_dynamic_tests PRIVATE ${MSPIPE_WARNINGS})
   target_compile_definitions(mspipe_slam_dynamic_tests PRIVATE
     TEST_FILTER_PLUGIN_A="$<TARGET_FILE:mspipe_test_filter_a>"

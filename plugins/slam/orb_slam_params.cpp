@@ -46,6 +46,16 @@ void bind(OptionBinder& b, OrbSlamSettings& s) {
   b.integer("max_frames_between_keyframes", t.max_frames_between_keyframes)
       .range(1, 100000)
       .help("insert a keyframe at least this often (ORB-SLAM: the frame rate)");
+  b.real("keyframe_min_shift_px", t.keyframe_min_shift_px)
+      .min(0)
+      .unit("px")
+      .help(
+          "monocular: a keyframe also needs the view to have changed: the median image motion of the points "
+          "shared with the reference keyframe at least this (0: ORB-SLAM's test alone)");
+  b.real("keyframe_lost_ratio", t.keyframe_lost_ratio)
+      .greater_than(0)
+      .max(1)
+      .help("monocular: ... unless fewer than this share of the reference keyframe's points are tracked");
   b.flag("kinematic_refinement", t.kinematic_refinement)
       .help("monocular + kinematics: refine eq. 6.3's scale with every tracked frame");
   b.flag("parallel", o.mapping_thread)

@@ -79,7 +79,9 @@ class OrbSlamStage : public Stage {
          "(total scale applied to the unit map: kinematic or 1/median depth; 1 for stereo/RGB-D), "
          ".scale_initial (eq. 6.3), .initializations, .rejected_mask and .rejected.<filter> (features), "
          ".filter_degraded_frames (verdicts the stack overruled: .filter_semantic_only_frames kept the semantic "
-         "verdict alone, .filter_overruled_frames none), .filter_kept_by_degradation (features).")
+         "verdict alone, .filter_overruled_frames none), .filter_kept_by_degradation (features), "
+         ".filter_overruled_initializations (monocular maps that kept the rejected features: what the filters "
+         "left was too small for a map), .keyframes_created, .keyframes_culled.")
         .input<Frame>("frames", "camera frames: mono, rectified stereo, or colour + depth (CV_32FC1 m)")
         .input<CameraPose>("kinematics", "the robot's camera pose per frame (T_world_camera), zipped with frames",
                            kPortOptional)

@@ -378,6 +378,7 @@ SlamStatistics SlamSystem::statistics() const {
   s.scale = scale();
   s.initial_scale = initial_scale();
   s.initializations = initializations();
+  s.filter_overruled_initializations = tracker_->filter_overruled_initializations();
   s.mapping = mapping_stats();
   if (relocalizer_) s.relocalization = relocalizer_->stats();
   if (closer_) s.loop_closing = closer_->stats();
@@ -430,6 +431,7 @@ std::vector<std::pair<std::string, double>> SlamStatistics::metrics() const {
     add("filter_semantic_only_frames", static_cast<double>(filter_semantic_only_frames));
     add("filter_overruled_frames", static_cast<double>(filter_overruled_frames));
     add("filter_kept_by_degradation", static_cast<double>(filter_kept_by_degradation));
+    add("filter_overruled_initializations", static_cast<double>(filter_overruled_initializations));
   }
   if (relocalization) {
     add("relocalization_attempts", static_cast<double>(relocalization->attempts));

@@ -100,6 +100,7 @@ struct SlamStatistics {
   std::size_t keyframes = 0, map_points = 0;
   double scale = 1.0, initial_scale = 1.0;
   int initializations = 0;
+  int filter_overruled_initializations = 0;  ///< see Tracker::filter_overruled_initializations()
   LocalMappingStats mapping;
   std::optional<RelocalizationStats> relocalization;  ///< with relocalization on
   std::optional<LoopClosingStats> loop_closing;       ///< with loop_closing on

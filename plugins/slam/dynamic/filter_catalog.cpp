@@ -2,6 +2,7 @@
 
 #include "dynamic/appearance_filter.hpp"
 #include "dynamic/epipolar_filter.hpp"
+#include "dynamic/flow_filter.hpp"
 #include "dynamic/reprojection_filter.hpp"
 #include "dynamic/semantic_filter.hpp"
 #include "mspipe/error.hpp"
@@ -11,7 +12,8 @@ namespace mspipe::slam {
 
 std::vector<ExtensionSpecFn> builtin_filter_extensions() {
   return {&feature_filter_extension<EpipolarFilter>, &feature_filter_extension<ReprojectionFilter>,
-          &feature_filter_extension<AppearanceFilter>, &feature_filter_extension<SemanticFilter>};
+          &feature_filter_extension<AppearanceFilter>, &feature_filter_extension<SemanticFilter>,
+          &feature_filter_extension<FlowFilter>};
 }
 
 const ExtensionCatalog& builtin_filter_catalog() {

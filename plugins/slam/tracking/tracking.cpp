@@ -54,6 +54,10 @@ std::string TrackingOptions::validate() const {
     why << "init_min_map_points = " << init_min_map_points << " must be >= 8";
   else if (stereo_init_min_points < 8)
     why << "stereo_init_min_points = " << stereo_init_min_points << " must be >= 8";
+  else if (!(keyframe_min_shift_px >= 0))
+    why << "keyframe_min_shift_px = " << keyframe_min_shift_px << " must be >= 0";
+  else if (!(keyframe_lost_ratio > 0 && keyframe_lost_ratio <= 1))
+    why << "keyframe_lost_ratio = " << keyframe_lost_ratio << " is outside (0, 1]";
   else if (max_frames_between_keyframes < 1)
     why << "max_frames_between_keyframes = " << max_frames_between_keyframes << " must be >= 1";
   else if (min_frames_between_keyframes < 0)
@@ -302,13 +306,30 @@ void Tracker::monocular_initialization(const std::optional<Eigen::Isometry3d>& k
 
   std::vector<int> matches(init_->matches.size(), -1);
   std::vector<Eigen::Vector3d> points(init_->matches.size(), Eigen::Vector3d::Zero());
+  // The first view is never filtered (it has no previous frame); its
+  // matches are judged on the current side, where the motion shows. When
+  // what the filters leave is too small for a map while the chosen motion's
+  // points are not (an initialisation pair holds few matches), the map is
+  // made of all of them, as without a filter: the points are the inliers of
+  // the motion chosen as the tissue's, and a filter must not hold the
+  // initialisation back (tracking filters from the next frame on).
+  int triangulated = 0, unrejected = 0;
+  for (std::size_t k = 0; k < which.size(); ++k) {
+    if (!result.triangulated[k]) continue;
+    ++triangulated;
+    const auto i = static_cast<std::size_t>(which[k]);
+    if (!current_.features.rejected[static_cast<std::size_t>(init_->matches[i])]) ++unrejected;
+  }
+  const bool overrule = unrejected < options_.init_min_map_points && triangulated >= options_.init_min_map_points;
   int kept = 0;
   for (std::size_t k = 0; k < which.size(); ++k) {
     if (!result.triangulated[k]) continue;
     const auto i = static_cast<std::size_t>(which[k]);
-    // The first view is never filtered (it has no previous frame); its
-    // matches are judged on the current side, where the motion shows.
-    if (current_.features.rejected[static_cast<std::size_t>(init_->matches[i])]) continue;
+    const auto j = static_cast<std::size_t>(init_->matches[i]);
+    if (current_.features.rejected[j]) {
+      if (!overrule) continue;
+      current_.features.rejected[j] = 0;
+    }
     matches[i] = init_->matches[i];
     points[i] = result.points[k];
     ++kept;
@@ -316,6 +337,7 @@ void Tracker::monocular_initialization(const std::optional<Eigen::Isometry3d>& k
   if (create_initial_monocular_map(matches, points, result.T_2_1, kinematics, sigma, new_keyframes)) {
     info.initialized_here = true;
     info.matches = kept;
+    if (overrule) ++filter_overruled_initializations_;
   }
 }
 
@@ -688,6 +710,23 @@ bool Tracker::track_local_map(FrameTrackingInfo& info) {
   return matches_inliers_ >= 30;
 }
 
+double Tracker::view_shift_px() const {
+  std::vector<double> shift;
+  for (std::size_t i = 0; i < current_.size(); ++i) {
+    const MapPointPtr& p = current_.points[i];
+    if (!p || current_.outliers[i] || p->bad()) continue;
+    const int j = p->index_in(reference_kf_->id);
+    if (j < 0) continue;
+    const cv::Point2f d =
+        current_.features.keys_un[i].pt - reference_kf_->features.keys_un[static_cast<std::size_t>(j)].pt;
+    shift.push_back(std::hypot(d.x, d.y));
+  }
+  if (shift.empty()) return std::numeric_limits<double>::infinity();
+  const auto mid = shift.begin() + static_cast<std::ptrdiff_t>(shift.size() / 2);
+  std::nth_element(shift.begin(), mid, shift.end());
+  return *mid;
+}
+
 bool Tracker::need_new_keyframe() const {
   const auto max_frames = static_cast<std::uint64_t>(options_.max_frames_between_keyframes);
   const auto min_frames = static_cast<std::uint64_t>(options_.min_frames_between_keyframes);
@@ -716,7 +755,10 @@ bool Tracker::need_new_keyframe() const {
   const bool c1a = current_.id >= last_kf_frame_id_ + max_frames;
   const bool c1b = current_.id >= last_kf_frame_id_ + min_frames && idle;
   const bool c1c = !mono && (matches_inliers_ < ref_matches * 0.25 || need_close);
-  const bool c2 = (matches_inliers_ < ref_matches * th_ref_ratio || need_close) && matches_inliers_ > 15;
+  bool c2 = (matches_inliers_ < ref_matches * th_ref_ratio || need_close) && matches_inliers_ > 15;
+  if (c2 && mono && n_kfs >= 2 && !c1a && options_.keyframe_min_shift_px > 0 &&
+      matches_inliers_ >= ref_matches * options_.keyframe_lost_ratio)
+    c2 = view_shift_px() >= options_.keyframe_min_shift_px;
   if (!((c1a || c1b || c1c) && c2)) return false;
   if (idle) return true;
   return !mono && mapper_.queue_size() < 3;
@@ -829,6 +871,7 @@ void Tracker::run_filters(const SlamFrame* previous, FrameTrackingInfo& info) {
   in.camera.fy = cam.fy;
   in.camera.cx = cam.cx;
   in.camera.cy = cam.cy;
+  in.image_camera = cam.model;
   in.keypoints = current_.features.keys_un;
   in.has_previous.assign(n, false);
   in.previous_pixel.assign(n, Eigen::Vector2d::Zero());
@@ -862,6 +905,10 @@ void Tracker::run_filters(const SlamFrame* previous, FrameTrackingInfo& info) {
   if (current_.has_pose() && state_ == TrackingState::kOk) {
     in.has_predicted_pose = true;
     in.T_camera_world_predicted = current_.T_cw();
+  }
+  if (previous && previous->has_pose()) {
+    in.has_previous_pose = true;
+    in.T_camera_world_previous = previous->T_cw();
   }
   if (reference_kf_ && !reference_kf_->bad()) {
     std::vector<KeyFramePtr> refs{reference_kf_};

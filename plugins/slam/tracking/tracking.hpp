@@ -62,6 +62,15 @@ struct TrackingOptions {
   // Keyframes.
   int max_frames_between_keyframes = 30;  ///< insert at least this often (the frame rate in ORB-SLAM), >= 1
   int min_frames_between_keyframes = 0;   ///< >= 0
+  /// Monocular: besides ORB-SLAM's test (fewer than 90 % of the reference
+  /// keyframe's points tracked) the view must have changed: the map points
+  /// tracked in both moved by at least this many pixels (median) since the
+  /// reference keyframe, or fewer than keyframe_lost_ratio of its points are
+  /// tracked. A slowly moving endoscope otherwise makes a keyframe every
+  /// second or third frame (tracking noise crosses the 90 %) and local
+  /// mapping culls most of them. 0: ORB-SLAM's test alone. >= 0.
+  double keyframe_min_shift_px = 16.0;
+  double keyframe_lost_ratio = 0.6;  ///< see keyframe_min_shift_px, (0, 1]
   // Kinematics (monocular scale and world frame).
   bool kinematic_refinement = true;  ///< refine eq. 6.3's scale with all keyframes (kinematic_scale.hpp)
   double kinematic_noise_m = 0.001;  ///< per-axis position noise assumed when a pose has no covariance, > 0
@@ -167,6 +176,9 @@ class Tracker {
   double initial_scale() const { return initial_scale_; }
   /// Number of map (re)initialisations.
   int initializations() const { return initializations_; }
+  /// Monocular initialisations whose map kept the features the filters had
+  /// rejected (what they left was too small for a map; tracking.cpp).
+  int filter_overruled_initializations() const { return filter_overruled_initializations_; }
   /// The breathing compensation (null when not enabled). Hold the map lock while reading it.
   const BreathingCompensator* breathing() const { return breathing_.get(); }
 
@@ -181,6 +193,9 @@ class Tracker {
                                     double sigma, std::vector<KeyFramePtr>& new_keyframes);
   bool track_reference_keyframe(FrameTrackingInfo& info);
   bool track_reference_keyframe_by_pnp(FrameTrackingInfo& info);
+  /// Median image motion since the reference keyframe of the map points
+  /// tracked in both (undistorted pixels); infinite when none is shared.
+  double view_shift_px() const;
   bool track_with_motion_model(FrameTrackingInfo& info);
   bool track_local_map(FrameTrackingInfo& info);
   void update_local_map();
@@ -228,6 +243,7 @@ class Tracker {
   double scale_relative_std_ = 0.0;  // of the current kinematic scale
   double kinematic_sigma_ = 0.001;
   int initializations_ = 0;
+  int filter_overruled_initializations_ = 0;
   std::unique_ptr<BreathingCompensator> breathing_;
   int breathing_refined_frames_ = 0;
 };

@@ -95,6 +95,8 @@ std::unique_ptr<SyntheticPair> make_synthetic_pair(const synthetic::SyntheticEnd
   const Eigen::Isometry3d T_cw_prev2 = gen.groundtruth_pose(kp - static_cast<std::uint64_t>(o.gap)).inverse();
   in.has_predicted_pose = true;
   in.T_camera_world_predicted = (T_cw_prev * T_cw_prev2.inverse()) * T_cw_prev;
+  in.has_previous_pose = true;
+  in.T_camera_world_previous = T_cw_prev;
   for (int back : o.references) {
     const std::uint64_t kr = o.frame - static_cast<std::uint64_t>(back);
     FeatureFilterReference ref;

@@ -57,8 +57,8 @@ const Registry& with_counting() {
 TEST(FeatureFilterCatalog, TheBuiltInFilters) {
   const ExtensionCatalog& builtin = slam::builtin_filter_catalog();
   EXPECT_EQ(builtin.extension_names(kFeatureFilterKind),
-            (std::vector<std::string>{"appearance", "epipolar", "reprojection", "semantic"}));
-  for (const char* name : {"epipolar", "reprojection", "appearance", "semantic"}) {
+            (std::vector<std::string>{"appearance", "epipolar", "flow", "reprojection", "semantic"}));
+  for (const char* name : {"epipolar", "reprojection", "appearance", "semantic", "flow"}) {
     const FeatureFilterInfo* info = find_feature_filter(name);
     ASSERT_NE(info, nullptr) << name;
     EXPECT_FALSE(info->summary.empty());
@@ -144,7 +144,11 @@ TEST(FeatureFilterCatalog, DeclarationsAreCheckedWhenRegisteredAndTheInterfaceVe
   EXPECT_THROW(registry.add_extension(&feature_filter_extension<Counting>), PluginConflictError);
   registry.add_extension(&future_filter, "future.so");
   const std::string v = error_of([&] { find_feature_filter("from_the_future", registry); });
-  EXPECT_NE(v.find("feature filter 'from_the_future' (from future.so) was built against version 2"), std::string::npos)
+  EXPECT_NE(v.find("feature filter 'from_the_future' (from future.so) was built against version " +
+                   std::to_string(kFeatureFilterInterfaceVersion + 1) +
+                   " of the feature-filter interface, but this SLAM has version " +
+                   std::to_string(kFeatureFilterInterfaceVersion)),
+            std::string::npos)
       << v;
 }
 
@@ -161,7 +165,8 @@ TEST(FeatureFilterParams, NamesFromListsAndCommaTexts) {
   const std::string unknown = error_of([&] { names({"epipolr"}); });
   EXPECT_NE(unknown.find("filters: unknown feature filter 'epipolr' (did you mean 'epipolar'?)"), std::string::npos)
       << unknown;
-  EXPECT_NE(unknown.find("registered: appearance, epipolar, reprojection, semantic"), std::string::npos) << unknown;
+  EXPECT_NE(unknown.find("registered: appearance, epipolar, flow, reprojection, semantic"), std::string::npos)
+      << unknown;
   EXPECT_NE(error_of([&] { names({"epipolar,epipolar"}); }).find("'epipolar' is selected twice"), std::string::npos);
   EXPECT_NE(error_of([&] {
               names({"none", "semantic"});

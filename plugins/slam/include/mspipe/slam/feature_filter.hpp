@@ -58,8 +58,13 @@ struct FeatureFilterReference {
 /// level-0 pixels of the left/mono image; `camera` is the undistorted pinhole model.
 struct FeatureFilterInput {
   const Frame* frame = nullptr;  ///< the incoming frame (mask, labels, depth)
-  cv::Mat grey;                  ///< the image the features were extracted from
-  CameraModel camera;
+  cv::Mat grey;                  ///< the image the features were extracted from (as captured: distorted)
+  CameraModel camera;            ///< the undistorted pinhole model of the keypoints' positions
+  /// The model of `grey` and `previous_grey` as captured, with their lens
+  /// distortion (a filter that samples the images at its own positions maps
+  /// them through it). Left invalid (default-constructed), `camera` is the
+  /// images' model: no distortion.
+  CameraModel image_camera;
   std::vector<cv::KeyPoint> keypoints;
   /// Per keypoint: its match in the previous frame, when there is one.
   std::vector<bool> has_previous;
@@ -72,6 +77,10 @@ struct FeatureFilterInput {
   /// The pose predicted before optimisation (motion model), when available.
   bool has_predicted_pose = false;
   Eigen::Isometry3d T_camera_world_predicted = Eigen::Isometry3d::Identity();
+  /// The previous frame's estimated pose, when it was tracked: with the
+  /// prediction, the camera motion between the two images.
+  bool has_previous_pose = false;
+  Eigen::Isometry3d T_camera_world_previous = Eigen::Isometry3d::Identity();
   std::vector<FeatureFilterReference> references;  ///< covisible keyframes, best first
   /// Per keypoint, or empty for none: 1 when earlier evidence says it is
   /// probably dynamic (the SLAM's filter stack runs its semantic filters
@@ -179,7 +188,7 @@ struct FeatureFilterInfo {
 /// (bumped when FeatureFilterInput, the verdict or FeatureFilterInfo change):
 /// the SLAM refuses a filter built against another.
 inline constexpr const char* kFeatureFilterKind = "feature_filter";
-inline constexpr std::uint32_t kFeatureFilterInterfaceVersion = 1;
+inline constexpr std::uint32_t kFeatureFilterInterfaceVersion = 2;
 
 /// The extension declaration of filter class F (what MSPIPE_FEATURE_FILTER registers).
 template <class F>
