@@ -19,7 +19,9 @@ args:
   breathing_rate_hz: {default: 0.25, help: "breathing rate (Hz): 0.25 is 15 breaths per minute"}
   breathing_amplitude_m: {default: 0.004, help: "breathing amplitude a (m), in the abdomen (less towards the walls)"}
   breathing_model: {default: false, help: "fit the breathing-motion model while tracking and track/map with it (needs mode rgbd or stereo)"}
-  mode: {default: monocular, help: "slam.orb mode: monocular (kinematic scale) or rgbd (the scene's rendered depth)"}
+  mode: {default: monocular, help: "slam.orb mode: monocular (kinematic scale), stereo (needs stereo=true) or rgbd (the scene's rendered depth)"}
+  stereo: {default: false, help: "render the right image too (mode stereo; with realism realistic also set lens_distortion=false)"}
+  lens_distortion: {default: true, help: "realistic scene: the lens's distortion (false: a rectified pair, which mode stereo needs)"}
   filters: {default: "epipolar,semantic", help: "dynamic-feature filters: a comma-separated list (epipolar, reprojection, appearance, semantic), or none"}
   combination: {default: union, help: "union, intersection (DS-SLAM) or prior"}
   filter_params: {default: "[semantic.use_mask=false]", help: "FILTER.PARAM=VALUE list"}
@@ -28,7 +30,7 @@ nodes:
   scene:
     type: sensors.synthetic_endoscope
     params: {realism: "${realism}", frames: "${frames}", seed: "${seed}", instruments: "${instruments}",
-             instrument_clearance_m: "${instrument_clearance_m}", instrument_spread: "${instrument_spread}", breathing: "${breathing}",
+             instrument_clearance_m: "${instrument_clearance_m}", instrument_spread: "${instrument_spread}", breathing: "${breathing}", stereo: "${stereo}", lens_distortion: "${lens_distortion}",
              breathing_rate_hz: "${breathing_rate_hz}", breathing_amplitude_m: "${breathing_amplitude_m}",
              tof: false, gt_points: 0}
   segment:

@@ -41,6 +41,17 @@ std::string TrajectoryEvalOptions::validate() const {
   return {};
 }
 
+double zero_motion_ate_rmse(const Trajectory& groundtruth) {
+  const std::size_t n = groundtruth.poses.size();
+  if (n < 2) return 0.0;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const StampedPose& p : groundtruth.poses) mean += p.T_world_camera.translation();
+  mean /= static_cast<double>(n);
+  double sum = 0.0;
+  for (const StampedPose& p : groundtruth.poses) sum += (p.T_world_camera.translation() - mean).squaredNorm();
+  return std::sqrt(sum / static_cast<double>(n));
+}
+
 ErrorStatistics error_statistics(std::vector<double> errors) {
   ErrorStatistics s;
   s.count = errors.size();

@@ -84,6 +84,13 @@ struct ErrorStatistics {
 
 ErrorStatistics error_statistics(std::vector<double> errors);
 
+/// The ATE RMSE of an estimate that never moves (every pose at one point),
+/// under se3 or sim3 alignment: the ground-truth positions' RMS distance to
+/// their mean, where the alignment puts that point. An estimate whose ATE
+/// exceeds this would have done better standing still (on the same frames).
+/// 0 for fewer than two poses.
+double zero_motion_ate_rmse(const Trajectory& groundtruth);
+
 /// The estimate's time span for the tracked fraction, when it differs from its
 /// poses' (a live stream whose untracked poses were dropped from `estimate`).
 struct EstimateSpan {

@@ -33,7 +33,8 @@ class TrajectoryStage : public Stage {
         .description(
             "Associates estimate and ground truth by timestamp (|dt| < max_difference_s, greedy, TUM's "
             "associate.py), aligns the estimate (none, se3: rigid, sim3: with scale, for monocular), and reports "
-            "<node>.ate_rmse_m, .ate_mean_m, .ate_median_m, .ate_max_m, .rpe_trans_rmse_m, .rpe_rot_rmse_deg, "
+            "<node>.ate_rmse_m, .ate_mean_m, .ate_median_m, .ate_max_m, .ate_zero_motion_m (an estimate that never "
+            "moves, on the same frames; se3/sim3), .rpe_trans_rmse_m, .rpe_rot_rmse_deg, "
             ".scale, .matched, .tracked_fraction, .alignment, .groundtruth_length_m (path length of the matched "
             "ground truth) and .ate_percent_of_length. Each trajectory comes from its input when "
             "connected, else from its file. Writes the aligned estimate (TUM) and a plot (PNG). Computed at end "
@@ -162,6 +163,8 @@ class TrajectoryStage : public Stage {
     ctx.metric("ate_mean_m", r.ate.mean);
     ctx.metric("ate_median_m", r.ate.median);
     ctx.metric("ate_max_m", r.ate.max);
+    // What an estimate that never moves scores on the same frames: an ATE above it is worse than standing still.
+    if (r.alignment != Alignment::kNone) ctx.metric("ate_zero_motion_m", zero_motion_ate_rmse(r.matched_groundtruth));
     if (r.rpe_translation.count > 0) {
       ctx.metric("rpe_trans_rmse_m", r.rpe_translation.rmse);
       ctx.metric("rpe_rot_rmse_deg", r.rpe_rotation_deg.rmse);

@@ -237,3 +237,36 @@ TEST(Io, MalformedFileIsADataErrorWithTheLine) {
 
 }  // namespace
 }  // namespace mspipe::eval
+
+namespace mspipe::eval {
+namespace {
+
+// The zero-motion figure is what evaluate_trajectory() gives an estimate that
+// stands at one point (here a frozen copy of the first pose, nudged so that
+// the alignment is defined), and the true path scores 0.
+TEST(ZeroMotionAte, IsTheAteOfAnEstimateThatNeverMoves) {
+  const Trajectory gt = synthetic();
+  Trajectory frozen = gt;
+  for (std::size_t i = 0; i < frozen.poses.size(); ++i) {
+    frozen.poses[i].T_world_camera = gt.poses[0].T_world_camera;
+    // 1e-7 m of spread, so that the alignment has points to fit.
+    frozen.poses[i].T_world_camera.translation().x() += 1e-7 * static_cast<double>(i % 3);
+  }
+  const double expected = zero_motion_ate_rmse(gt);
+  EXPECT_GT(expected, 0.3);
+  for (Alignment a : {Alignment::kSE3, Alignment::kSim3}) {
+    TrajectoryEvalOptions o;
+    o.alignment = a;
+    const TrajectoryEvaluation r = evaluate_trajectory(gt, frozen, o);
+    // Under sim3 the scale lets the 1e-7 m spread fit a little of the path.
+    EXPECT_NEAR(r.ate.rmse, expected, 1e-3) << to_string(a);
+    EXPECT_LE(r.ate.rmse, expected + 1e-9) << to_string(a);
+    EXPECT_NEAR(evaluate_trajectory(gt, gt, o).ate.rmse, 0.0, 1e-9);
+  }
+  Trajectory one;
+  one.poses.push_back(gt.poses[0]);
+  EXPECT_EQ(zero_motion_ate_rmse(one), 0.0);
+}
+
+}  // namespace
+}  // namespace mspipe::eval
