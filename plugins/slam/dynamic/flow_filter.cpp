@@ -280,19 +280,19 @@ FlowResult flow_residuals(const FeatureFilterInput& input, const FlowOptions& op
                       !cache->pyramid.empty() && cache->scale == scale && cache->window_px == options.window_px &&
                       cache->levels == options.pyramid_levels;
   const std::vector<cv::Mat> prev_pyramid = cached ? cache->pyramid : pyramid_of(prev);
-  std::vector<cv::Point2f> from(n), to(n);
+  std::vector<cv::Point2f> lk_from(n), lk_to(n);
   for (std::size_t s = 0; s < n; ++s) {
-    from[s] = raw[s] * static_cast<float>(scale);
-    to[s] = raw_prev[s] * static_cast<float>(scale);
+    lk_from[s] = raw[s] * static_cast<float>(scale);
+    lk_to[s] = raw_prev[s] * static_cast<float>(scale);
   }
   std::vector<std::uint8_t> status;
   std::vector<float> err;
   cv::calcOpticalFlowPyrLK(
-      cur_pyramid, prev_pyramid, from, to, status, err, cv::Size(options.window_px, options.window_px),
+      cur_pyramid, prev_pyramid, lk_from, lk_to, status, err, cv::Size(options.window_px, options.window_px),
       options.pyramid_levels,
       cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, options.max_lk_iterations, 0.01), flags,
       options.min_eigen);
-  for (std::size_t s = 0; s < n; ++s) raw_prev[s] = to[s] * static_cast<float>(1.0 / scale);
+  for (std::size_t s = 0; s < n; ++s) raw_prev[s] = lk_to[s] * static_cast<float>(1.0 / scale);
   if (cache) {
     cache->source = cur;
     cache->pyramid = cur_pyramid;

@@ -70,7 +70,7 @@ struct TrackingOptions {
   /// second or third frame (tracking noise crosses the 90 %) and local
   /// mapping culls most of them. 0: ORB-SLAM's test alone. >= 0.
   double keyframe_min_shift_px = 16.0;
-  double keyframe_lost_ratio = 0.6;  ///< see keyframe_min_shift_px, (0, 1]
+  double keyframe_lost_ratio = 0.8;  ///< see keyframe_min_shift_px, (0, 1]
   // Kinematics (monocular scale and world frame).
   bool kinematic_refinement = true;  ///< refine eq. 6.3's scale with all keyframes (kinematic_scale.hpp)
   double kinematic_noise_m = 0.001;  ///< per-axis position noise assumed when a pose has no covariance, > 0

@@ -1,0 +1,114 @@
+#!/usr/bin/env bash
+# The realistic-scene table of docs/medical-slam.md (issue 23): pipelines/medical_slam_synthetic.yaml with
+# realism=realistic, 300 frames, on reporting seeds, for every scene (static; three crossing instruments in view
+# from the first frame; breathing; both), SLAM mode and filter configuration. Each run is --sequential (the
+# tracker never shares its thread with the renderer or the network); JOBS runs go side by side (default 2, so
+# compare times only within one table). Prints markdown tables: per mode, scene and configuration the mean over
+# the seeds of the tracked fraction of all frames, the frames before initialisation, the ATE (se3; sim3 too for
+# monocular), the ATE of an estimate that never moves on the same frames, tracking and SLAM wall time per frame,
+# and the filters' share of the unfiltered tracking time of the same scene and seeds.
+#   scripts/medical_slam_realistic_table.sh OUT "SEEDS" "MODES" [CONFIG_SET]
+#   e.g. scripts/medical_slam_realistic_table.sh runs/realistic "101 102 103" monocular all
+#        scripts/medical_slam_realistic_table.sh runs/realistic 101 "stereo rgbd" short
+#   CONFIG_SET: all (none, each filter, pairs, all five) or short (none, flow, semantic, epipolar and two pairs).
+#   scripts/medical_slam_realistic_table.sh OUT --table     # only print the tables of what OUT holds
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+mspipe=${MSPIPE:-$root/build/bin/mspipe}
+out=${1:?OUT}
+mkdir -p "$out"
+# name|arguments
+scenes=(
+  "static|--set instruments=0"
+  "instruments|--set instruments=3 --set instrument_spread=-1"
+  "breathing|--set instruments=0 --set breathing=true"
+  "both|--set instruments=3 --set instrument_spread=-1 --set breathing=true"
+)
+all_configs="none epipolar reprojection appearance semantic flow epipolar,semantic flow,semantic flow,epipolar reprojection,semantic epipolar,reprojection,appearance,semantic,flow"
+short_configs="none epipolar semantic flow epipolar,semantic flow,semantic"
+mode_args() {
+  case $1 in
+    monocular) echo "--set mode=monocular" ;;
+    stereo) echo "--set mode=stereo --set stereo=true --set lens_distortion=false" ;;
+    rgbd) echo "--set mode=rgbd" ;;
+    *) echo "unknown mode '$1' (monocular, stereo, rgbd)" >&2; exit 2 ;;
+  esac
+}
+if [ "${2:-}" != "--table" ]; then
+  seeds=${2:?SEEDS}
+  modes=${3:-monocular}
+  case ${4:-all} in all) configs=$all_configs ;; short) configs=$short_configs ;; *) echo "CONFIG_SET: all or short" >&2; exit 2 ;; esac
+  jobs=()
+  for mode in $modes; do
+    margs=$(mode_args "$mode")
+    for seed in $seeds; do
+      for s in "${scenes[@]}"; do
+        IFS='|' read -r sn sargs <<<"$s"
+        for c in $configs; do
+          jobs+=("$out/${mode}__${sn}__${c//,/+}__s$seed|$margs $sargs --set seed=$seed --set filters=$c")
+        done
+      done
+    done
+  done
+  run_one() {
+    local d=${1%%|*} args=${1#*|}
+    # A finished run is kept; an interrupted one is run again.
+    [ -f "$d/metrics.json" ] && ! grep -q '"run.status": "interrupted"' "$d/metrics.json" && return 0
+    rm -rf "$d"
+    # shellcheck disable=SC2086
+    "$MSPIPE_BIN" run "$PIPELINE" --sequential --quiet --out "$d" --set realism=realistic --set max_ate_m=1 $args \
+      >"$d.log" 2>&1 || echo "run $d failed: see $d.log" >&2
+  }
+  export -f run_one
+  export MSPIPE_BIN=$mspipe PIPELINE=$root/pipelines/medical_slam_synthetic.yaml
+  printf '%s\n' "${jobs[@]}" | xargs -d '\n' -P "${JOBS:-2}" -I{} bash -c 'run_one "$1"' _ {}
+fi
+python3 - "$out" <<'PY'
+import json, os, sys, statistics as st
+out = sys.argv[1]
+runs = {}
+for d in sorted(os.listdir(out)):
+    p = os.path.join(out, d, "metrics.json")
+    if not os.path.isdir(os.path.join(out, d)) or d.count("__") != 3: continue
+    mode, scene, config, seed = d.split("__")
+    runs.setdefault((mode, scene, config), {})[seed] = json.load(open(p)) if os.path.exists(p) else None
+order = ["none", "epipolar", "reprojection", "appearance", "semantic", "flow", "epipolar+semantic", "flow+semantic",
+         "flow+epipolar", "reprojection+semantic", "epipolar+reprojection+appearance+semantic+flow"]
+scenes = ["static", "instruments", "breathing", "both"]
+mean = lambda xs: st.mean(xs) if xs else float("nan")
+def get(ms, key, scale=1.0):
+    return [scale * m[key] for m in ms if m and key in m]
+for mode in ["monocular", "stereo", "rgbd"]:
+    keys = [k for k in runs if k[0] == mode]
+    if not keys: continue
+    seeds = sorted({s for k in keys for s in runs[k]})
+    print(f"\n#### {mode} (seeds {', '.join(s[1:] for s in seeds)}; means over the seeds)\n")
+    sim3 = mode == "monocular"
+    print("| scene | view covered by instruments (mean, max) | filters | tracked (mean, worst) | frames before init (mean, worst) | ATE se3 mm |"
+          + (" ATE sim3 mm |" if sim3 else "") + " never-moving estimate mm | ATE / static none | tracking ms/frame | SLAM wall ms/frame | filters ms/frame | filters / unfiltered tracking | degraded frames |")
+    print("|---" * (13 + sim3) + "|")
+    static_none = mean(get(runs.get((mode, "static", "none"), {}).values(), "ate.ate_rmse_m", 1000))
+    for scene in scenes:
+        base = list(runs.get((mode, scene, "none"), {}).values())
+        t0 = mean(get(base, "slam.track_ms_median"))
+        for config in order:
+            r = runs.get((mode, scene, config))
+            if not r: continue
+            ms = list(r.values())
+            ok = [m for m in ms if m and "ate.ate_rmse_m" in m]
+            tracked = get(ms, "slam.tracked_fraction_all", 100)
+            init = get(ms, "slam.frames_before_initialization")
+            ate = get(ok, "ate.ate_rmse_m", 1000)
+            ate3 = get(ok, "ate_sim3.ate_rmse_m", 1000)
+            zero = get(ok, "ate.ate_zero_motion_m", 1000)
+            fms = get(ms, "slam.filter_ms_median")
+            share = f"{100 * mean(fms) / t0:.0f} %" if fms and t0 == t0 and t0 > 0 else ""
+            cov = f"{100 * mean(get(ms, 'scene.instrument_fraction_mean')):.0f} %, {100 * max(get(ms, 'scene.instrument_fraction_max') or [0]):.0f} %"
+            failed = len(ms) - len(ok)
+            print(f"| {scene} | {cov} | {config.replace('+', ' + ')} | {mean(tracked):.1f} %, {min(tracked or [0]):.1f} % | "
+                  f"{mean(init):.0f}, {max(init or [0]):.0f} | {mean(ate):.3f}{f' ({failed} failed)' if failed else ''} |"
+                  + (f" {mean(ate3):.3f} |" if sim3 else "") +
+                  f" {mean(zero):.2f} | {mean(ate) / static_none:.2f}x | {mean(get(ms, 'slam.track_ms_median')):.1f} | "
+                  f"{mean(get(ms, 'slam.time_ms_median')):.1f} | {f'{mean(fms):.2f}' if fms else ''} | {share} | "
+                  f"{sum(get(ms, 'slam.filter_degraded_frames')):.0f} |")
+PY
