@@ -9,7 +9,7 @@ description: >-
   against the recording's ground truth.
 args:
   dataset: {default: ../../shared/data/euroc_v101_micro, help: EuRoC/ASL sequence folder}
-  filters: {default: "epipolar", help: "dynamic-feature filters: a comma-separated list of epipolar, reprojection, appearance (or a plugin's), or none"}
+  filters: {default: "epipolar", help: "dynamic-feature filters: a comma-separated list of epipolar, reprojection, appearance, flow (or a plugin's), or none"}
   combination: {default: union, help: "union or intersection (DS-SLAM) or prior"}
   filter_params: {default: "[]", help: "FILTER.PARAM=VALUE list, e.g. [epipolar.threshold_px=1.5]"}
   mode: {default: stereo, help: "stereo (cam0 and cam1) or monocular (cam0 only): the SLAM's mode and the cameras opened"}

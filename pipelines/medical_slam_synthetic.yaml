@@ -22,7 +22,7 @@ args:
   mode: {default: monocular, help: "slam.orb mode: monocular (kinematic scale), stereo (needs stereo=true) or rgbd (the scene's rendered depth)"}
   stereo: {default: false, help: "render the right image too (mode stereo; with realism realistic also set lens_distortion=false)"}
   lens_distortion: {default: true, help: "realistic scene: the lens's distortion (false: a rectified pair, which mode stereo needs)"}
-  filters: {default: "epipolar,semantic", help: "dynamic-feature filters: a comma-separated list (epipolar, reprojection, appearance, semantic), or none"}
+  filters: {default: "epipolar,semantic", help: "dynamic-feature filters: a comma-separated list (epipolar, reprojection, appearance, semantic, flow), or none"}
   combination: {default: union, help: "union, intersection (DS-SLAM) or prior"}
   filter_params: {default: "[semantic.use_mask=false]", help: "FILTER.PARAM=VALUE list"}
   max_ate_m: {default: 0.00027, help: "quality gate on the metric ATE (m): 1.5 x the static scene's 0.18 mm (docs/medical-slam.md)"}

@@ -11,7 +11,7 @@ args:
   cy: {default: 255.313989, help: principal point (px)}
   depth_scale: {default: 5000, help: 16-bit depth units per metre}
   parallel: {default: false, help: "local mapping in its own thread (true) or inline, deterministic (false)"}
-  filters: {default: none, help: "dynamic-feature filters: a comma-separated list (epipolar, reprojection, appearance, semantic), or none. none by default: on a real office recording with people walking every geometric filter ended worse than none (issue 23)"}
+  filters: {default: none, help: "dynamic-feature filters: a comma-separated list (epipolar, reprojection, appearance, semantic, flow), or none. none by default: on a real office recording with people walking every geometric filter ended worse than none (issue 23)"}
   filter_params: {default: "[]", help: "FILTER.PARAM=VALUE list, e.g. [semantic.classes=person] with a network that labels people"}
   network: {default: "", help: "ONNX segmentation model run on each frame before the SLAM (its labels feed the semantic filter); empty: none"}
   network_labels: {default: "", help: "the network's label table (required with a network)"}

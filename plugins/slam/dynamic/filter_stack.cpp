@@ -29,8 +29,8 @@ void FilterStackOptions::bind(OptionBinder& b, FilterStackOptions& o) {
   b.texts("filters", o.filters)
       .selects_extensions(kFeatureFilterKind)
       .help(
-          "dynamic-feature filters, run before pose estimation: epipolar, reprojection, appearance, semantic "
-          "or any a plugin registers. A list of names (elements may be comma lists; none or empty: no "
+          "dynamic-feature filters, run before pose estimation: epipolar, reprojection, appearance, semantic, "
+          "flow or any a plugin registers. A list of names (elements may be comma lists; none or empty: no "
           "filtering) or a map with each filter's parameters, e.g. {epipolar: {threshold_px: 1.5}, "
           "semantic: {}}; checked by mspipe validate");
   b.texts("filter_params", o.filter_params)
