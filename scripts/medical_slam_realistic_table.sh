@@ -3,14 +3,15 @@
 # realism=realistic, 300 frames, on reporting seeds, for every scene (static; three crossing instruments in view
 # from the first frame; breathing; both), SLAM mode and filter configuration. Each run is --sequential (the
 # tracker never shares its thread with the renderer or the network); JOBS runs go side by side (default 2, so
-# compare times only within one table). Prints markdown tables: per mode, scene and configuration the mean over
-# the seeds of the tracked fraction of all frames, the frames before initialisation, the ATE (se3; sim3 too for
+# compare times only within one table). Prints markdown tables, one per mode and seed: per scene and configuration
+# the tracked fraction of all frames, the frames before initialisation, the ATE (se3; sim3 too for
 # monocular), the ATE of an estimate that never moves on the same frames, tracking and SLAM wall time per frame,
-# and the filters' share of the unfiltered tracking time of the same scene and seeds.
+# and the filters' share of the unfiltered tracking time of the same scene and seed.
 #   scripts/medical_slam_realistic_table.sh OUT "SEEDS" "MODES" [CONFIG_SET]
 #   e.g. scripts/medical_slam_realistic_table.sh runs/realistic "101 102 103" monocular all
 #        scripts/medical_slam_realistic_table.sh runs/realistic 101 "stereo rgbd" short
-#   CONFIG_SET: all (none, each filter, pairs, all five) or short (none, flow, semantic, epipolar and two pairs).
+#   CONFIG_SET: all (none, each filter, pairs, all five), short (none, flow, semantic, epipolar and two pairs) or
+#   key (none, flow, epipolar + semantic).
 #   scripts/medical_slam_realistic_table.sh OUT --table     # only print the tables of what OUT holds
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -26,6 +27,7 @@ scenes=(
 )
 all_configs="none epipolar reprojection appearance semantic flow epipolar,semantic flow,semantic flow,epipolar reprojection,semantic epipolar,reprojection,appearance,semantic,flow"
 short_configs="none epipolar semantic flow epipolar,semantic flow,semantic"
+key_configs="none flow epipolar,semantic"
 mode_args() {
   case $1 in
     monocular) echo "--set mode=monocular" ;;
@@ -37,7 +39,12 @@ mode_args() {
 if [ "${2:-}" != "--table" ]; then
   seeds=${2:?SEEDS}
   modes=${3:-monocular}
-  case ${4:-all} in all) configs=$all_configs ;; short) configs=$short_configs ;; *) echo "CONFIG_SET: all or short" >&2; exit 2 ;; esac
+  case ${4:-all} in
+    all) configs=$all_configs ;;
+    short) configs=$short_configs ;;
+    key) configs=$key_configs ;;
+    *) echo "CONFIG_SET: all, short or key" >&2; exit 2 ;;
+  esac
   jobs=()
   for mode in $modes; do
     margs=$(mode_args "$mode")
@@ -78,23 +85,24 @@ scenes = ["static", "instruments", "breathing", "both"]
 mean = lambda xs: st.mean(xs) if xs else float("nan")
 def get(ms, key, scale=1.0):
     return [scale * m[key] for m in ms if m and key in m]
-for mode in ["monocular", "stereo", "rgbd"]:
-    keys = [k for k in runs if k[0] == mode]
+# One table per mode and seed: a ratio or a share compares runs of one seed only.
+for mode, seed in [(m, s) for m in ["monocular", "stereo", "rgbd"] for s in sorted({s for k in runs if k[0] == m for s in runs[k]})]:
+    keys = [k for k in runs if k[0] == mode and seed in runs[k]]
     if not keys: continue
-    seeds = sorted({s for k in keys for s in runs[k]})
-    print(f"\n#### {mode} (seeds {', '.join(s[1:] for s in seeds)}; means over the seeds)\n")
+    seeds = [seed]
+    print(f"\n#### {mode}, seed {seed[1:]}\n")
     sim3 = mode == "monocular"
     print("| scene | view covered by instruments (mean, max) | filters | tracked (mean, worst) | frames before init (mean, worst) | ATE se3 mm |"
           + (" ATE sim3 mm |" if sim3 else "") + " never-moving estimate mm | ATE / static none | tracking ms/frame | SLAM wall ms/frame | filters ms/frame | filters / unfiltered tracking | degraded frames |")
     print("|---" * (13 + sim3) + "|")
-    static_none = mean(get(runs.get((mode, "static", "none"), {}).values(), "ate.ate_rmse_m", 1000))
+    one = lambda key: [v for s, v in runs.get(key, {}).items() if s == seed]
+    static_none = mean(get(one((mode, "static", "none")), "ate.ate_rmse_m", 1000))
     for scene in scenes:
-        base = list(runs.get((mode, scene, "none"), {}).values())
+        base = one((mode, scene, "none"))
         t0 = mean(get(base, "slam.track_ms_median"))
         for config in order:
-            r = runs.get((mode, scene, config))
-            if not r: continue
-            ms = list(r.values())
+            ms = one((mode, scene, config))
+            if not ms: continue
             ok = [m for m in ms if m and "ate.ate_rmse_m" in m]
             tracked = get(ms, "slam.tracked_fraction_all", 100)
             init = get(ms, "slam.frames_before_initialization")
