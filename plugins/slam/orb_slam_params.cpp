@@ -50,8 +50,8 @@ void bind(OptionBinder& b, OrbSlamSettings& s) {
       .min(0)
       .unit("px")
       .help(
-          "monocular: a keyframe also needs the view to have changed: the median image motion of the points "
-          "shared with the reference keyframe at least this (0: ORB-SLAM's test alone)");
+          "a keyframe also needs the view to have changed: the median image motion of the points shared with "
+          "the reference keyframe at least this (0: ORB-SLAM's test alone)");
   b.real("keyframe_lost_ratio", t.keyframe_lost_ratio)
       .greater_than(0)
       .max(1)

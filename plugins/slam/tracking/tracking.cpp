@@ -437,6 +437,7 @@ bool Tracker::create_initial_monocular_map(const std::vector<int>& matches, cons
   last_kf_ = kf2;
   reference_kf_ = kf2;
   last_kf_frame_id_ = current_.id;
+  peak_inliers_since_keyframe_ = 0;
   local_keyframes_ = {kf2, kf1};
   local_points_ = map_.points();
   state_ = TrackingState::kOk;
@@ -481,6 +482,7 @@ void Tracker::stereo_initialization(const std::optional<Eigen::Isometry3d>& kine
   reference_kf_ = kf;
   current_.reference = kf;
   last_kf_frame_id_ = current_.id;
+  peak_inliers_since_keyframe_ = 0;
   local_keyframes_ = {kf};
   local_points_ = map_.points();
   initial_scale_ = scale_ = 1.0;
@@ -703,6 +705,7 @@ bool Tracker::track_local_map(FrameTrackingInfo& info) {
     }
   }
   info.inliers = matches_inliers_;
+  peak_inliers_since_keyframe_ = std::max(peak_inliers_since_keyframe_, matches_inliers_);
   if (relocalized_ &&
       current_.id < last_reloc_frame_id_ + static_cast<std::uint64_t>(options_.max_frames_between_keyframes) &&
       matches_inliers_ < 50)
@@ -755,10 +758,15 @@ bool Tracker::need_new_keyframe() const {
   const bool c1a = current_.id >= last_kf_frame_id_ + max_frames;
   const bool c1b = current_.id >= last_kf_frame_id_ + min_frames && idle;
   const bool c1c = !mono && (matches_inliers_ < ref_matches * 0.25 || need_close);
-  bool c2 = (matches_inliers_ < ref_matches * th_ref_ratio || need_close) && matches_inliers_ > 15;
-  if (c2 && mono && n_kfs >= 2 && !c1a && options_.keyframe_min_shift_px > 0 &&
-      matches_inliers_ >= ref_matches * options_.keyframe_lost_ratio)
-    c2 = view_shift_px() >= options_.keyframe_min_shift_px;
+  bool fewer = matches_inliers_ < ref_matches * th_ref_ratio;
+  if (fewer && n_kfs >= 2 && !c1a && options_.keyframe_min_shift_px > 0) {
+    // With depth every feature of a keyframe becomes a point, unrepeatable
+    // corners too, so what the reference "holds" is the best tracking since it.
+    const int held = mono ? ref_matches : peak_inliers_since_keyframe_;
+    if (matches_inliers_ >= held * options_.keyframe_lost_ratio)
+      fewer = view_shift_px() >= options_.keyframe_min_shift_px;
+  }
+  const bool c2 = (fewer || need_close) && matches_inliers_ > 15;
   if (!((c1a || c1b || c1c) && c2)) return false;
   if (idle) return true;
   return !mono && mapper_.queue_size() < 3;
@@ -812,6 +820,7 @@ KeyFramePtr Tracker::create_new_keyframe(const std::optional<Eigen::Isometry3d>&
   }
   last_kf_ = kf;
   last_kf_frame_id_ = current_.id;
+  peak_inliers_since_keyframe_ = 0;
   return kf;
 }
 

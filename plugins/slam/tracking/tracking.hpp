@@ -62,13 +62,16 @@ struct TrackingOptions {
   // Keyframes.
   int max_frames_between_keyframes = 30;  ///< insert at least this often (the frame rate in ORB-SLAM), >= 1
   int min_frames_between_keyframes = 0;   ///< >= 0
-  /// Monocular: besides ORB-SLAM's test (fewer than 90 % of the reference
-  /// keyframe's points tracked) the view must have changed: the map points
-  /// tracked in both moved by at least this many pixels (median) since the
-  /// reference keyframe, or fewer than keyframe_lost_ratio of its points are
-  /// tracked. A slowly moving endoscope otherwise makes a keyframe every
-  /// second or third frame (tracking noise crosses the 90 %) and local
-  /// mapping culls most of them. 0: ORB-SLAM's test alone. >= 0.
+  /// Besides ORB-SLAM's test (fewer than 90 % of the reference keyframe's
+  /// points tracked, 75 % with depth) the view must have changed: the map
+  /// points tracked in both moved by at least this many pixels (median) since
+  /// the reference keyframe, or fewer than keyframe_lost_ratio of its points
+  /// are tracked (with depth: of the most any frame tracked since it, as a
+  /// depth keyframe also makes points of corners no later frame finds). A
+  /// slowly moving endoscope otherwise makes a keyframe every second or third
+  /// frame (tracking noise crosses the ratio; on the realistic scene's RGB-D
+  /// every frame) and local mapping culls most of them. ORB-SLAM's close-point
+  /// test still applies with depth. 0: ORB-SLAM's test alone. >= 0.
   double keyframe_min_shift_px = 16.0;
   double keyframe_lost_ratio = 0.8;  ///< see keyframe_min_shift_px, (0, 1]
   // Kinematics (monocular scale and world frame).
@@ -237,6 +240,7 @@ class Tracker {
   std::vector<KeyFramePtr> local_keyframes_;
   std::vector<MapPointPtr> local_points_;
   int matches_inliers_ = 0;
+  int peak_inliers_since_keyframe_ = 0;  ///< most inliers of a frame since the last keyframe
   std::vector<TrajectoryRecord> records_;
   std::uint64_t records_rebased_at_erasures_ = 0;  // Map::keyframes_erased() at the last rebase
   double scale_ = 0.0, initial_scale_ = 0.0;
