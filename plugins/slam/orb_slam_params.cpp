@@ -30,6 +30,11 @@ void bind(OptionBinder& b, OrbSlamSettings& s) {
       .help(
           "monocular initialisation: when level 0 gives fewer than init_min_matches, pyramid levels 0 to this "
           "are matched between the views (0: level 0 only, as ORB-SLAM2)");
+  b.integer("init_backfill_frames", t.init_backfill_frames)
+      .min(0)
+      .help(
+          "monocular: frames seen before the map exists (at most this many) tracked against it once it does; "
+          "their poses join the final trajectory, not the poses output while tracking (0: none, as ORB-SLAM)");
   b.integer("init_max_motions", t.init_max_motions)
       .range(1, 5)
       .help(

@@ -379,6 +379,9 @@ SlamStatistics SlamSystem::statistics() const {
   s.initial_scale = initial_scale();
   s.initializations = initializations();
   s.filter_overruled_initializations = tracker_->filter_overruled_initializations();
+  s.backfilled_frames = tracker_->backfilled_frames();
+  for (const auto& row : frame_poses())
+    if (row.T_world_camera) ++s.posed_frames;
   s.mapping = mapping_stats();
   if (relocalizer_) s.relocalization = relocalizer_->stats();
   if (closer_) s.loop_closing = closer_->stats();
@@ -411,6 +414,8 @@ std::vector<std::pair<std::string, double>> SlamStatistics::metrics() const {
   add("tracked_fraction", tracked_fraction());
   add("frames_before_initialization", static_cast<double>(frames_before_initialization));
   add("tracked_fraction_all", tracked_fraction_all());
+  add("posed_fraction", frames > 0 ? static_cast<double>(posed_frames) / static_cast<double>(frames) : 0.0);
+  add("backfilled_frames", static_cast<double>(backfilled_frames));
   add("keyframes", static_cast<double>(keyframes));
   add("map_points", static_cast<double>(map_points));
   add("scale", scale);

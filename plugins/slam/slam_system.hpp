@@ -101,6 +101,9 @@ struct SlamStatistics {
   double scale = 1.0, initial_scale = 1.0;
   int initializations = 0;
   int filter_overruled_initializations = 0;  ///< see Tracker::filter_overruled_initializations()
+  int backfilled_frames = 0;                 ///< see Tracker::backfilled_frames()
+  /// Frames with a pose in the final trajectory (tracked ones, backfilled ones).
+  std::size_t posed_frames = 0;
   LocalMappingStats mapping;
   std::optional<RelocalizationStats> relocalization;  ///< with relocalization on
   std::optional<LoopClosingStats> loop_closing;       ///< with loop_closing on

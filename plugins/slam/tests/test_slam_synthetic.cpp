@@ -4,6 +4,7 @@
 // shorter to stay fast.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -54,6 +55,45 @@ TEST_F(SlamSynthetic, MonocularWithKinematicsIsMetricAndAccurate) {
   EXPECT_LT(testing::unaligned_rmse(r.estimate, r.groundtruth), 0.03 * distance + 0.001);
   EXPECT_GT(r.keyframes, 3u);
   EXPECT_GT(r.points, 500u);
+}
+
+// The frames seen before the monocular map exists get their poses once it
+// does (init_backfill_frames): every one of them, in the robot's world, as
+// close to the ground truth as the tracked frames after them, and only in the
+// final trajectory (the online pose of a frame is what was known then).
+TEST_F(SlamSynthetic, FramesBeforeTheMonocularMapArePosedOnceItExists) {
+  synthetic::SyntheticEndoscopeOptions so = testing::static_scene_options(false);
+  so.seed = 4;
+  so.instruments = 3;
+  so.instrument_spread = -1;  // the map waits a few frames for parallax beside them
+  const synthetic::SyntheticEndoscope scene(so);
+  SlamOptions o;
+  o.mode = SensorMode::kMonocular;
+  o.tracking.init_backfill_frames = 0;
+  const testing::RunResult without = run_on_scene(scene, o, 60, true, true);
+  o.tracking.init_backfill_frames = SlamOptions().tracking.init_backfill_frames;
+  const testing::RunResult with = run_on_scene(scene, o, 60, true, true);
+  const std::size_t first = first_initialized(with.frames);
+  ASSERT_EQ(first, first_initialized(without.frames));
+  ASSERT_GE(first, 3u) << "this scene must make the map wait";
+  ASSERT_LT(first, 40u);
+  std::vector<std::optional<Eigen::Isometry3d>> before(with.estimate.size()), after(with.estimate.size());
+  for (std::size_t i = 0; i < first; ++i) {
+    EXPECT_FALSE(without.estimate[i].has_value()) << "frame " << i << " has a pose without the backfill";
+    EXPECT_FALSE(with.frames[i].valid) << "frame " << i << ": the online pose cannot come from a later map";
+    EXPECT_TRUE(with.estimate[i].has_value()) << "frame " << i << " before the map at " << first << " has no pose";
+    before[i] = with.estimate[i];
+  }
+  for (std::size_t i = first; i < std::min<std::size_t>(first + 20, with.estimate.size()); ++i)
+    after[i] = with.estimate[i];
+  const double before_error = testing::unaligned_rmse(before, with.groundtruth);
+  const double after_error = testing::unaligned_rmse(after, with.groundtruth);
+  std::printf("map at frame %zu; centre error (robot world) before it %.3f mm, the next 20 frames %.3f mm\n", first,
+              1e3 * before_error, 1e3 * after_error);
+  EXPECT_LT(before_error, 2.0 * after_error + 2e-4);
+  // The tracked frames are the same: the backfill only adds poses.
+  for (std::size_t i = first; i < with.frames.size(); ++i)
+    EXPECT_EQ(with.frames[i].valid, without.frames[i].valid) << i;
 }
 
 // During the initialisation too the filters judge each frame against the one

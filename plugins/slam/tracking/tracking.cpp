@@ -17,6 +17,11 @@
 #include "tracking/orb_matcher.hpp"
 
 namespace mspipe::slam {
+namespace {
+// A frame from before the map has no motion model to check it against: as
+// many inliers as right after a relocalisation.
+constexpr int kBackfillMinInliers = 50;
+}  // namespace
 
 const char* to_string(TrackingState state) {
   switch (state) {
@@ -52,6 +57,8 @@ std::string TrackingOptions::validate() const {
     why << "init_min_triangulated = " << init_min_triangulated << " must be >= 8";
   else if (init_min_map_points < 8)
     why << "init_min_map_points = " << init_min_map_points << " must be >= 8";
+  else if (init_backfill_frames < 0)
+    why << "init_backfill_frames = " << init_backfill_frames << " must be >= 0";
   else if (stereo_init_min_points < 8)
     why << "stereo_init_min_points = " << stereo_init_min_points << " must be >= 8";
   else if (!(keyframe_min_shift_px >= 0))
@@ -132,9 +139,13 @@ FrameTrackingInfo Tracker::track(SlamFrame frame, const std::optional<Eigen::Iso
     source_ = source;
     filters_ran_ = false;
     if (state_ == TrackingState::kNotInitialized) {
-      if (options_.mode == SensorMode::kMonocular)
+      if (options_.mode == SensorMode::kMonocular) {
         monocular_initialization(kinematics, kinematic_sigma_, new_keyframes, info);
-      else
+        if (state_ == TrackingState::kOk)
+          track_frames_before_map(kinematics);
+        else
+          remember_frame_before_map(kinematics);
+      } else
         stereo_initialization(kinematics, new_keyframes, info);
     } else {
       bool ok = false;
@@ -192,20 +203,7 @@ FrameTrackingInfo Tracker::track(SlamFrame frame, const std::optional<Eigen::Iso
       r.has_kinematics = true;
       r.kinematic_T_world_camera = *kinematics;
     }
-    if (state_ == TrackingState::kOk && current_.has_pose() && current_.reference) {
-      r.tracked = true;
-      r.reference = current_.reference;
-      r.T_c_r = current_.T_cw() * current_.reference->T_wc();
-      if (breathing_) {
-        for (std::size_t i = 0; i < current_.points.size(); ++i) {
-          const MapPointPtr& p = current_.points[i];
-          if (!p || current_.outliers[i]) continue;
-          const cv::KeyPoint& kp = current_.features.keys_un[i];
-          r.matches.push_back({p, Eigen::Vector2d(kp.pt.x, kp.pt.y), current_.features.observation_right_u(i),
-                               current_.pyramid->inv_sigma2[static_cast<std::size_t>(kp.octave)]});
-        }
-      }
-    }
+    if (state_ == TrackingState::kOk && current_.has_pose() && current_.reference) fill_record(r);
     records_.push_back(std::move(r));
     rebase_records_on_live_keyframes();
 
@@ -229,7 +227,99 @@ FrameTrackingInfo Tracker::track(SlamFrame frame, const std::optional<Eigen::Iso
   return info;
 }
 
+void Tracker::fill_record(TrajectoryRecord& r) const {
+  r.tracked = true;
+  r.reference = current_.reference;
+  r.T_c_r = current_.T_cw() * current_.reference->T_wc();
+  r.matches.clear();
+  if (!breathing_) return;
+  for (std::size_t i = 0; i < current_.points.size(); ++i) {
+    const MapPointPtr& p = current_.points[i];
+    if (!p || current_.outliers[i]) continue;
+    const cv::KeyPoint& kp = current_.features.keys_un[i];
+    r.matches.push_back({p, Eigen::Vector2d(kp.pt.x, kp.pt.y), current_.features.observation_right_u(i),
+                         current_.pyramid->inv_sigma2[static_cast<std::size_t>(kp.octave)]});
+  }
+}
+
 // --- initialisation ---------------------------------------------------------------
+void Tracker::remember_frame_before_map(const std::optional<Eigen::Isometry3d>& kinematics) {
+  if (options_.init_backfill_frames <= 0) return;
+  FrameBeforeMap f{current_, kinematics};
+  // Matching by projection needs the features only; the images (1.2 MB per
+  // frame at 640x480) are let go.
+  f.frame.features.grey.release();
+  f.frame.features.colour.release();
+  before_map_.push_back(std::move(f));
+  while (before_map_.size() > static_cast<std::size_t>(options_.init_backfill_frames)) before_map_.pop_front();
+}
+
+void Tracker::track_frames_before_map(const std::optional<Eigen::Isometry3d>& kinematics) {
+  if (before_map_.empty() || map_.origins.empty()) return;
+  const KeyFramePtr origin = map_.origins.back();  // the first view, kf1
+  // Records are in frame order; the remembered frames are among the last.
+  auto record_of = [this](std::uint64_t frame_id) -> TrajectoryRecord* {
+    for (auto it = records_.rbegin(); it != records_.rend(); ++it)
+      if (it->frame_id == frame_id) return &*it;
+    return nullptr;
+  };
+  SlamFrame newest = std::move(current_);
+  Eigen::Isometry3d next_T_cw = newest.T_cw();
+  std::optional<Eigen::Isometry3d> next_kinematics = kinematics;
+  int failures_in_a_row = 0;
+  for (auto it = before_map_.rbegin(); it != before_map_.rend() && failures_in_a_row < 3; ++it) {
+    current_ = std::move(it->frame);
+    current_.reference = origin;
+    TrajectoryRecord* record = record_of(current_.id);
+    if (!record) continue;
+    if (current_.id == origin->frame_id) {
+      current_.set_pose(origin->T_cw());
+      fill_record(*record);
+      ++backfilled_frames_;
+      next_T_cw = origin->T_cw();
+      next_kinematics = it->kinematics;
+      failures_in_a_row = 0;
+      continue;
+    }
+    // From the successor's pose (a frame's motion is small beside the search
+    // window); failing that from it moved by the arm's measured motion, which
+    // carries the arm's noise (about a millimetre) but spans any gap.
+    std::vector<Eigen::Isometry3d> guesses = {next_T_cw};
+    if (it->kinematics && next_kinematics) guesses.push_back(it->kinematics->inverse() * *next_kinematics * next_T_cw);
+    bool ok = false;
+    for (const Eigen::Isometry3d& guess : guesses) {
+      current_.set_pose(guess);
+      std::fill(current_.points.begin(), current_.points.end(), nullptr);
+      current_.outliers.assign(current_.size(), false);
+      for (const MapPointPtr& p : local_points_)  // a failed guess's matches are free again
+        if (p->last_seen_frame == current_.id) p->last_seen_frame = kNoId;
+      // A wide search from the guess, then the usual narrow one from the pose it gave.
+      ok = true;
+      for (const double th : {5.0, 1.0}) {
+        search_local_points_within(th);
+        optimize_current_pose();
+        if (discard_outliers() < kBackfillMinInliers) {
+          ok = false;
+          break;
+        }
+      }
+      if (ok) break;
+    }
+    if (!ok) {
+      ++failures_in_a_row;
+      continue;
+    }
+    for (const MapPointPtr& p : current_.points)
+      if (p) ++p->found;
+    fill_record(*record);
+    ++backfilled_frames_;
+    next_T_cw = current_.T_cw();
+    next_kinematics = it->kinematics;
+    failures_in_a_row = 0;
+  }
+  before_map_.clear();
+  current_ = std::move(newest);
+}
 
 void Tracker::monocular_initialization(const std::optional<Eigen::Isometry3d>& kinematics, double sigma,
                                        std::vector<KeyFramePtr>& new_keyframes, FrameTrackingInfo& info) {
@@ -663,6 +753,12 @@ void Tracker::update_local_map() {
 }
 
 void Tracker::search_local_points() {
+  double th = options_.mode == SensorMode::kRgbd ? 3.0 : 1.0;
+  if (relocalized_ && current_.id < last_reloc_frame_id_ + 2) th = 5.0;
+  search_local_points_within(th);
+}
+
+void Tracker::search_local_points_within(double th) {
   const std::uint64_t fid = current_.id;
   for (MapPointPtr& p : current_.points) {
     if (!p) continue;
@@ -684,8 +780,6 @@ void Tracker::search_local_points() {
   }
   if (projected.empty()) return;
   const OrbMatcher matcher(0.8);
-  double th = options_.mode == SensorMode::kRgbd ? 3.0 : 1.0;
-  if (relocalized_ && current_.id < last_reloc_frame_id_ + 2) th = 5.0;
   matcher.search_by_projection(current_, projected, th);
 }
 
@@ -1044,6 +1138,7 @@ void Tracker::reset() {
   local_points_.clear();
   relocalized_ = false;
   scale_relative_std_ = 0.0;
+  before_map_.clear();
 }
 
 }  // namespace mspipe::slam

@@ -14,6 +14,7 @@
 #pragma once
 
 #include <cstdint>
+#include <deque>
 #include <memory>
 #include <optional>
 #include <string>
@@ -57,6 +58,13 @@ struct TrackingOptions {
   double init_min_parallax_deg = 1.0;  ///< >= 0
   int init_min_triangulated = 50;      ///< >= 8
   int init_min_map_points = 100;       ///< points left after the initial BA, else restart, >= 8
+  /// Monocular: frames seen before the map exists (at most this many, the
+  /// newest) are tracked against it once the two-view initialisation
+  /// succeeds, newest first, each from its successor's pose (moved by the
+  /// arm's measured motion with kinematics). Their poses join the final
+  /// trajectory, not the poses reported while tracking (a robot acting then
+  /// had none). 0: none, as ORB-SLAM. >= 0.
+  int init_backfill_frames = 60;
   // Stereo/RGB-D initialisation.
   int stereo_init_min_points = 100;  ///< features with depth in the first frame, >= 8
   // Keyframes.
@@ -182,6 +190,8 @@ class Tracker {
   /// Monocular initialisations whose map kept the features the filters had
   /// rejected (what they left was too small for a map; tracking.cpp).
   int filter_overruled_initializations() const { return filter_overruled_initializations_; }
+  /// Frames from before the map that got a pose once it existed (init_backfill_frames).
+  int backfilled_frames() const { return backfilled_frames_; }
   /// The breathing compensation (null when not enabled). Hold the map lock while reading it.
   const BreathingCompensator* breathing() const { return breathing_.get(); }
 
@@ -201,8 +211,18 @@ class Tracker {
   double view_shift_px() const;
   bool track_with_motion_model(FrameTrackingInfo& info);
   bool track_local_map(FrameTrackingInfo& info);
+  /// Keeps the current (not yet initialised) monocular frame for the backfill.
+  void remember_frame_before_map(const std::optional<Eigen::Isometry3d>& kinematics);
+  /// Right after the monocular map is made from (first view, current frame):
+  /// poses for the remembered frames, newest first (init_backfill_frames).
+  void track_frames_before_map(const std::optional<Eigen::Isometry3d>& kinematics);
+  /// The record's pose and matches from the current frame (tracked).
+  void fill_record(TrajectoryRecord& r) const;
   void update_local_map();
   void search_local_points();
+  /// Matches the local map's points projected into the current frame within
+  /// `th` times the matcher's window (ProjectedPoint search).
+  void search_local_points_within(double th);
   int optimize_current_pose();
   int discard_outliers();
   bool need_new_keyframe() const;
@@ -248,6 +268,14 @@ class Tracker {
   double kinematic_sigma_ = 0.001;
   int initializations_ = 0;
   int filter_overruled_initializations_ = 0;
+  int backfilled_frames_ = 0;
+  /// Monocular frames since the last map (features only: images released),
+  /// with the arm's pose, for track_frames_before_map().
+  struct FrameBeforeMap {
+    SlamFrame frame;
+    std::optional<Eigen::Isometry3d> kinematics;
+  };
+  std::deque<FrameBeforeMap> before_map_;
   std::unique_ptr<BreathingCompensator> breathing_;
   int breathing_refined_frames_ = 0;
 };
