@@ -22,7 +22,8 @@ add_library(mspipe_slam_dynamic OBJECT
   dynamic/flow_filter.cpp
   dynamic/filter_catalog.cpp
   dynamic/filter_stack.cpp
-  breathing/breathing_model.cpp)
+  breathing/breathing_model.cpp
+  breathing/ray_breathing_fit.cpp)
 target_include_directories(mspipe_slam_dynamic PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mspipe_slam_dynamic PUBLIC mspipe_core mspipe_slam_filter_interface opencv_calib3d opencv_video opencv_imgproc opencv_imgcodecs Ceres::ceres)
 target_compile_options(mspipe_slam_dynamic PRIVATE ${MSPIPE_WARNINGS})
@@ -51,6 +52,7 @@ if(MSPIPE_BUILD_TESTS)
     dynamic/tests/test_flow_filter.cpp
     dynamic/tests/test_filter_stack.cpp
     tests/test_breathing_model.cpp
+    tests/test_ray_breathing_fit.cpp
     $<TARGET_OBJECTS:mspipe_slam_dynamic>)
   target_include_directories(mspipe_slam_dynamic_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(mspipe_slam_dynamic_tests PRIVATE mspipe_core mspipe_slam_filter_interface mspipe::synthetic_scene opencv_features2d
