@@ -4,14 +4,16 @@
 # from the first frame; breathing; both), SLAM mode and filter configuration. Each run is --sequential (the
 # tracker never shares its thread with the renderer or the network); JOBS runs go side by side (default 2, so
 # compare times only within one table). Prints markdown tables, one per mode and seed: per scene and configuration
-# the tracked fraction of all frames, the frames before initialisation, the ATE (se3; sim3 too for
+# the fraction of all frames with a pose in the final trajectory (monocular: with the frames before the map,
+# backfilled) and of those tracked online, the frames before initialisation, the ATE (se3; sim3 too for
 # monocular), the ATE of an estimate that never moves on the same frames, tracking and SLAM wall time per frame,
 # and the filters' share of the unfiltered tracking time of the same scene and seed.
 #   scripts/medical_slam_realistic_table.sh OUT "SEEDS" "MODES" [CONFIG_SET]
 #   e.g. scripts/medical_slam_realistic_table.sh runs/realistic "101 102 103" monocular all
 #        scripts/medical_slam_realistic_table.sh runs/realistic 101 "stereo rgbd" short
-#   CONFIG_SET: all (none, each filter, pairs, all five), short (none, flow, semantic, epipolar and two pairs) or
-#   key (none, flow, epipolar + semantic).
+#   CONFIG_SET: all (none, each filter, pairs, all five), short (none, flow, semantic, epipolar and two pairs),
+#   key (none, flow, epipolar + semantic) or model (the breathing-motion model, alone and with filters: stereo and
+#   RGB-D, the breathing scenes only).
 #   scripts/medical_slam_realistic_table.sh OUT --table     # only print the tables of what OUT holds
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -28,6 +30,7 @@ scenes=(
 all_configs="none epipolar reprojection appearance semantic flow epipolar,semantic flow,semantic flow,epipolar reprojection,semantic epipolar,reprojection,appearance,semantic,flow"
 short_configs="none epipolar semantic flow epipolar,semantic flow,semantic"
 key_configs="none flow epipolar,semantic"
+model_configs="model epipolar,model flow,model semantic,model flow,semantic,model"
 mode_args() {
   case $1 in
     monocular) echo "--set mode=monocular" ;;
@@ -43,7 +46,8 @@ if [ "${2:-}" != "--table" ]; then
     all) configs=$all_configs ;;
     short) configs=$short_configs ;;
     key) configs=$key_configs ;;
-    *) echo "CONFIG_SET: all, short or key" >&2; exit 2 ;;
+    model) configs=$model_configs ;;
+    *) echo "CONFIG_SET: all, short, key or model" >&2; exit 2 ;;
   esac
   jobs=()
   for mode in $modes; do
@@ -52,7 +56,15 @@ if [ "${2:-}" != "--table" ]; then
       for s in "${scenes[@]}"; do
         IFS='|' read -r sn sargs <<<"$s"
         for c in $configs; do
-          jobs+=("$out/${mode}__${sn}__${c//,/+}__s$seed|$margs $sargs --set seed=$seed --set filters=$c")
+          # "model" in a configuration is the breathing-motion model (stereo and RGB-D), not a filter.
+          f=$(echo "$c" | tr ',' '\n' | { grep -vx model || true; } | paste -sd, -)
+          extra=""
+          if [ "$f" != "$c" ]; then
+            [ "$mode" = monocular ] && continue
+            case $sn in breathing|both) ;; *) continue ;; esac
+            extra="--set breathing_model=true"
+          fi
+          jobs+=("$out/${mode}__${sn}__${c//,/+}__s$seed|$margs $sargs --set seed=$seed --set filters=${f:-none} $extra")
         done
       done
     done
@@ -80,7 +92,8 @@ for d in sorted(os.listdir(out)):
     mode, scene, config, seed = d.split("__")
     runs.setdefault((mode, scene, config), {})[seed] = json.load(open(p)) if os.path.exists(p) else None
 order = ["none", "epipolar", "reprojection", "appearance", "semantic", "flow", "epipolar+semantic", "flow+semantic",
-         "flow+epipolar", "reprojection+semantic", "epipolar+reprojection+appearance+semantic+flow"]
+         "flow+epipolar", "reprojection+semantic", "epipolar+reprojection+appearance+semantic+flow",
+         "model", "epipolar+model", "flow+model", "semantic+model", "flow+semantic+model"]
 scenes = ["static", "instruments", "breathing", "both"]
 mean = lambda xs: st.mean(xs) if xs else float("nan")
 def get(ms, key, scale=1.0):
@@ -92,9 +105,9 @@ for mode, seed in [(m, s) for m in ["monocular", "stereo", "rgbd"] for s in sort
     seeds = [seed]
     print(f"\n#### {mode}, seed {seed[1:]}\n")
     sim3 = mode == "monocular"
-    print("| scene | view covered by instruments (mean, max) | filters | tracked (mean, worst) | frames before init (mean, worst) | ATE se3 mm |"
+    print("| scene | view covered by instruments (mean, max) | filters | posed in the final trajectory | tracked online | frames before init | ATE se3 mm |"
           + (" ATE sim3 mm |" if sim3 else "") + " never-moving estimate mm | ATE / static none | tracking ms/frame | SLAM wall ms/frame | filters ms/frame | filters / unfiltered tracking | degraded frames |")
-    print("|---" * (13 + sim3) + "|")
+    print("|---" * (14 + sim3) + "|")
     one = lambda key: [v for s, v in runs.get(key, {}).items() if s == seed]
     static_none = mean(get(one((mode, "static", "none")), "ate.ate_rmse_m", 1000))
     for scene in scenes:
@@ -105,6 +118,7 @@ for mode, seed in [(m, s) for m in ["monocular", "stereo", "rgbd"] for s in sort
             if not ms: continue
             ok = [m for m in ms if m and "ate.ate_rmse_m" in m]
             tracked = get(ms, "slam.tracked_fraction_all", 100)
+            posed = get(ms, "slam.posed_fraction", 100) or tracked  # runs before the backfill: as tracked
             init = get(ms, "slam.frames_before_initialization")
             ate = get(ok, "ate.ate_rmse_m", 1000)
             ate3 = get(ok, "ate_sim3.ate_rmse_m", 1000)
@@ -113,8 +127,8 @@ for mode, seed in [(m, s) for m in ["monocular", "stereo", "rgbd"] for s in sort
             share = f"{100 * mean(fms) / t0:.0f} %" if fms and t0 == t0 and t0 > 0 else ""
             cov = f"{100 * mean(get(ms, 'scene.instrument_fraction_mean')):.0f} %, {100 * max(get(ms, 'scene.instrument_fraction_max') or [0]):.0f} %"
             failed = len(ms) - len(ok)
-            print(f"| {scene} | {cov} | {config.replace('+', ' + ')} | {mean(tracked):.1f} %, {min(tracked or [0]):.1f} % | "
-                  f"{mean(init):.0f}, {max(init or [0]):.0f} | {mean(ate):.3f}{f' ({failed} failed)' if failed else ''} |"
+            print(f"| {scene} | {cov} | {config.replace('+', ' + ')} | {mean(posed):.1f} % | {mean(tracked):.1f} % | "
+                  f"{mean(init):.0f} | {mean(ate):.3f}{f' ({failed} failed)' if failed else ''} |"
                   + (f" {mean(ate3):.3f} |" if sim3 else "") +
                   f" {mean(zero):.2f} | {mean(ate) / static_none:.2f}x | {mean(get(ms, 'slam.track_ms_median')):.1f} | "
                   f"{mean(get(ms, 'slam.time_ms_median')):.1f} | {f'{mean(fms):.2f}' if fms else ''} | {share} | "
