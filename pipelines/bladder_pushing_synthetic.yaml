@@ -19,7 +19,7 @@ args:
   instruments: {default: 0, help: "moving instruments in the view"}
   filters: {default: "[]", help: "slam.orb dynamic-feature filters, e.g. [epipolar]"}
   mode: {default: monocular, help: "slam.orb mode: monocular (kinematic scale, the thesis's chain) or rgbd (the scene's rendered depth)"}
-  breathing_model: {default: false, help: "slam.orb fits the breathing model and tracks with it (needs mode rgbd; first fit after 5 s: use frames >= 200)"}
+  breathing_model: {default: false, help: "slam.orb fits the breathing model and tracks with it (monocular: to rays from the arm's poses; first fit after 5 s: use frames >= 200)"}
   use_labels: {default: true, help: "label-aware registration on the semantic map (labels from the network); false: label-blind"}
   frame_mask: {default: true, help: "slam.orb uses the generator's instrument mask (false: only the filters reject instrument features)"}
   max_yaw_deg: {default: 180, help: "the model's unknown turn about the vertical, uniform in +-max"}

@@ -18,7 +18,7 @@ args:
   breathing: {default: false, help: "breathing deformation (eq. 7.1, breathing_amplitude_m at breathing_rate_hz)"}
   breathing_rate_hz: {default: 0.25, help: "breathing rate (Hz): 0.25 is 15 breaths per minute"}
   breathing_amplitude_m: {default: 0.004, help: "breathing amplitude a (m), in the abdomen (less towards the walls)"}
-  breathing_model: {default: false, help: "fit the breathing-motion model while tracking and track/map with it (needs mode rgbd or stereo)"}
+  breathing_model: {default: false, help: "fit the breathing-motion model while tracking and track/map with it (monocular: fitted to rays from the arm's poses)"}
   mode: {default: monocular, help: "slam.orb mode: monocular (kinematic scale), stereo (needs stereo=true) or rgbd (the scene's rendered depth)"}
   stereo: {default: false, help: "render the right image too (mode stereo; with realism realistic also set lens_distortion=false)"}
   lens_distortion: {default: true, help: "realistic scene: the lens's distortion (false: a rectified pair, which mode stereo needs)"}

@@ -80,7 +80,8 @@ void bind(OptionBinder& b, OrbSlamSettings& s) {
   b.flag("breathing_model", breathing.enabled)
       .help(
           "fit the breathing-motion model (thesis eq. 7.1) to the tracked points' measured motion (needs "
-          "kinematics) and track and map with every point where it is at the frame's time");
+          "kinematics; monocular: to their rays from the arm's poses) and track and map with every point where it "
+          "is at the frame's time");
   b.real("breathing_fit_after_s", breathing.fit_after_s)
       .greater_than(0)
       .unit("s")

@@ -108,10 +108,6 @@ class OrbSlamStage : public Stage {
     bind(reading, settings_);
     SlamOptions& o = settings_.slam;
     o.filters.catalog = &context().extensions();  // filters of every loaded plugin
-    if (o.tracking.breathing.enabled && o.mode == SensorMode::kMonocular)
-      throw ConfigError(
-          "breathing_model needs measured depth (mode stereo or rgbd): a monocular map rides with the breathing "
-          "tissue, so its points' own motion cannot be measured");
     if (!settings_.load_map_file.empty() && !o.relocalization)
       throw ConfigError(
           "load_map_file needs relocalization: true (the first frames are relocalised in the loaded map)");

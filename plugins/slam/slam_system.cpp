@@ -243,6 +243,8 @@ FrameResult SlamSystem::process(const Frame& frame, const CameraPose* kinematics
     kin = kinematics->T_world_camera;
     const double var = kinematics->covariance.diagonal().tail<3>().mean();
     if (var > 0) sigma = std::sqrt(var);
+    const double rotation_var = kinematics->covariance.diagonal().head<3>().mean();
+    tracker_->set_kinematic_rotation_sigma(rotation_var > 0 ? std::sqrt(rotation_var) : 0.0);
   }
   const FrameTrackingInfo info = tracker_->track(std::move(sf), kin, sigma, &frame);
 

@@ -14,8 +14,11 @@
 // (the SLAM's relative geometry, T_cw X) placed with the measured pose is
 // where the tissue is in the world at that time. The kinematic noise (about
 // 1 mm per frame, uncorrelated with breathing) averages out over the hundreds
-// of samples of the fit. The camera-frame position must be measured (stereo or
-// RGB-D depth): see record().
+// of samples of the fit. With depth (stereo, RGB-D) a point's camera-frame
+// position is measured in every frame; a monocular camera measures only the
+// ray through it, so there each observation is recorded as a ray from the
+// measured camera pose and the model is fitted to the rays
+// (ray_breathing_fit.hpp, options `from_rays`).
 #pragma once
 
 #include <cstdint>
@@ -27,6 +30,7 @@
 #include <Eigen/Geometry>
 
 #include "breathing/breathing_model.hpp"
+#include "breathing/ray_breathing_fit.hpp"
 #include "geometry/sim3.hpp"
 #include "tracking/map.hpp"
 
@@ -55,6 +59,20 @@ struct BreathingCompensationOptions {
     o.min_cycles = 0.5;
     return o;
   }
+  /// Fit to the observations' rays (monocular: ray_breathing_fit.hpp, options `rays`) instead of
+  /// their depth-measured positions (`model`). The SLAM sets it from its mode.
+  bool from_rays = false;
+  /// The arm's pose noise per axis when record() is not told it (from_rays): >= 0; 0 takes the
+  /// poses as exact (no per-frame correction).
+  double arm_translation_sigma_m = 1e-3;
+  double arm_rotation_sigma_deg = 0.2;
+  /// The ray fit's options (from_rays). Default min_cycles 0.5, as for `model`.
+  RayBreathingFitOptions rays = default_ray_options();
+  static RayBreathingFitOptions default_ray_options() {
+    RayBreathingFitOptions o;
+    o.min_cycles = 0.5;
+    return o;
+  }
   /// Empty when valid, else a message naming the field, its value and the bound.
   std::string validate() const;
 };
@@ -80,12 +98,19 @@ class BreathingCompensator {
   /// Records frame `frame` (its time, tracked points and their features'
   /// depths): for each tracked point (not an outlier) with a measured depth,
   /// its camera-frame position from that depth, placed in the world with the
-  /// measured camera pose. Points without depth are not recorded: a monocular
-  /// SLAM's camera-frame point T_cw X carries the camera's error, which under
-  /// breathing is the tissue's common motion, the same for every point, so
-  /// the per-point motion is not observable from it. `scale`: the map's
-  /// current total scale (1 with depth). Hold the map lock.
-  void record(const SlamFrame& frame, const Eigen::Isometry3d& T_world_camera_measured, double scale);
+  /// measured camera pose; with `from_rays`, for each tracked point its
+  /// feature's ray (undistorted normalised coordinates, and their sigma from
+  /// the pyramid level) from the measured pose. Without from_rays, points
+  /// without depth are not recorded: a monocular SLAM's camera-frame point
+  /// T_cw X carries the camera's error, which under breathing is the
+  /// tissue's common motion, the same for every point, so the per-point
+  /// motion is not observable from it (the ray is). `scale`: the map's
+  /// current total scale (1 with depth; rays do not depend on it). Hold the map lock.
+  /// `translation_sigma` (map units) and `rotation_sigma_rad`: the measured
+  /// pose's noise per axis (from rays, each frame's pose is corrected within
+  /// it: ray_breathing_fit.hpp, RayFrame); 0: the options' arm_* values.
+  void record(const SlamFrame& frame, const Eigen::Isometry3d& T_world_camera_measured, double scale,
+              double translation_sigma = 0.0, double rotation_sigma_rad = 0.0);
   /// Whether a (re)fit is due at time t.
   bool due(double t) const;
   /// Fits the model to the recorded tracks. When it is valid, returns the
@@ -98,7 +123,9 @@ class BreathingCompensator {
   /// off the world in which the centres are fitted; installing the centres
   /// beside the other points' map positions would put two worlds in one map
   /// (measured: a common 2 mm shift of the modelled points at every fit, and
-  /// the tracking error rising again between fits). nullopt: no valid model
+  /// the tracking error rising again between fits). With rays the transform
+  /// is a similarity: the monocular map's scale is an estimate, the rays'
+  /// centres are in the arm's metric world. nullopt: no valid model
   /// (the previous one stays installed). Hold the map lock.
   std::optional<Sim3> fit(const Map& map, double t, double scale);
   /// Installs the model of the last fit() in `map` (Map::set_motion). Hold
@@ -108,6 +135,8 @@ class BreathingCompensator {
   /// The last valid model (valid = false before the first).
   const BreathingModel& model() const { return model_; }
   /// The recorded tracks in the current map scale (for the plot of measured against fitted motion).
+  /// With rays, each observation's point is the one on its ray nearest where the last valid model
+  /// puts the point at that time (a point the model does not know: nearest its static position).
   BreathingTracks tracks(double scale) const;
   const BreathingCompensationReport& report() const { return report_; }
   const BreathingCompensationOptions& options() const { return options_; }
@@ -117,11 +146,16 @@ class BreathingCompensator {
     double t = 0.0;
     Eigen::Isometry3d T_world_camera = Eigen::Isometry3d::Identity();
     double scale = 1.0;
+    double translation_sigma = 0.0, rotation_sigma_rad = 0.0;  // from_rays: the pose's noise; 0: exact
   };
   struct PointSample {
     std::size_t frame = 0;  // into frames_
+    /// The camera-frame position (depth), or with from_rays the ray's direction (xn, 1).
     Eigen::Vector3d camera_point = Eigen::Vector3d::Zero();
+    double sigma = 0.0;  // from_rays: xn's standard deviation
   };
+  /// The rays from the smoothed poses, and (with the arm's noise known) each frame's measured pose.
+  RayTracks ray_tracks(std::vector<RayFrame>* frames = nullptr) const;
   void forget_before(double t);
   /// The measured pose of frame k smoothed over kinematic_smoothing_s (see the option).
   Eigen::Isometry3d smoothed_pose(std::size_t k) const;
@@ -131,9 +165,10 @@ class BreathingCompensator {
   std::size_t first_frame_ = 0;  // frames before it are forgotten
   std::map<std::uint64_t, std::vector<PointSample>> samples_;
   double last_fit_t_ = -1.0;
-  double pending_t_ = -1.0;         // time of the fit waiting for install(); -1: none
-  BreathingModel pending_;          // its model
-  BreathingTracks pending_tracks_;  // and the tracks it was fitted to
+  double pending_t_ = -1.0;  // time of the fit waiting for install(); -1: none
+  BreathingModel pending_;   // its model
+  /// and, per point of its data, how long its observations span (s)
+  std::map<std::uint64_t, double> pending_spans_;
   BreathingModel model_;
   BreathingCompensationReport report_;
 };

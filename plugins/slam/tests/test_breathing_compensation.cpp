@@ -101,12 +101,14 @@ struct BreathingRun {
   double first_fit_s = -1.0;
   BreathingModel model;
   std::vector<std::pair<Eigen::Vector3d, double>> amplitudes;  // rest position, fitted amplitude
+  std::string fit_log;                                         // one line per fit
 };
 
-BreathingRun run_breathing(const synthetic::SyntheticEndoscope& scene, bool with_model, int frames) {
+BreathingRun run_breathing(const synthetic::SyntheticEndoscope& scene, bool with_model, int frames,
+                           SensorMode mode = SensorMode::kRgbd) {
   SlamOptions o;
   o.relocalization = o.loop_closing = false;  // tracking and mapping alone
-  o.mode = SensorMode::kRgbd;
+  o.mode = mode;
   o.mapping_thread = false;
   o.tracking.breathing.enabled = with_model;
   SlamSystem slam(o, testing::committed_vocabulary());
@@ -131,6 +133,7 @@ BreathingRun run_breathing(const synthetic::SyntheticEndoscope& scene, bool with
   if (const BreathingCompensator* b = slam.tracker().breathing()) {
     r.model = b->model();
     r.first_fit_s = b->report().first_fit_time_s;
+    for (const std::string& line : b->report().log) r.fit_log += line + "\n";
     for (const BreathingPoint& p : r.model.points)
       if (p.breathing) r.amplitudes.emplace_back(p.centre, p.amplitude);
   }
@@ -186,6 +189,44 @@ TEST(BreathingCompensation, RgbdSlamRecoversTheScenesBreathingAndTracksBetter) {
   EXPECT_LT(on.ate.ate_rmse, off.ate.ate_rmse) << "the model must lower the ATE against treating tissue as static";
   EXPECT_LT(online_on.ate_rmse, 0.5 * online_off.ate_rmse) << "and as tracked, once fitted";
   EXPECT_LT(unaligned_on, 0.001) << "the map must be in the measured poses' world after a fit";
+}
+
+// Monocular with the arm's poses (thesis chapter 7.1): the model fitted to the
+// tracked points' rays, each frame's measured pose (1 mm, 0.2 deg of noise)
+// corrected within its noise. Breathing at 15 per minute, 4 mm, on the ideal
+// scene, 8 s. Measured (2026-12-25): rate 14.80 /min, median amplitude error
+// 14 % (issue 26 aims at 10 %), ATE 0.51 mm against 2.14 mm without the model.
+TEST(BreathingCompensation, MonocularSlamWithKinematicsRecoversTheScenesBreathingFromRays) {
+  if (!testing::committed_vocabulary()) GTEST_FAIL() << "the committed vocabulary is missing";
+  synthetic::SyntheticEndoscopeOptions so = testing::static_scene_options(false);
+  so.breathing.enabled = true;
+  const synthetic::SyntheticEndoscope scene(so);
+  constexpr int kFrames = 240;
+  const BreathingRun off = run_breathing(scene, false, kFrames, SensorMode::kMonocular);
+  const BreathingRun on = run_breathing(scene, true, kFrames, SensorMode::kMonocular);
+  std::printf("%s", on.fit_log.c_str());
+  ASSERT_TRUE(on.model.valid);
+  // Rate within 2 % of the generator's.
+  EXPECT_NEAR(on.model.rate_per_minute(), 60.0 * so.breathing.rate_hz, 0.02 * 60.0 * so.breathing.rate_hz);
+  std::vector<double> relative;
+  for (const auto& [X, a] : on.amplitudes) {
+    const double truth = so.breathing.amplitude_m * scene.scene().breathing_weight(X.x(), X.y());
+    if (truth > 0.001) relative.push_back(std::abs(a - truth) / truth);
+  }
+  ASSERT_GT(relative.size(), 50u);
+  std::nth_element(relative.begin(), relative.begin() + static_cast<std::ptrdiff_t>(relative.size() / 2),
+                   relative.end());
+  const double median_relative = relative[relative.size() / 2];
+  std::printf(
+      "monocular breathing: rate %.2f/min, median amplitude error %.1f %% over %zu points, ray residual %.2f mm "
+      "(static %.2f mm); ATE %.2f mm with the model, %.2f mm without; as tracked %.2f / %.2f mm; first fit %.1f s\n",
+      on.model.rate_per_minute(), 100 * median_relative, relative.size(), on.model.residual_rms_3d * 1000,
+      on.model.static_rms_3d * 1000, on.ate.ate_rmse * 1000, off.ate.ate_rmse * 1000, on.online.ate_rmse * 1000,
+      off.online.ate_rmse * 1000, on.first_fit_s);
+  EXPECT_LT(median_relative, 0.20);
+  EXPECT_LT(on.model.residual_rms_3d, 0.5 * on.model.static_rms_3d);
+  EXPECT_LT(on.ate.ate_rmse, 0.5 * off.ate.ate_rmse)
+      << "the model must lower the ATE well below treating tissue as static";
 }
 
 }  // namespace

@@ -32,8 +32,8 @@ struct Scene {
 };
 
 // Tissue 60 mm below the port: `breathing` points moving 2-5 mm, mostly along
-// the tissue's normal (tilted up to 25 deg), phases spread by +-0.4 rad around
-// a common one; `still` points that never move.
+// the tissue's normal (tilted up to 25 deg), all in one phase (eq. 7.1: the
+// patient's breathing); `still` points that never move.
 Scene make_scene(int breathing, int still, double frequency_hz, double max_amplitude, std::uint64_t seed) {
   Scene s;
   s.frequency_hz = frequency_hz;
@@ -47,7 +47,7 @@ Scene make_scene(int breathing, int still, double frequency_hz, double max_ampli
       p.direction =
           Eigen::Vector3d(std::sin(tilt) * std::cos(azimuth), std::sin(tilt) * std::sin(azimuth), std::cos(tilt));
       p.amplitude = 0.5 * max_amplitude * (1.4 + 0.6 * u(rng));  // 0.4 to 1.0 of the largest
-      p.phase = 0.7 + 0.4 * u(rng);
+      p.phase = 0.7;
     } else {
       p.direction = Eigen::Vector3d::UnitZ();
     }
@@ -80,7 +80,8 @@ struct Noise {
 // Every point observed in `frames` frames at 30 Hz (a random 15 % missed),
 // the rays from the true motion with pixel noise, the camera poses as the arm
 // measures them (noisy).
-RayTracks observe(const Scene& s, int frames, const Noise& noise, std::uint64_t seed) {
+RayTracks observe(const Scene& s, int frames, const Noise& noise, std::uint64_t seed,
+                  std::vector<RayFrame>* measured = nullptr) {
   RayTracks tracks;
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> n(0.0, 1.0);
@@ -95,6 +96,7 @@ RayTracks observe(const Scene& s, int frames, const Noise& noise, std::uint64_t 
                                        Eigen::AngleAxisd(r * n(rng), Eigen::Vector3d::UnitY()) *
                                        Eigen::AngleAxisd(r * n(rng), Eigen::Vector3d::UnitZ()))
                                           .toRotationMatrix();
+    if (measured) measured->push_back({T_arm, noise.arm_translation, r});
     for (std::size_t i = 0; i < s.points.size(); ++i) {
       if (u(rng) < 0.15) continue;
       const Eigen::Vector3d X = T_true.inverse() * s.points[i].at(s.frequency_hz, t);
@@ -103,6 +105,7 @@ RayTracks observe(const Scene& s, int frames, const Noise& noise, std::uint64_t 
       o.T_world_camera = T_arm;
       o.sigma = noise.pixel / kFocalPx;
       o.xn = X.head<2>() / X.z() + o.sigma * Eigen::Vector2d(n(rng), n(rng));
+      o.frame = measured ? k : -1;
       tracks[100 + i].push_back(o);
     }
   }
@@ -181,6 +184,43 @@ TEST(RayBreathingFit, RecoversAKnownMotionFromNoisyRaysAndNoisyArmPoses) {
   }
 }
 
+// An arm's pose is off by a millimetre and 0.2 deg per frame (the synthetic
+// scene's kinematic noise): taken as exact, the rays then wander by six pixels
+// and the fit is lost; with each frame's pose corrected within that noise
+// (RayFrame) the image pins the poses and the fit recovers the motion.
+TEST(RayBreathingFit, AMillimetreOfArmPoseNoiseIsCorrectedFrameByFrame) {
+  Noise noise;
+  noise.arm_translation = 1e-3;
+  noise.arm_rotation_deg = 0.2;
+  for (const double per_minute : {12.0, 20.0}) {
+    const Scene s = make_scene(150, 50, per_minute / 60.0, 0.004, 21);
+    std::vector<RayFrame> frames;
+    const RayTracks tracks = observe(s, 360, noise, 22, &frames);
+    RayTracks as_exact = tracks;
+    for (auto& [id, rays] : as_exact)
+      for (RayObservation& o : rays) o.frame = -1;
+    const BreathingModel corrected = fit_breathing_model_from_rays(tracks, {}, frames);
+    const BreathingModel uncorrected = fit_breathing_model_from_rays(as_exact);
+    ASSERT_TRUE(corrected.valid) << corrected.reason;
+    const Errors e = compare(s, corrected, 150);
+    const Errors u = uncorrected.valid ? compare(s, uncorrected, 150) : Errors{};
+    std::printf(
+        "%.0f/min, 4 mm, arm noise 1 mm / 0.2 deg: corrected: rate %.2f %% off, amplitude %.1f %% (median), "
+        "breathing %d/%d found, still called breathing %d (largest amplitude %.3f mm); poses as exact: %s, "
+        "amplitude %.1f %%, %d found\n",
+        per_minute, 100 * e.rate_relative, 100 * e.amplitude_relative_median, e.breathing_found, e.breathing_true,
+        e.still_called_breathing, 1e3 * e.still_amplitude_max, uncorrected.valid ? "valid" : uncorrected.reason.c_str(),
+        100 * u.amplitude_relative_median, u.breathing_found);
+    EXPECT_LT(e.rate_relative, 0.02);
+    EXPECT_LT(e.amplitude_relative_median, 0.10);
+    EXPECT_GE(e.breathing_found, 140);
+    EXPECT_LE(e.still_called_breathing, 2);
+    EXPECT_TRUE(!uncorrected.valid || u.amplitude_relative_median > 2 * e.amplitude_relative_median ||
+                u.breathing_found < 100)
+        << "the correction must matter at this noise";
+  }
+}
+
 TEST(RayBreathingFit, StaticTissueGetsZeroAmplitudeAndItsPositions) {
   const Scene s = make_scene(0, 30, 0.25, 0.0, 5);
   const BreathingModel m = fit_breathing_model_from_rays(observe(s, 360, Noise{}, 6));
@@ -232,6 +272,22 @@ TEST(RayBreathingFit, BadOptionsAndObservationsSayWhich) {
     EXPECT_NE(std::string(e.what()).find("point 7, observation 2"), std::string::npos) << e.what();
   }
   EXPECT_FALSE(fit_breathing_model_from_rays({}).valid);
+  tracks[7][2].sigma = 1e-3;
+  tracks[7][1].frame = 4;
+  try {
+    fit_breathing_model_from_rays(tracks, {}, std::vector<RayFrame>(2));
+    ADD_FAILURE() << "an observation of a frame not given was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("frame 4 is not one of the 2 frames"), std::string::npos) << e.what();
+  }
+  std::vector<RayFrame> bad(5);
+  bad[3].translation_sigma = 0.0;
+  try {
+    fit_breathing_model_from_rays(tracks, {}, bad);
+    ADD_FAILURE() << "a zero sigma of a frame was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("frame 3: translation_sigma 0"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -88,7 +88,12 @@ Tracker::Tracker(Map& map, const BowVocabulary& vocabulary, LocalMapper& mapper,
                  const TrackingOptions& options)
     : map_(map), vocabulary_(vocabulary), mapper_(mapper), filters_(filters), options_(options) {
   kinematic_sigma_ = options_.kinematic_noise_m;
-  if (options_.breathing.enabled) breathing_ = std::make_unique<BreathingCompensator>(options_.breathing);
+  if (options_.breathing.enabled) {
+    // A monocular camera measures rays only (breathing_compensation.hpp).
+    BreathingCompensationOptions b = options_.breathing;
+    b.from_rays = options_.mode == SensorMode::kMonocular;
+    breathing_ = std::make_unique<BreathingCompensator>(b);
+  }
 }
 
 Tracker::~Tracker() = default;
@@ -187,7 +192,7 @@ FrameTrackingInfo Tracker::track(SlamFrame frame, const std::optional<Eigen::Iso
 
     // The breathing model learns from the tracked points with a measured camera pose.
     if (breathing_ && kinematics && state_ == TrackingState::kOk && current_.has_pose() && scale_ > 0) {
-      breathing_->record(current_, *kinematics, scale_);
+      breathing_->record(current_, *kinematics, scale_, kinematic_sigma_, kinematic_rotation_sigma_);
       if (breathing_->due(current_.timestamp)) {
         if (const std::optional<Sim3> world = breathing_->fit(map_, current_.timestamp, scale_)) {
           apply_world_transform(*world);  // into the world of the fitted centres (see fit())

@@ -148,6 +148,10 @@ class Tracker {
   /// frame, passed to the feature filters (may be null). Call without the map lock.
   FrameTrackingInfo track(SlamFrame frame, const std::optional<Eigen::Isometry3d>& kinematics = std::nullopt,
                           double kinematic_sigma_m = 0.0, const Frame* source = nullptr);
+  /// The per-axis rotation std (rad) of the next frames' `kinematics` (0: the
+  /// breathing options' arm_rotation_sigma_deg); the monocular breathing fit
+  /// corrects each frame's measured pose within it.
+  void set_kinematic_rotation_sigma(double rad) { kinematic_rotation_sigma_ = rad > 0 ? rad : 0.0; }
   /// Re-estimates the monocular map's scale and world frame from every
   /// tracked frame's measured pose (done at each keyframe; call once more at
   /// the end). Call without the map lock.
@@ -266,6 +270,7 @@ class Tracker {
   double scale_ = 0.0, initial_scale_ = 0.0;
   double scale_relative_std_ = 0.0;  // of the current kinematic scale
   double kinematic_sigma_ = 0.001;
+  double kinematic_rotation_sigma_ = 0.0;
   int initializations_ = 0;
   int filter_overruled_initializations_ = 0;
   int backfilled_frames_ = 0;
