@@ -12,8 +12,8 @@
 #   e.g. scripts/medical_slam_realistic_table.sh runs/realistic "101 102 103" monocular all
 #        scripts/medical_slam_realistic_table.sh runs/realistic 101 "stereo rgbd" short
 #   CONFIG_SET: all (none, each filter, pairs, all five), short (none, flow, semantic, epipolar and two pairs),
-#   key (none, flow, epipolar + semantic) or model (the breathing-motion model, alone and with filters: stereo and
-#   RGB-D, the breathing scenes only).
+#   key (none, flow, epipolar + semantic) or model (the breathing-motion model, alone and with filters: the
+#   breathing scenes only).
 #   scripts/medical_slam_realistic_table.sh OUT --table     # only print the tables of what OUT holds
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -56,11 +56,10 @@ if [ "${2:-}" != "--table" ]; then
       for s in "${scenes[@]}"; do
         IFS='|' read -r sn sargs <<<"$s"
         for c in $configs; do
-          # "model" in a configuration is the breathing-motion model (stereo and RGB-D), not a filter.
+          # "model" in a configuration is the breathing-motion model, not a filter.
           f=$(echo "$c" | tr ',' '\n' | { grep -vx model || true; } | paste -sd, -)
           extra=""
           if [ "$f" != "$c" ]; then
-            [ "$mode" = monocular ] && continue
             case $sn in breathing|both) ;; *) continue ;; esac
             extra="--set breathing_model=true"
           fi
