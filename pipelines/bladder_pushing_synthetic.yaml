@@ -20,6 +20,7 @@ args:
   filters: {default: "[]", help: "slam.orb dynamic-feature filters, e.g. [epipolar]"}
   mode: {default: monocular, help: "slam.orb mode: monocular (kinematic scale, the thesis's chain) or rgbd (the scene's rendered depth)"}
   breathing_model: {default: false, help: "slam.orb fits the breathing model and tracks with it (monocular: to rays from the arm's poses; first fit after 5 s: use frames >= 200)"}
+  breathing_monocular_experimental: {default: false, help: "slam.orb runs breathing_model in monocular mode only with this (docs/medical-slam.md: it can diverge)"}
   use_labels: {default: true, help: "label-aware registration on the semantic map (labels from the network); false: label-blind"}
   frame_mask: {default: true, help: "slam.orb uses the generator's instrument mask (false: only the filters reject instrument features)"}
   max_yaw_deg: {default: 180, help: "the model's unknown turn about the vertical, uniform in +-max"}
@@ -49,7 +50,7 @@ nodes:
   slam:
     type: slam.orb
     params: {mode: "${mode}", parallel: false, seed: "${seed}", filters: "${filters}", use_frame_mask: "${frame_mask}",
-             breathing_model: "${breathing_model}"}
+             breathing_model: "${breathing_model}", breathing_monocular_experimental: "${breathing_monocular_experimental}"}
   # The pre-operative model: the scene's undeformed labelled mesh at an unknown pose.
   preop:
     type: tasks.displace_model

@@ -19,6 +19,7 @@ args:
   breathing_rate_hz: {default: 0.25, help: "breathing rate (Hz): 0.25 is 15 breaths per minute"}
   breathing_amplitude_m: {default: 0.004, help: "breathing amplitude a (m), in the abdomen (less towards the walls)"}
   breathing_model: {default: false, help: "fit the breathing-motion model while tracking and track/map with it (monocular: fitted to rays from the arm's poses)"}
+  breathing_monocular_experimental: {default: false, help: "slam.orb runs breathing_model in monocular mode only with this (docs/medical-slam.md: it can diverge)"}
   mode: {default: monocular, help: "slam.orb mode: monocular (kinematic scale), stereo (needs stereo=true) or rgbd (the scene's rendered depth)"}
   stereo: {default: false, help: "render the right image too (mode stereo; with realism realistic also set lens_distortion=false)"}
   lens_distortion: {default: true, help: "realistic scene: the lens's distortion (false: a rectified pair, which mode stereo needs)"}
@@ -41,7 +42,7 @@ nodes:
     type: slam.orb
     params: {mode: "${mode}", parallel: false, use_frame_mask: false, filters: ["${filters}"],
              init_max_motions: "${init_max_motions}",
-             breathing_model: "${breathing_model}",
+             breathing_model: "${breathing_model}", breathing_monocular_experimental: "${breathing_monocular_experimental}",
              filter_combination: "${combination}", filter_params: "${filter_params}"}
   ate: {type: eval.trajectory, params: {alignment: se3, fail_above: "${max_ate_m}"}}
   ate_sim3: {type: eval.trajectory, params: {alignment: sim3, aligned_file: aligned_sim3.tum, plot_file: trajectory_sim3.png}}

@@ -90,6 +90,10 @@ void bind(OptionBinder& b, OrbSlamSettings& s) {
       .greater_than(0)
       .unit("s")
       .help("breathing_model: refit with all samples this often");
+  b.flag("breathing_monocular_experimental", s.breathing_monocular_experimental)
+      .help(
+          "breathing_model in monocular mode (fitted to rays from the arm's poses) is refused unless this is set: "
+          "on the realistic scene at 2 mm of breathing the arm's drifting bias made tracking diverge");
   b.artifact("breathing_model_file", s.breathing_model_file)
       .help("artifact (breathing_model): rate, and each point's centre, direction, amplitude, phase");
   b.artifact("breathing_plot_file", s.breathing_plot_file)

@@ -15,6 +15,9 @@ struct OrbSlamSettings {
   std::string vocabulary;  ///< .msvoc; "": the built-in one
   bool use_frame_mask = true;
   std::string load_map_file, save_map_file;
+  /// breathing_model in monocular mode runs only with this set: the ray-based fit makes tracking
+  /// diverge when the arm's bias drifts more than the tissue breathes (docs/medical-slam.md).
+  bool breathing_monocular_experimental = false;
   std::string breathing_model_file = "breathing_model.yaml";
   std::string breathing_plot_file = "breathing_fit.png";
   std::string trajectory_file = "trajectory.tum";

@@ -108,6 +108,11 @@ class OrbSlamStage : public Stage {
     bind(reading, settings_);
     SlamOptions& o = settings_.slam;
     o.filters.catalog = &context().extensions();  // filters of every loaded plugin
+    if (o.tracking.breathing.enabled && o.mode == SensorMode::kMonocular && !settings_.breathing_monocular_experimental)
+      throw ConfigError(
+          "breathing_model in monocular mode is experimental: fitted to rays from the arm's poses, it made tracking "
+          "diverge where the arm's bias drifts more than the tissue breathes (docs/medical-slam.md, \"Monocular "
+          "breathing on the realistic scene\"); set breathing_monocular_experimental: true to run it");
     if (!settings_.load_map_file.empty() && !o.relocalization)
       throw ConfigError(
           "load_map_file needs relocalization: true (the first frames are relocalised in the loaded map)");

@@ -382,6 +382,16 @@ BreathingModel fit_breathing_model_from_rays(const RayTracks& tracks, const RayB
   // Across the wrap phi + pi = phi, so the neighbours are those of the circle of length pi.
   double phi0 = peak_phi * dphi + dphi * vertex(power[peak_f][before], power[peak_f][peak_phi], power[peak_f][after]);
   model.periodogram_peak_hz = f0;
+  // A peak on the band's edge is the slope of something outside it (an arm's
+  // slowly drifting bias looks like a slow common motion of every point):
+  // not a breathing in the band.
+  if (peak_f == 0 || peak_f + 1 == grid.size()) {
+    model.reason = "the periodogram of rays peaks at the band's edge (" + num(grid[peak_f]) + " Hz of [" +
+                   num(options.min_frequency_hz) + ", " + num(options.max_frequency_hz) +
+                   "] Hz): no breathing in the band";
+    for (const PointRays& p : points) model.points.push_back(static_point(p));
+    return model;
+  }
 
   // 3. Starts at the peak: each point's m and v at (f0, phi0), and which
   // points clearly breathe (the same test as after the joint fit, below).
@@ -501,6 +511,15 @@ BreathingModel fit_breathing_model_from_rays(const RayTracks& tracks, const RayB
     model.reason = "the Levenberg-Marquardt fit failed: " + summary.message;
     model.points.clear();
     return model;
+  }
+
+  // The joint fit ran onto the band's edge: as a peak there (above), not a breathing in the band.
+  const double fitted_hz = omega / (2 * M_PI);
+  if (fitted_hz <= options.min_frequency_hz * 1.001 || fitted_hz >= options.max_frequency_hz * 0.999) {
+    model.reason = "the joint fit's frequency ran onto the band's edge (" + num(fitted_hz) + " Hz of [" +
+                   num(options.min_frequency_hz) + ", " + num(options.max_frequency_hz) +
+                   "] Hz): no breathing in the band";
+    return model;  // its points as analysed: none breathing
   }
 
   // 5. Which points breathe, on the fitted motion against the static

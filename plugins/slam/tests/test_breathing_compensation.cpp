@@ -140,6 +140,23 @@ BreathingRun run_breathing(const synthetic::SyntheticEndoscope& scene, bool with
   return r;
 }
 
+// The fitted amplitudes' relative errors against the generator's a * w(x, y)
+// at each breathing point's rest position, where that is at least 1 mm.
+std::vector<double> amplitude_errors(const BreathingRun& r, const synthetic::SyntheticEndoscope& scene,
+                                     const synthetic::SyntheticEndoscopeOptions& so) {
+  std::vector<double> relative;
+  for (const auto& [X, a] : r.amplitudes) {
+    const double truth = so.breathing.amplitude_m * scene.scene().breathing_weight(X.x(), X.y());
+    if (truth > 0.001) relative.push_back(std::abs(a - truth) / truth);
+  }
+  return relative;
+}
+
+double median_of(std::vector<double> v) {
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
 TEST(BreathingCompensation, RgbdSlamRecoversTheScenesBreathingAndTracksBetter) {
   if (!testing::committed_vocabulary()) GTEST_FAIL() << "the committed vocabulary is missing";
   synthetic::SyntheticEndoscopeOptions so = testing::static_scene_options(false);
@@ -153,15 +170,9 @@ TEST(BreathingCompensation, RgbdSlamRecoversTheScenesBreathingAndTracksBetter) {
   // Rate within 2 % of the generator's.
   EXPECT_NEAR(on.model.rate_per_minute(), 60.0 * so.breathing.rate_hz, 0.02 * 60.0 * so.breathing.rate_hz);
   // Amplitudes within 10 % of the generator's a * w(x, y) at each point's rest position (median).
-  std::vector<double> relative;
-  for (const auto& [X, a] : on.amplitudes) {
-    const double truth = so.breathing.amplitude_m * scene.scene().breathing_weight(X.x(), X.y());
-    if (truth > 0.001) relative.push_back(std::abs(a - truth) / truth);
-  }
+  const std::vector<double> relative = amplitude_errors(on, scene, so);
   ASSERT_GT(relative.size(), 50u);
-  std::nth_element(relative.begin(), relative.begin() + static_cast<std::ptrdiff_t>(relative.size() / 2),
-                   relative.end());
-  const double median_relative = relative[relative.size() / 2];
+  const double median_relative = median_of(relative);
   EXPECT_LT(median_relative, 0.10);
   // The model explains the tissue's motion: residuals far below treating it as static.
   EXPECT_LT(on.model.residual_rms_3d, 0.3 * on.model.static_rms_3d);
@@ -208,15 +219,9 @@ TEST(BreathingCompensation, MonocularSlamWithKinematicsRecoversTheScenesBreathin
   ASSERT_TRUE(on.model.valid);
   // Rate within 2 % of the generator's.
   EXPECT_NEAR(on.model.rate_per_minute(), 60.0 * so.breathing.rate_hz, 0.02 * 60.0 * so.breathing.rate_hz);
-  std::vector<double> relative;
-  for (const auto& [X, a] : on.amplitudes) {
-    const double truth = so.breathing.amplitude_m * scene.scene().breathing_weight(X.x(), X.y());
-    if (truth > 0.001) relative.push_back(std::abs(a - truth) / truth);
-  }
+  const std::vector<double> relative = amplitude_errors(on, scene, so);
   ASSERT_GT(relative.size(), 50u);
-  std::nth_element(relative.begin(), relative.begin() + static_cast<std::ptrdiff_t>(relative.size() / 2),
-                   relative.end());
-  const double median_relative = relative[relative.size() / 2];
+  const double median_relative = median_of(relative);
   std::printf(
       "monocular breathing: rate %.2f/min, median amplitude error %.1f %% over %zu points, ray residual %.2f mm "
       "(static %.2f mm); ATE %.2f mm with the model, %.2f mm without; as tracked %.2f / %.2f mm; first fit %.1f s\n",

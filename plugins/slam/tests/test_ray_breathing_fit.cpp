@@ -221,6 +221,17 @@ TEST(RayBreathingFit, AMillimetreOfArmPoseNoiseIsCorrectedFrameByFrame) {
   }
 }
 
+// A motion slower than the band (3 per minute, like an arm's drifting bias
+// seen as a common motion of every point) is not taken for breathing at the
+// band's lowest rate.
+TEST(RayBreathingFit, AMotionBelowTheBandIsNotBreathing) {
+  const Scene s = make_scene(30, 10, 0.05, 0.004, 13);
+  const BreathingModel m = fit_breathing_model_from_rays(observe(s, 360, Noise{}, 14));
+  EXPECT_FALSE(m.valid) << m.rate_per_minute() << " breaths/min";
+  EXPECT_NE(m.reason.find("band's edge"), std::string::npos) << m.reason;
+  for (const BreathingPoint& p : m.points) EXPECT_FALSE(p.breathing) << p.id;
+}
+
 TEST(RayBreathingFit, StaticTissueGetsZeroAmplitudeAndItsPositions) {
   const Scene s = make_scene(0, 30, 0.25, 0.0, 5);
   const BreathingModel m = fit_breathing_model_from_rays(observe(s, 360, Noise{}, 6));
