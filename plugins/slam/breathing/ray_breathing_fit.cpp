@@ -104,30 +104,6 @@ PhaseFit fit_at_phase(const RaySums& S, double phi) {
   return f;
 }
 
-struct BreathingRayCost {
-  BreathingRayCost(const RayObservation& o, double time)
-      : R_cw(o.T_world_camera.linear().transpose()),
-        centre(o.T_world_camera.translation()),
-        xn(o.xn),
-        inv_sigma(1.0 / o.sigma),
-        tau(time) {}
-  template <typename T>
-  bool operator()(const T* omega, const T* phi, const T* mv, T* residual) const {  // mv: m, then v
-    const T s = ceres::sin(omega[0] * tau + phi[0]);
-    Eigen::Matrix<T, 3, 1> P;
-    for (int k = 0; k < 3; ++k) P[k] = mv[k] + mv[3 + k] * s - centre[k];
-    const Eigen::Matrix<T, 3, 1> X = R_cw.cast<T>() * P;
-    if (X[2] <= T(1e-9)) return false;
-    residual[0] = (X[0] / X[2] - xn[0]) * inv_sigma;
-    residual[1] = (X[1] / X[2] - xn[1]) * inv_sigma;
-    return true;
-  }
-  Eigen::Matrix3d R_cw;
-  Eigen::Vector3d centre;
-  Eigen::Vector2d xn;
-  double inv_sigma, tau;
-};
-
 /// The camera-frame point of a pose corrected by delta (rotation vector, then
 /// translation; T = T_obs * Delta) from its position X_obs in the uncorrected camera.
 template <typename T>
@@ -139,6 +115,7 @@ Eigen::Matrix<T, 3, 1> corrected(const Eigen::Matrix<T, 3, 1>& X_obs, const T* d
   return X;
 }
 
+/// A ray from a pose corrected by delta (zero and constant for an exact pose).
 struct BreathingRayFrameCost {
   BreathingRayFrameCost(const RayObservation& o, double time)
       : R_cw(o.T_world_camera.linear().transpose()),
@@ -463,18 +440,15 @@ BreathingModel fit_breathing_model_from_rays(const RayTracks& tracks, const RayB
     }
     return delta[k].data();
   };
+  // Observations with an exact pose (frame -1) share a correction held at zero.
+  std::array<double, 6> exact{};
   for (Start& s : starts) {
     const PointRays& p = points[s.point];
     for (std::size_t j = 0; j < p.tau.size(); ++j) {
       const RayObservation& o = *p.observations[j];
-      if (o.frame >= 0)
-        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<BreathingRayFrameCost, 2, 1, 1, 6, 6>(
-                                     new BreathingRayFrameCost(o, p.tau[j])),
-                                 loss, &omega, &phi, s.mv, frame_block(o));
-      else
-        problem.AddResidualBlock(
-            new ceres::AutoDiffCostFunction<BreathingRayCost, 2, 1, 1, 6>(new BreathingRayCost(o, p.tau[j])), loss,
-            &omega, &phi, s.mv);
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<BreathingRayFrameCost, 2, 1, 1, 6, 6>(new BreathingRayFrameCost(o, p.tau[j])),
+          loss, &omega, &phi, s.mv, o.frame >= 0 ? frame_block(o) : exact.data());
     }
   }
   {
@@ -490,6 +464,7 @@ BreathingModel fit_breathing_model_from_rays(const RayTracks& tracks, const RayB
   for (Start& s : starts) ordering->AddElementToGroup(s.mv, 0);
   ordering->AddElementToGroup(&omega, 1);
   ordering->AddElementToGroup(&phi, 1);
+  if (problem.HasParameterBlock(exact.data())) problem.SetParameterBlockConstant(exact.data());
   int used_frames = 0;
   for (std::size_t k = 0; k < frames.size(); ++k)
     if (frame_used[k]) ordering->AddElementToGroup(delta[k].data(), 1), ++used_frames;
