@@ -25,13 +25,13 @@ std::string num(double v) {
   return os.str();
 }
 
-double wrap_angle(double a) {
+}  // namespace
+
+double wrap_phase(double a) {
   a = std::fmod(a + M_PI, 2.0 * M_PI);
   if (a <= 0) a += 2.0 * M_PI;
   return a - M_PI;
 }
-
-}  // namespace
 
 std::string BreathingModelOptions::validate() const {
   if (!(min_frequency_hz > 0)) return "min_frequency_hz = " + num(min_frequency_hz) + " must be > 0";
@@ -344,7 +344,7 @@ BreathingModel fit_breathing_model(const BreathingTracks& tracks, const Breathin
       phi += M_PI;
     }
     p.amplitude = a;
-    p.phase = wrap_angle(phi - omega * t_ref);
+    p.phase = wrap_phase(phi - omega * t_ref);
     p.centre = s.mean + s.direction * C;
     double ss1 = 0, ss3 = 0, ss_static = 0;
     for (std::size_t j = 0; j < s.y.size(); ++j) {

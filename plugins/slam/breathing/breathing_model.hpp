@@ -90,6 +90,9 @@ struct BreathingModel {
   double displacement(const BreathingPoint& point, double t) const;
 };
 
+/// `a` wrapped into (-pi, pi], the range of BreathingPoint::phase (both fits use it).
+double wrap_phase(double a);
+
 /// Fits the model to `tracks`. Never throws for data: a model with no
 /// breathing points (valid = false, `reason` says why) when none moves
 /// periodically in the band. Throws std::invalid_argument for invalid options.

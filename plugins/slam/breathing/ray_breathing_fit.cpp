@@ -22,12 +22,6 @@ std::string num(double v) {
   return os.str();
 }
 
-double wrap_angle(double a) {
-  a = std::fmod(a + M_PI, 2.0 * M_PI);
-  if (a <= 0) a += 2.0 * M_PI;
-  return a - M_PI;
-}
-
 /// A point's rays in the world: origins, unit directions, times from t_ref.
 struct PointRays {
   std::uint64_t id = 0;
@@ -570,7 +564,7 @@ BreathingModel fit_breathing_model_from_rays(const RayTracks& tracks, const RayB
       b.direction = -b.direction;
       point_phi += M_PI;
     }
-    b.phase = wrap_angle(point_phi - omega * t_ref);
+    b.phase = wrap_phase(point_phi - omega * t_ref);
     b.centre = m;
     b.rms = std::sqrt(ss / static_cast<double>(p.tau.size()));
     b.explained = ss_rest > 0 ? std::max(0.0, 1.0 - ss / ss_rest) : 0.0;
