@@ -226,6 +226,11 @@ void open_file_storage(cv::FileStorage& fs, const std::filesystem::path& file) {
   if (text.compare(0, 3, "\xef\xbb\xbf") == 0) text.erase(0, 3);
   const std::size_t start = std::min(text.find_first_not_of(" \t\r\n"), text.size());
   const bool xml = text.compare(start, 5, "<?xml") == 0;
+  // XML forbids NUL characters, and OpenCV 4.6's XML parser reads through a
+  // null pointer on some (a declaration padded with NULs, found by fuzzing).
+  if (const std::size_t nul = text.find('\0'); xml && nul != std::string::npos)
+    throw DataError(file.string(), static_cast<int>(std::count(text.begin(), text.begin() + nul, '\n')) + 1,
+                    "a NUL byte (offset " + std::to_string(nul) + "): not an XML text file");
   if (!xml) text = json_of_yaml(file, std::move(text));
   try {
     if (xml ? !fs.open(file.string(), cv::FileStorage::READ)
