@@ -102,6 +102,10 @@ void bind(OptionBinder& b, OrbSlamSettings& s) {
       .help(
           "a .msmap file (save_map_file of an earlier run) to localise in instead of starting an empty map; "
           "needs relocalization");
+  b.flag("load_map_motions", s.load_map_motions)
+      .help(
+          "keep the breathing motions saved in load_map_file: their phases are on the saving run's clock, so only "
+          "for a replay of that recording; false: the loaded points start static at their rest positions");
   b.artifact("save_map_file", s.save_map_file)
       .help("artifact: the map as a .msmap file a later run can localise in ('': not saved)");
   b.artifact("trajectory_file", s.trajectory_file).help("artifact: every frame (TUM)");

@@ -15,6 +15,10 @@ struct OrbSlamSettings {
   std::string vocabulary;  ///< .msvoc; "": the built-in one
   bool use_frame_mask = true;
   std::string load_map_file, save_map_file;
+  /// Keep the breathing motions of a loaded map (its points move on the saving
+  /// run's clock: right for a replay of that recording); false: its points
+  /// start at their rest positions, static until this run's own fit.
+  bool load_map_motions = false;
   /// breathing_model in monocular mode runs only with this set: the ray-based fit makes tracking
   /// diverge when the arm's bias drifts more than the tissue breathes (docs/medical-slam.md).
   bool breathing_monocular_experimental = false;

@@ -136,10 +136,12 @@ class OrbSlamStage : public Stage {
       throw ConfigError(e.what());
     }
     if (!settings_.load_map_file.empty()) {
-      const LoadedMap info = system_->load_map(settings_.load_map_file);  // DataError naming the file
+      const LoadedMap info =
+          system_->load_map(settings_.load_map_file, settings_.load_map_motions);  // DataError naming the file
       context().metric("loaded_map_keyframes", static_cast<double>(info.header.keyframes));
       context().metric("loaded_map_points", static_cast<double>(info.header.points));
       context().metric("loaded_map_ms", info.load_ms);
+      context().metric("loaded_map_breathing_points", static_cast<double>(info.breathing_points));
     }
   }
 

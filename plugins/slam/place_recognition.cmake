@@ -7,11 +7,13 @@ list(APPEND SLAM_LIBRARY_SOURCES
   place_recognition/sim3_matching.cpp
   place_recognition/sim3_refinement.cpp
   place_recognition/loop_closer.cpp
+  place_recognition/global_bundle_adjustment.cpp
   map_files/map_file.cpp)
 list(APPEND SLAM_TEST_SOURCES
   tests/path_scene.cpp
   tests/test_relocalizer.cpp
   tests/test_sim3_refinement.cpp
   tests/test_loop_closer.cpp
+  tests/test_global_bundle_adjustment.cpp
   tests/test_map_file.cpp
   tests/test_place_recognition_system.cpp)

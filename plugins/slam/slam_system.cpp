@@ -180,7 +180,7 @@ void SlamSystem::set_up_camera(const Frame& frame) {
   }
 }
 
-LoadedMap SlamSystem::load_map(const std::string& path) {
+LoadedMap SlamSystem::load_map(const std::string& path, bool keep_motions) {
   if (next_index_ > 0) throw std::logic_error("SlamSystem::load_map after the first frame");
   MapLoadExpectations expect;
   expect.mode = options_.mode;
@@ -188,6 +188,11 @@ LoadedMap SlamSystem::load_map(const std::string& path) {
   expect.pyramid_factor = options_.extractor.scale_factor;
   if (options_.mode == SensorMode::kRgbd) expect.baseline_m = options_.rgbd_baseline_m;
   loaded_ = slam::load_map(path, *map_, *vocabulary_, expect);
+  if (!keep_motions) {
+    std::lock_guard<std::mutex> lock(map_->mutex());
+    for (const MapPointPtr& p : map_->points()) p->motion = nullptr;
+    map_->set_motion(nullptr, {}, {});
+  }
   tracker_->start_in_loaded_map();
   return *loaded_;
 }

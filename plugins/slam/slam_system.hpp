@@ -159,8 +159,10 @@ class SlamSystem {
   /// Call before the first process(). Throws mspipe::DataError naming the
   /// file when it cannot be read or was saved with another sensor mode,
   /// pyramid or vocabulary; the first frame's camera must match the file's
-  /// (InputError otherwise).
-  LoadedMap load_map(const std::string& path);
+  /// (InputError otherwise). `keep_motions`: the points keep the file's
+  /// breathing motions (phases on the saving run's clock); false: they start
+  /// static at their rest positions.
+  LoadedMap load_map(const std::string& path, bool keep_motions = false);
 
   /// Drains and stops local mapping, then refines the kinematic alignment once
   /// more. Idempotent; process() must not be called afterwards.

@@ -50,6 +50,7 @@ class MotionField {
 
   double omega() const { return omega_; }
   const std::vector<Sample>& samples() const { return samples_; }
+  int neighbours() const { return neighbours_; }
   /// The motion of a point at rest position `X` from its nearest samples
   /// (inverse-distance weighted); null when the field has no samples or the
   /// neighbourhood is static.

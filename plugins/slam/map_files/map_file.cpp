@@ -29,8 +29,12 @@ namespace mspipe::slam {
 //     [u16 class id per feature (segmentation labels at the features' pixels), version 2 on]
 //   per point: u64 id, u64 first keyframe id, u64 first frame id, u64 reference keyframe,
 //     f64 x y z, f64 normal x y z, f32 min_distance max_distance, 32 descriptor bytes, u8 b g r,
-//     i32 visible, i32 found, u32 observations, (u64 keyframe, u32 feature) each
+//     i32 visible, i32 found, u32 observations, (u64 keyframe, u32 feature) each,
+//     [version 3 on: u8 has motion, motion (f64 omega, f64 sin x y z, f64 cos x y z)]
+//   [version 3 on: u8 has motion field, f64 omega, u32 neighbours, u32 samples,
+//     per sample: f64 rest x y z, u8 has motion, motion without omega]
 //   u64 FNV-1a 64 of everything before it
+// Every motion of a file shares one omega (the model's respiration rate).
 namespace {
 
 constexpr char kMagic[8] = {'M', 'S', 'P', 'M', 'A', 'P', '\r', '\n'};
@@ -329,6 +333,27 @@ void check_expectations(const std::string& path, const MapFileHeader& h, const M
                               std::to_string(e.pyramid_factor.value_or(h.pyramid_factor)));
 }
 
+void write_motion_parts(Writer& w, const PointMotion& m) {
+  for (int i = 0; i < 3; ++i) w.f64(m.sin_part[i]);
+  for (int i = 0; i < 3; ++i) w.f64(m.cos_part[i]);
+}
+
+PointMotionPtr read_motion(Reader& r, double omega) {
+  PointMotion m;
+  m.omega = omega;
+  for (int i = 0; i < 3; ++i) m.sin_part[i] = r.f64();
+  for (int i = 0; i < 3; ++i) m.cos_part[i] = r.f64();
+  if (!m.sin_part.allFinite() || !m.cos_part.allFinite()) r.fail("non-finite breathing motion");
+  return std::make_shared<const PointMotion>(m);
+}
+
+double read_omega(Reader& r) {
+  const double omega = r.f64();
+  if (!std::isfinite(omega) || omega <= 0.0)
+    r.fail("breathing motion of angular frequency " + std::to_string(omega) + " rad/s (must be finite and > 0)");
+  return omega;
+}
+
 }  // namespace
 
 std::uint64_t vocabulary_fingerprint(const BowVocabulary& vocabulary) {
@@ -343,7 +368,12 @@ std::uint64_t vocabulary_fingerprint(const BowVocabulary& vocabulary) {
   return fnv1a(reinterpret_cast<const std::uint8_t*>(w.str().data()), w.str().size());
 }
 
-MapFileHeader save_map(const std::string& path, const Map& map, SensorMode mode, const BowVocabulary& vocabulary) {
+MapFileHeader save_map(const std::string& path, const Map& map, SensorMode mode, const BowVocabulary& vocabulary,
+                       std::uint32_t version) {
+  if (version < kOldestMapFileVersion || version > kMapFileVersion)
+    throw std::invalid_argument("save_map " + path + ": format version " + std::to_string(version) +
+                                " is not one this build writes (" + std::to_string(kOldestMapFileVersion) + "-" +
+                                std::to_string(kMapFileVersion) + ")");
   Writer w;
   MapFileHeader h;
   {
@@ -359,7 +389,7 @@ MapFileHeader save_map(const std::string& path, const Map& map, SensorMode mode,
                                     " has another camera than keyframe " + std::to_string(keyframes.front()->id));
 
     w.bytes(kMagic, sizeof(kMagic));
-    w.u32(kMapFileVersion);
+    w.u32(version);
     w.u64(0);  // file size, set below
     w.u8(mode_code(mode));
     w.i32(cam.model.width);
@@ -400,6 +430,10 @@ MapFileHeader save_map(const std::string& path, const Map& map, SensorMode mode,
         throw std::invalid_argument("save_map " + path + ": keyframe " + std::to_string(k->id) + " has " +
                                     std::to_string(f.labels.size()) + " labels for " + std::to_string(f.size()) +
                                     " features");
+      if (labelled && version < 2)
+        throw std::invalid_argument("save_map " + path + ": keyframe " + std::to_string(k->id) +
+                                    " has class labels, which format version " + std::to_string(version) +
+                                    " cannot hold (version 2 on)");
       w.u64(k->id);
       w.u64(k->frame_id);
       w.f64(k->timestamp);
@@ -463,6 +497,33 @@ MapFileHeader save_map(const std::string& path, const Map& map, SensorMode mode,
         w.u64(kf_id);
         w.u32(static_cast<std::uint32_t>(index));
       }
+      if (version < 3) {
+        if (p->motion)
+          throw std::invalid_argument("save_map " + path + ": map point " + std::to_string(p->id) +
+                                      " has a breathing motion, which format version " + std::to_string(version) +
+                                      " cannot hold (version 3 on)");
+        continue;
+      }
+      w.u8(p->motion ? 1 : 0);
+      if (p->motion) {
+        w.f64(p->motion->omega);
+        write_motion_parts(w, *p->motion);
+      }
+    }
+    const MotionFieldPtr& field = map.motion_field();
+    if (field && version < 3)
+      throw std::invalid_argument("save_map " + path + ": the map has a breathing motion field, which format version " +
+                                  std::to_string(version) + " cannot hold (version 3 on)");
+    if (version >= 3) w.u8(field ? 1 : 0);
+    if (field) {
+      w.f64(field->omega());
+      w.u32(static_cast<std::uint32_t>(field->neighbours()));
+      w.u32(static_cast<std::uint32_t>(field->samples().size()));
+      for (const MotionField::Sample& sample : field->samples()) {
+        for (int i = 0; i < 3; ++i) w.f64(sample.rest[i]);
+        w.u8(sample.motion ? 1 : 0);
+        if (sample.motion) write_motion_parts(w, *sample.motion);
+      }
     }
     h.mode = mode;
     h.camera = cam.model;
@@ -478,7 +539,7 @@ MapFileHeader save_map(const std::string& path, const Map& map, SensorMode mode,
   for (int i = 0; i < 8; ++i) s[12 + static_cast<std::size_t>(i)] = static_cast<char>(size >> (8 * i));
   w.u64(fnv1a(reinterpret_cast<const std::uint8_t*>(s.data()), s.size()));
   write_file_atomically(path, s);
-  h.version = kMapFileVersion;
+  h.version = version;
   h.vocabulary_fingerprint = vocabulary_fingerprint(vocabulary);
   h.vocabulary_words = vocabulary.size();
   h.bytes = size;
@@ -643,11 +704,30 @@ LoadedMap load_map(const std::string& path, Map& map, const BowVocabulary& vocab
         r.fail("feature " + std::to_string(index) + " of keyframe " + std::to_string(kf_id) + " observes two points");
       pending.observations.emplace_back(kf_id, index);
     }
+    if (h.version >= 3 && r.u8() != 0) {
+      p->motion = read_motion(r, read_omega(r));
+      ++out.breathing_points;
+    }
     if (!p->reference) {
       if (pending.observations.empty()) r.fail("point without reference keyframe or observations");
       p->reference = keyframe(pending.observations.front().first);
     }
     points.push_back(std::move(pending));
+  }
+  MotionFieldPtr field;
+  r.context("the motion field");
+  if (h.version >= 3 && r.u8() != 0) {
+    const double omega = read_omega(r);
+    const std::uint32_t neighbours = r.u32();
+    if (neighbours < 1) r.fail("motion field of " + std::to_string(neighbours) + " neighbours (must be >= 1)");
+    const std::uint32_t n = r.count(3 * 8 + 1, "motion field samples");
+    std::vector<MotionField::Sample> samples(n);
+    for (MotionField::Sample& sample : samples) {
+      for (int i = 0; i < 3; ++i) sample.rest[i] = r.f64();
+      if (!sample.rest.allFinite()) r.fail("non-finite motion field sample");
+      if (r.u8() != 0) sample.motion = read_motion(r, omega);
+    }
+    field = std::make_shared<const MotionField>(omega, std::move(samples), static_cast<int>(neighbours));
   }
   r.context("");
   if (r.position() != size - kChecksumBytes) r.fail("corrupt map file: unread bytes before the checksum");
@@ -665,6 +745,7 @@ LoadedMap load_map(const std::string& path, Map& map, const BowVocabulary& vocab
 
   std::lock_guard<std::mutex> lock(map.mutex());
   for (const auto& [id, kf] : keyframes) map.add_keyframe(kf);
+  if (field) map.set_motion(std::move(field), {}, {});
   for (PendingPoint& pp : points) {
     map.add_point(pp.point);
     for (const auto& [kf_id, index] : pp.observations)

@@ -5,8 +5,11 @@
 // model and sensor mode, the pyramid constants, a fingerprint of the
 // vocabulary, then every live keyframe (pose, keypoints, descriptors,
 // per-feature depth / right-image u and class label, spanning-tree parent,
-// loop edges, kinematics) and every live map point (position, descriptor, normal and
-// scale range, colour, observations), and a 64-bit FNV-1a checksum. Bag-of-words
+// loop edges, kinematics), every live map point (position, descriptor, normal and
+// scale range, colour, observations, breathing motion), the map's motion
+// field, and a 64-bit FNV-1a checksum. Motions are sinusoids of absolute time:
+// the keyframes' clock, which a later run shares only when it replays the
+// same recording (another run's breathing phase needs the model fitted again). Bag-of-words
 // vectors are recomputed from the vocabulary at load, the covisibility graph
 // from the observations; the database, the origins and the id counters are
 // restored. Written atomically (temporary file, then rename).
@@ -34,8 +37,11 @@
 namespace mspipe::slam {
 
 /// The version written. Version 2 added the keyframes' per-feature class labels
-/// (so a loaded map keeps its semantic labels); version 1 files still load, without labels.
-inline constexpr std::uint32_t kMapFileVersion = 2;
+/// (so a loaded map keeps its semantic labels); version 3 the breathing model
+/// (each point's periodic motion and the motion field new points take theirs
+/// from), so a loaded map's tissue keeps breathing. Older files still load,
+/// without what they lack.
+inline constexpr std::uint32_t kMapFileVersion = 3;
 inline constexpr std::uint32_t kOldestMapFileVersion = 1;
 
 /// What a map file says about itself (read_map_header reads only this).
@@ -58,11 +64,15 @@ struct MapFileHeader {
 std::uint64_t vocabulary_fingerprint(const BowVocabulary& vocabulary);
 
 /// Saves the live keyframes and points of `map` (locks Map::mutex(); stop or
-/// drain local mapping and loop closing first for a consistent file). Throws
-/// std::invalid_argument for an empty map or keyframes with different
-/// cameras, mspipe::Error when the file cannot be written. Returns the header
-/// written.
-MapFileHeader save_map(const std::string& path, const Map& map, SensorMode mode, const BowVocabulary& vocabulary);
+/// drain local mapping and loop closing first for a consistent file), in
+/// format `version` (an older one for an older build's reader). Throws
+/// std::invalid_argument for an empty map, keyframes with different cameras,
+/// a version outside [kOldestMapFileVersion, kMapFileVersion], or content the
+/// version cannot hold (labels before 2, breathing motions before 3: never
+/// dropped silently); mspipe::Error when the file cannot be written. Returns
+/// the header written.
+MapFileHeader save_map(const std::string& path, const Map& map, SensorMode mode, const BowVocabulary& vocabulary,
+                       std::uint32_t version = kMapFileVersion);
 
 /// Reads and checks the header only (magic, version, size).
 MapFileHeader read_map_header(const std::string& path);
@@ -80,6 +90,7 @@ struct LoadedMap {
   MapFileHeader header;
   std::shared_ptr<const SlamCamera> camera;     ///< shared by the loaded keyframes
   std::shared_ptr<const ScalePyramid> pyramid;  ///< shared by the loaded keyframes
+  std::uint64_t breathing_points = 0;           ///< points with a saved breathing motion
   double load_ms = 0.0;
 };
 

@@ -9,7 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "geometry/bundle_adjustment.hpp"
+#include "place_recognition/global_bundle_adjustment.hpp"
 #include "place_recognition/sim3_matching.hpp"
 #include "place_recognition/sim3_refinement.hpp"
 #include "tracking/orb_matcher.hpp"
@@ -379,7 +379,7 @@ LoopClosure LoopCloser::correct(const KeyFramePtr& kf, const Match& match, Map& 
     const Sim3& S_iw = uncorrected[k->id];
     for (const MapPointPtr& p : k->live_points()) {
       if (p->corrected_by_keyframe == kf->id) continue;
-      p->position = S_wi_corrected * (S_iw * p->position);
+      p->move_with(S_wi_corrected * S_iw);
       p->corrected_by_keyframe = kf->id;
       p->corrected_reference = k->id;
       p->update_normal_and_depth(*k->pyramid);
@@ -486,7 +486,7 @@ LoopClosure LoopCloser::correct(const KeyFramePtr& kf, const Match& match, Map& 
         p->corrected_by_keyframe == kf->id ? p->corrected_reference : (p->reference ? p->reference->id : kNoId);
     const auto o = optimised.find(ref);
     if (o == optimised.end()) continue;
-    p->position = o->second.inverse() * (initial[ref] * p->position);
+    p->move_with(o->second.inverse() * initial[ref]);
   }
   for (const KeyFramePtr& k : keyframes) k->set_pose(optimised[k->id].to_isometry());
   for (const MapPointPtr& p : map.points())
@@ -509,103 +509,25 @@ LoopClosure LoopCloser::correct(const KeyFramePtr& kf, const Match& match, Map& 
 }
 
 void LoopCloser::global_bundle_adjustment(Map& map, LoopClosure& closure) {
-  const auto t0 = std::chrono::steady_clock::now();
-  std::vector<KeyFramePtr> cameras;
-  std::vector<MapPointPtr> points;
-  std::map<std::uint64_t, int> camera_index;
-  std::uint64_t change_index = 0;
-  std::unique_ptr<BundleAdjustment> ba;
-  {
-    std::lock_guard<std::mutex> lock(map.mutex());
-    cameras = map.keyframes();
-    if (cameras.size() < 2) return;
-    ba = std::make_unique<BundleAdjustment>(cameras.front()->camera->intrinsics());
-    for (const KeyFramePtr& k : cameras) camera_index[k->id] = ba->add_camera(k->T_cw(), k->origin);
-    for (const MapPointPtr& p : map.points()) {
-      if (p->bad()) continue;
-      const int pi = ba->add_point(p->position);
-      points.push_back(p);
-      for (const auto& [kf_id, obs] : p->observations()) {
-        const auto c = camera_index.find(kf_id);
-        if (c == camera_index.end() || obs.keyframe->bad()) continue;
-        const KeyFrame& k = *obs.keyframe;
-        const auto f = static_cast<std::size_t>(obs.index);
-        Observation o;
-        o.camera = c->second;
-        o.point = pi;
-        o.pixel = pixel(k, f);
-        o.right_u = k.features.observation_right_u(f);
-        o.inv_sigma2 = 1.0 / level_sigma2(k, f);
-        ba->add_observation(o);
-      }
-    }
-    change_index = map.change_index();
-  }
-  BundleAdjustmentOptions options;
-  options.max_iterations = options_.global_ba_iterations;
-  options.remove_outliers_and_refine = false;
-  const BundleAdjustmentReport report = ba->solve(options);
+  const GlobalBundleAdjustmentResult r = mspipe::slam::global_bundle_adjustment(map, options_.global_ba_iterations);
+  if (r.outcome == GlobalBundleAdjustmentResult::Outcome::kTooSmall) return;
   {
     std::lock_guard<std::mutex> stats_lock(stats_mutex_);
     ++stats_.global_ba_runs;
+    if (!r.applied()) ++stats_.global_ba_dropped;
   }
-
-  std::lock_guard<std::mutex> lock(map.mutex());
-  if (!report.usable || map.change_index() != change_index) {
-    std::lock_guard<std::mutex> stats_lock(stats_mutex_);
-    ++stats_.global_ba_dropped;
-    log(report.usable ? "global BA dropped: the map changed frame while it ran"
-                      : "global BA failed: " + report.summary);
+  if (!r.applied()) {
+    log(r.outcome == GlobalBundleAdjustmentResult::Outcome::kMapChanged ? "global BA dropped: " + r.message
+                                                                        : "global BA failed: " + r.message);
     return;
   }
-  // New poses for the adjusted keyframes, and for those created meanwhile
-  // through their spanning-tree parents (relative pose kept).
-  std::map<std::uint64_t, Eigen::Isometry3d> new_pose;
-  std::vector<KeyFramePtr> frontier;
-  for (const KeyFramePtr& k : cameras) {
-    if (k->bad()) continue;
-    new_pose[k->id] = ba->camera(camera_index[k->id]);
-    frontier.push_back(k);
-  }
-  while (!frontier.empty()) {
-    const KeyFramePtr parent = frontier.back();
-    frontier.pop_back();
-    for (const auto& [child_id, child] : parent->children()) {
-      if (child->bad() || new_pose.count(child_id) > 0) continue;
-      new_pose[child_id] = child->T_cw() * parent->T_wc() * new_pose[parent->id];
-      frontier.push_back(child);
-    }
-  }
-  // Points: adjusted ones take their new position; newer ones follow their
-  // reference keyframe (computed with the old poses, before they change).
-  std::set<std::uint64_t> adjusted;
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    if (points[i]->bad()) continue;
-    points[i]->position = ba->point(static_cast<int>(i));
-    adjusted.insert(points[i]->id);
-  }
-  for (const MapPointPtr& p : map.points()) {
-    if (p->bad() || adjusted.count(p->id) > 0 || !p->reference) continue;
-    const auto n = new_pose.find(p->reference->id);
-    if (n == new_pose.end()) continue;
-    p->position = n->second.inverse() * (p->reference->T_cw() * p->position);
-  }
-  for (const KeyFramePtr& k : map.keyframes()) {
-    const auto n = new_pose.find(k->id);
-    if (n != new_pose.end()) k->set_pose(n->second);
-  }
-  for (const MapPointPtr& p : map.points())
-    if (!p->bad() && p->reference) p->update_normal_and_depth(*p->reference->pyramid);
-  map.notify_big_change();
-
   closure.global_ba_applied = true;
-  closure.global_ba_ms = elapsed_ms(t0);
-  closure.global_ba_keyframes = static_cast<int>(cameras.size());
-  closure.global_ba_points = static_cast<int>(points.size());
+  closure.global_ba_ms = r.ms;
+  closure.global_ba_keyframes = r.keyframes;
+  closure.global_ba_points = r.points;
   char line[200];
-  std::snprintf(line, sizeof line, "global BA after the loop at keyframe %llu: %zu keyframes, %zu points, %.1f ms",
-                static_cast<unsigned long long>(closure.keyframe_id), cameras.size(), points.size(),
-                closure.global_ba_ms);
+  std::snprintf(line, sizeof line, "global BA after the loop at keyframe %llu: %d keyframes, %d points, %.1f ms",
+                static_cast<unsigned long long>(closure.keyframe_id), r.keyframes, r.points, r.ms);
   log(line);
 }
 

@@ -53,8 +53,9 @@ int best_feature(const KeyFrame& kf, const cv::Mat& d, const Projection& pr, int
 // the loop searches (viewing angle under 60 degrees).
 bool project_world(const KeyFrame& kf, const MapPoint& p, const Sim3& S_c_w, const Eigen::Vector3d& O_w,
                    double radius_px, Projection* out) {
-  const Eigen::Vector3d X_c = S_c_w * p.position;
-  const Eigen::Vector3d PO = p.position - O_w;
+  const Eigen::Vector3d X_w = p.position_at(kf.timestamp);  // a breathing point where it is at the keyframe's time
+  const Eigen::Vector3d X_c = S_c_w * X_w;
+  const Eigen::Vector3d PO = X_w - O_w;
   const double distance = PO.norm();
   if (!project(kf, p, X_c, distance, radius_px, out)) return false;
   return PO.dot(p.normal) >= 0.5 * distance;
@@ -80,7 +81,7 @@ int search_by_sim3(const KeyFrame& kf1, const KeyFrame& kf2, std::vector<MapPoin
   for (std::size_t i1 = 0; i1 < n1; ++i1) {
     const MapPointPtr& p = kf1.points[i1];
     if (!p || p->bad() || matched1[i1]) continue;
-    const Eigen::Vector3d X_c2 = S_2_1 * (kf1.T_cw() * p->position);
+    const Eigen::Vector3d X_c2 = S_2_1 * (kf1.T_cw() * p->position_at(kf2.timestamp));
     Projection pr;
     if (!project(kf2, *p, X_c2, X_c2.norm(), radius_px, &pr)) continue;
     match1[i1] = best_feature(kf2, p->descriptor, pr, kOrbThHigh, [](int) { return false; });
@@ -88,7 +89,7 @@ int search_by_sim3(const KeyFrame& kf1, const KeyFrame& kf2, std::vector<MapPoin
   for (std::size_t i2 = 0; i2 < n2; ++i2) {
     const MapPointPtr& p = kf2.points[i2];
     if (!p || p->bad() || matched2[i2]) continue;
-    const Eigen::Vector3d X_c1 = S_1_2 * (kf2.T_cw() * p->position);
+    const Eigen::Vector3d X_c1 = S_1_2 * (kf2.T_cw() * p->position_at(kf1.timestamp));
     Projection pr;
     if (!project(kf1, *p, X_c1, X_c1.norm(), radius_px, &pr)) continue;
     match2[i2] = best_feature(kf1, p->descriptor, pr, kOrbThHigh, [](int) { return false; });

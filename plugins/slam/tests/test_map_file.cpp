@@ -48,6 +48,8 @@ std::string data_error(F f) {
   return "";
 }
 
+bool contains(const std::string& message, const std::string& part) { return message.find(part) != std::string::npos; }
+
 // A file with its format version replaced and its checksum recomputed: what
 // another build would have written, when the layouts are the same.
 std::string with_version(std::string bytes, std::uint32_t version) {
@@ -202,31 +204,162 @@ TEST_F(MapFileTest, RoundTripKeepsTheContent) {
   fs::remove_all(dir);
 }
 
-// Files of format version 1 (before labels) still load, without labels.
-TEST_F(MapFileTest, VersionOneFilesLoadWithoutLabels) {
-  const fs::path dir = temp_dir("version1");
+// Files of older format versions still load, without what they lack (version 1:
+// labels; versions 1 and 2: breathing motions); save_map writes them for older
+// builds and refuses content they cannot hold.
+TEST_F(MapFileTest, OlderVersionsLoadWithoutWhatTheyLack) {
+  const fs::path dir = temp_dir("older");
+  const std::string labelled_v1 = (dir / "labelled_v1.msmap").string();
+  try {
+    save_map(labelled_v1, *map_, SensorMode::kRgbd, testing::test_vocabulary(), 1);
+    ADD_FAILURE() << "labels saved in version 1";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_TRUE(contains(e.what(), "class labels") && contains(e.what(), "format version 1")) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(labelled_v1));
+  EXPECT_THROW(save_map(labelled_v1, *map_, SensorMode::kRgbd, testing::test_vocabulary(), 4), std::invalid_argument);
+
   std::map<std::uint64_t, std::vector<std::uint16_t>> labels;
   {
     std::lock_guard<std::mutex> lock(map_->mutex());
     for (const KeyFramePtr& k : map_->keyframes()) labels[k->id].swap(k->features.labels);
   }
-  const std::string path = (dir / "map.msmap").string();
-  save_map(path, *map_, SensorMode::kRgbd, testing::test_vocabulary());
+  const std::string v1 = (dir / "v1.msmap").string();
+  save_map(v1, *map_, SensorMode::kRgbd, testing::test_vocabulary(), 1);
   {
     std::lock_guard<std::mutex> lock(map_->mutex());
     for (const KeyFramePtr& k : map_->keyframes()) labels[k->id].swap(k->features.labels);
   }
-  const std::string v1 = (dir / "v1.msmap").string();
-  write_bytes(v1, with_version(read_bytes(path), 1));
+  const std::string v2 = (dir / "v2.msmap").string();
+  save_map(v2, *map_, SensorMode::kRgbd, testing::test_vocabulary(), 2);
   EXPECT_EQ(read_map_header(v1).version, 1u);
+  EXPECT_EQ(read_map_header(v2).version, 2u);
+  for (const std::string& path : {v1, v2}) {
+    Map loaded;
+    const LoadedMap info = load_map(path, loaded, testing::test_vocabulary());
+    std::lock_guard<std::mutex> lock(loaded.mutex());
+    EXPECT_EQ(loaded.num_keyframes(), map_->num_keyframes());
+    EXPECT_EQ(loaded.num_points(), map_->num_points());
+    EXPECT_FALSE(loaded.motion_field());
+    for (const MapPointPtr& p : loaded.points()) EXPECT_FALSE(p->motion);
+    const bool has_labels = info.header.version >= 2;
+    std::size_t labelled = 0;
+    for (const KeyFramePtr& k : loaded.keyframes()) labelled += k->features.labels.empty() ? 0 : 1;
+    EXPECT_EQ(labelled > 0, has_labels) << path;
+    if (!has_labels) {
+      for (const MapPointPtr& p : loaded.points()) EXPECT_EQ(p->label(), -1);
+    }
+  }
+  fs::remove_all(dir);
+}
+
+// Breathing motions and the motion field come back exactly, and a breathing
+// point is where it was at any time; a file of version 2 cannot hold them.
+TEST_F(MapFileTest, BreathingMotionsRoundTrip) {
+  const fs::path dir = temp_dir("motions");
+  const double omega = 2.0 * M_PI * 0.25;
+  std::map<std::uint64_t, PointMotionPtr> motions;
+  {
+    std::lock_guard<std::mutex> lock(map_->mutex());
+    std::vector<MotionField::Sample> samples;
+    int i = 0;
+    for (const MapPointPtr& p : map_->points()) {
+      if (++i % 3 != 0) continue;
+      const Eigen::Vector3d direction = Eigen::Vector3d(0.1 * (i % 5), 0.2, 1.0).normalized();
+      p->motion = std::make_shared<const PointMotion>(
+          PointMotion::from_sinusoid(omega, direction, 0.001 + 0.0001 * (i % 40), 0.1 * i));
+      motions[p->id] = p->motion;
+      if (samples.size() < 6) samples.push_back({p->position, p->motion});
+    }
+    samples.push_back({Eigen::Vector3d(0.01, 0.02, 0.0), nullptr});  // a static sample
+    map_->set_motion(std::make_shared<const MotionField>(omega, samples, 4), {}, {});
+  }
+  const std::string path = (dir / "map.msmap").string();
+  const std::string v2 = (dir / "v2.msmap").string();
+  EXPECT_EQ(save_map(path, *map_, SensorMode::kRgbd, testing::test_vocabulary()).version, kMapFileVersion);
+  try {
+    save_map(v2, *map_, SensorMode::kRgbd, testing::test_vocabulary(), 2);
+    ADD_FAILURE() << "motions saved in version 2";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_TRUE(contains(e.what(), "breathing motion") && contains(e.what(), "format version 2")) << e.what();
+  }
+
+  // A motion that is not a motion (NaN rate) is refused at load, naming the point.
+  std::string nan_message;
+  {  // (the point's true motion is kept aside under kNoId)
+    std::lock_guard<std::mutex> lock(map_->mutex());
+    const MapPointPtr p = map_->points().back();
+    PointMotion bad;
+    bad.omega = std::nan("");
+    std::swap(p->motion, motions[kNoId]);
+    p->motion = std::make_shared<const PointMotion>(bad);
+  }
+  const std::string nan_path = (dir / "nan.msmap").string();
+  save_map(nan_path, *map_, SensorMode::kRgbd, testing::test_vocabulary());
+  {
+    std::lock_guard<std::mutex> lock(map_->mutex());
+    map_->points().back()->motion = motions[map_->points().back()->id];
+    motions.erase(kNoId);
+  }
+  nan_message = data_error([&] {
+    Map m;
+    load_map(nan_path, m, testing::test_vocabulary());
+  });
+  EXPECT_TRUE(contains(nan_message, nan_path) && contains(nan_message, "angular frequency nan") &&
+              contains(nan_message, "map point"))
+      << nan_message;
+
   Map loaded;
-  const LoadedMap info = load_map(v1, loaded, testing::test_vocabulary());
-  EXPECT_EQ(info.header.version, 1u);
-  std::lock_guard<std::mutex> lock(loaded.mutex());
-  EXPECT_EQ(loaded.num_keyframes(), map_->num_keyframes());
-  EXPECT_EQ(loaded.num_points(), map_->num_points());
-  for (const KeyFramePtr& k : loaded.keyframes()) EXPECT_TRUE(k->features.labels.empty());
-  for (const MapPointPtr& p : loaded.points()) EXPECT_EQ(p->label(), -1);
+  load_map(path, loaded, testing::test_vocabulary());
+  {
+    std::lock_guard<std::mutex> lock_a(map_->mutex());
+    std::lock_guard<std::mutex> lock_b(loaded.mutex());
+    std::size_t moving = 0;
+    for (const MapPointPtr& b : loaded.points()) {
+      const auto it = motions.find(b->id);
+      if (it == motions.end() || !it->second) {
+        EXPECT_FALSE(b->motion) << "point " << b->id;
+        continue;
+      }
+      ++moving;
+      ASSERT_TRUE(b->motion) << "point " << b->id;
+      EXPECT_EQ(b->motion->omega, it->second->omega);
+      EXPECT_EQ(b->motion->sin_part, it->second->sin_part);
+      EXPECT_EQ(b->motion->cos_part, it->second->cos_part);
+      const MapPointPtr a = [&] {
+        for (const MapPointPtr& p : map_->points())
+          if (p->id == b->id) return p;
+        return MapPointPtr();
+      }();
+      ASSERT_TRUE(a);
+      for (double t : {0.0, 1.7, 12.25}) EXPECT_EQ(b->position_at(t), a->position_at(t));
+    }
+    EXPECT_GT(moving, 10u);
+    const MotionFieldPtr& fa = map_->motion_field();
+    const MotionFieldPtr& fb = loaded.motion_field();
+    ASSERT_TRUE(fb);
+    EXPECT_EQ(fb->omega(), fa->omega());
+    EXPECT_EQ(fb->neighbours(), fa->neighbours());
+    ASSERT_EQ(fb->samples().size(), fa->samples().size());
+    for (std::size_t i = 0; i < fa->samples().size(); ++i) {
+      EXPECT_EQ(fb->samples()[i].rest, fa->samples()[i].rest);
+      ASSERT_EQ(static_cast<bool>(fb->samples()[i].motion), static_cast<bool>(fa->samples()[i].motion));
+      if (fa->samples()[i].motion) {
+        EXPECT_EQ(fb->samples()[i].motion->sin_part, fa->samples()[i].motion->sin_part);
+      }
+    }
+    const Eigen::Vector3d X(0.0, 0.0, 0.0);
+    const PointMotionPtr ia = fa->interpolate(X), ib = fb->interpolate(X);
+    ASSERT_EQ(static_cast<bool>(ia), static_cast<bool>(ib));
+    if (ia) {
+      EXPECT_EQ(ib->offset(0.8), ia->offset(0.8));
+    }
+  }
+  {  // The shared map goes back to static for the other tests.
+    std::lock_guard<std::mutex> lock(map_->mutex());
+    for (const MapPointPtr& p : map_->points()) p->motion = nullptr;
+    map_->set_motion(nullptr, {}, {});
+  }
   fs::remove_all(dir);
 }
 
@@ -275,9 +408,6 @@ TEST_F(MapFileTest, BadFilesGiveClearErrors) {
     EXPECT_EQ(m.num_keyframes(), 0u) << "a failed load must leave the map empty";
     return message;
   };
-  const auto contains = [](const std::string& message, const std::string& part) {
-    return message.find(part) != std::string::npos;
-  };
 
   const std::string missing = (dir / "missing.msmap").string();
   std::string m = load(missing);
@@ -305,7 +435,7 @@ TEST_F(MapFileTest, BadFilesGiveClearErrors) {
   other_version[8] = 99;
   write_bytes(future, other_version);
   m = load(future);
-  EXPECT_TRUE(contains(m, "format version 99") && contains(m, "reads versions 1-2")) << m;
+  EXPECT_TRUE(contains(m, "format version 99") && contains(m, "reads versions 1-3")) << m;
 
   // Version 1 had no labels: a labelled keyframe in a file that says version 1 is corrupt.
   const std::string labelled_v1 = (dir / "labelled_v1.msmap").string();
@@ -380,6 +510,7 @@ TEST_F(MapFileTest, BadFilesGiveClearErrors) {
 TEST(MapFileSystem, ALaterRunLocalisesInTheSavedMap) {
   const fs::path dir = temp_dir("system");
   const std::string path = (dir / "run1.msmap").string();
+  const std::string breathing_path = (dir / "run1_breathing.msmap").string();
   auto vocabulary = std::make_shared<const BowVocabulary>(testing::test_vocabulary());
   const testing::LoopPath loop;
   const auto frame_at = [&](double angle, std::uint64_t index) {
@@ -404,6 +535,24 @@ TEST(MapFileSystem, ALaterRunLocalisesInTheSavedMap) {
     first.finish();
     ASSERT_GT(first.num_keyframes(), 2u);
     save_map(path, first.map(), SensorMode::kRgbd, *vocabulary);
+    {
+      std::lock_guard<std::mutex> lock(first.map().mutex());
+      for (const MapPointPtr& p : first.map().points())
+        p->motion = std::make_shared<const PointMotion>(
+            PointMotion::from_sinusoid(1.5, Eigen::Vector3d::UnitZ(), 0.0001, 0.01 * static_cast<double>(p->id)));
+    }
+    save_map(breathing_path, first.map(), SensorMode::kRgbd, *vocabulary);
+  }
+  // The same map breathing: a later run keeps its motions only when asked (load_map_motions).
+  for (const bool keep : {false, true}) {
+    o.relocalization = true;
+    SlamSystem later(o, vocabulary);
+    const LoadedMap loaded = later.load_map(breathing_path, keep);
+    EXPECT_EQ(loaded.breathing_points, loaded.header.points);
+    std::lock_guard<std::mutex> lock(later.map().mutex());
+    std::size_t moving = 0;
+    for (const MapPointPtr& p : later.map().points()) moving += p->motion ? 1 : 0;
+    EXPECT_EQ(moving, keep ? later.map().num_points() : 0u) << "keep " << keep;
   }
   o.relocalization = true;
   SlamSystem second(o, vocabulary);

@@ -370,12 +370,11 @@ KeyFramePtr Map::keyframe(std::uint64_t id) const {
 
 void Map::transform(const Sim3& S) {
   for (auto& [id, p] : points_) {
-    p->position = S * p->position;
+    p->move_with(S);
     p->position_gba = S * p->position_gba;
     p->normal = S.R * p->normal;
     p->min_distance = static_cast<float>(p->min_distance * S.s);
     p->max_distance = static_cast<float>(p->max_distance * S.s);
-    if (p->motion) p->motion = std::make_shared<const PointMotion>(p->motion->transformed(S));
   }
   if (motion_field_) motion_field_ = motion_field_->transformed(S);
   for (auto& [id, kf] : keyframes_) {

@@ -67,6 +67,12 @@ class MapPoint {
   Eigen::Vector3d position_at(double t) const {
     return motion ? Eigen::Vector3d(position + motion->offset(t)) : position;
   }
+  /// Moves it with a correction of the world p -> S p (loop closing, global
+  /// BA): its rest position, and its motion's direction and size with it.
+  void move_with(const Sim3& S) {
+    position = S * position;
+    if (motion) motion = std::make_shared<const PointMotion>(motion->transformed(S));
+  }
   Eigen::Vector3d normal = Eigen::Vector3d::Zero();  ///< mean unit viewing direction (point minus camera)
   cv::Mat descriptor;                                ///< 1 x 32: the observation closest to all others
   float min_distance = 0.0f, max_distance = 0.0f;    ///< scale-invariance range (m)
