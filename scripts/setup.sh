@@ -9,6 +9,8 @@ packages=(
   libyaml-cpp-dev libboost-dev libboost-filesystem-dev libgtest-dev googletest
   # scripts/fuzz.sh: clang and its libFuzzer/sanitizer runtimes (only recommended by clang-14)
   clang libclang-rt-14-dev
+  # workflows/ (parameter sweeps): Snakemake, and matplotlib for the sweeps' plots
+  snakemake python3-yaml python3-matplotlib
 )
 
 missing=()

@@ -72,3 +72,10 @@ mspipe_pipeline_test(calib_aruco_markers calib_aruco_markers.yaml markers.marker
 # Measured 2026-12-24: fine fitness 0.932, inlier RMSE 4.06 mm (bun0 onto bun4, no initial guess).
 mspipe_pipeline_test(register_preop register_preop.yaml coarse.fitness fine.fitness fine.fitness>=0.7
   fine.inlier_rmse_mm<=8)
+
+# Sweeps on Snakemake (workflows/, docs/sweeps.md): the CI sweep end to end, re-runs and a bad sweep file.
+add_test(NAME workflow_sweep_ci_small
+  COMMAND bash ${CMAKE_SOURCE_DIR}/tests/workflows/sweep_ci.sh $<TARGET_FILE:mspipe> ${CMAKE_SOURCE_DIR}
+          ${CMAKE_BINARY_DIR}/workflow_runs/sweep_ci)
+set_tests_properties(workflow_sweep_ci_small PROPERTIES TIMEOUT 600)
+add_test(NAME workflow_sweep_file COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/workflows/test_sweep_file.py)
