@@ -79,3 +79,16 @@ add_test(NAME workflow_sweep_ci_small
           ${CMAKE_BINARY_DIR}/workflow_runs/sweep_ci)
 set_tests_properties(workflow_sweep_ci_small PROPERTIES TIMEOUT 600)
 add_test(NAME workflow_sweep_file COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/workflows/test_sweep_file.py)
+# The view lost and back (issue 25, pipelines/interruption_synthetic.yaml on the ideal scene, 8 s, lost
+# 3-4.5 s): relocalised at the view's return (measured: frame 0 of the return, every later frame posed,
+# ATE 0.19 / 0.16 mm against 0.15 mm uninterrupted; docs/slam.md, "Interruptions of the view").
+foreach(kind blackout withdrawal)
+  add_test(NAME pipeline_interruption_${kind}
+    COMMAND bash ${CMAKE_SOURCE_DIR}/tests/pipelines/run.sh $<TARGET_FILE:mspipe>
+            ${CMAKE_SOURCE_DIR}/pipelines/interruption_synthetic.yaml ${CMAKE_BINARY_DIR}/pipeline_runs/interruption_${kind}
+            ate.posed_after_return>=0.95 ate.frames_to_pose_after_return<=5 ate.frames_to_pose_after_return>=0
+            ate.ate_rmse_m<=0.0003 scene.interruption slam.relocalizations>=1
+            -- --set realism=ideal --set frames=240 --set interruption=${kind} --set interruption_start_s=3
+            --set interruption_end_s=4.5)
+  set_tests_properties(pipeline_interruption_${kind} PROPERTIES TIMEOUT 300)
+endforeach()

@@ -183,4 +183,31 @@ TrajectoryEvaluation evaluate_trajectory(const Trajectory& groundtruth, const Tr
   return r;
 }
 
+ViewReturn view_return(const Trajectory& groundtruth, const Trajectory& estimate, double return_s,
+                       double max_difference_s) {
+  std::vector<double> stamps;
+  stamps.reserve(estimate.poses.size());
+  for (const StampedPose& p : estimate.poses) stamps.push_back(p.timestamp);
+  std::sort(stamps.begin(), stamps.end());
+  const auto has_pose = [&](double t) {
+    const auto it = std::lower_bound(stamps.begin(), stamps.end(), t - max_difference_s);
+    return it != stamps.end() && *it <= t + max_difference_s;
+  };
+  std::vector<double> after;
+  for (const StampedPose& g : groundtruth.poses)
+    if (g.timestamp >= return_s) after.push_back(g.timestamp);
+  std::sort(after.begin(), after.end());
+  ViewReturn r;
+  r.frames = after.size();
+  for (std::size_t i = 0; i < after.size(); ++i) {
+    if (!has_pose(after[i])) continue;
+    ++r.posed;
+    if (r.frames_to_pose < 0) {
+      r.frames_to_pose = static_cast<long>(i);
+      r.seconds_to_pose = after[i] - after.front();
+    }
+  }
+  return r;
+}
+
 }  // namespace mspipe::eval

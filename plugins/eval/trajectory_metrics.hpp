@@ -91,6 +91,21 @@ ErrorStatistics error_statistics(std::vector<double> errors);
 /// 0 for fewer than two poses.
 double zero_motion_ate_rmse(const Trajectory& groundtruth);
 
+/// What an estimate did after the view came back at `return_s` (after a
+/// tracking loss: issue 25): of the ground-truth poses stamped at or after it,
+/// how many the estimate has (a pose within max_difference_s), and how many
+/// ground-truth frames and seconds passed from the first of them until the
+/// first one with a pose (-1: none has).
+struct ViewReturn {
+  std::size_t frames = 0;    ///< ground-truth poses at or after return_s
+  std::size_t posed = 0;     ///< of them, with an estimate
+  long frames_to_pose = -1;  ///< ground-truth frames from the return to the first posed one
+  double seconds_to_pose = -1.0;
+  double posed_fraction() const { return frames > 0 ? static_cast<double>(posed) / static_cast<double>(frames) : 0.0; }
+};
+ViewReturn view_return(const Trajectory& groundtruth, const Trajectory& estimate, double return_s,
+                       double max_difference_s);
+
 /// The estimate's time span for the tracked fraction, when it differs from its
 /// poses' (a live stream whose untracked poses were dropped from `estimate`).
 struct EstimateSpan {

@@ -65,6 +65,9 @@ class TrajectoryStage : public Stage {
                    .min(0)
                    .unit("m")
                    .help("quality gate: fail when the ATE RMSE exceeds this"))
+        .param(ParamSpec::real("view_returns_at_s", -1)
+                   .help("when the view came back after an interruption (s; < 0: none): adds "
+                         ".posed_after_return, .frames_to_pose_after_return, .seconds_to_pose_after_return"))
         .param(ParamSpec::artifact("aligned_file", "aligned.tum").help("artifact: the aligned estimate (TUM)"))
         .param(ParamSpec::artifact("plot_file", "trajectory.png").help("artifact: top view and ATE over time (PNG)"));
   }
@@ -78,6 +81,7 @@ class TrajectoryStage : public Stage {
     options_.rpe_unit = p.text("rpe_unit") == "frames" ? DeltaUnit::kFrames : DeltaUnit::kSeconds;
     if (const auto problem = options_.validate(); !problem.empty()) throw ConfigError(problem);
     if (p.has("fail_above")) fail_above_ = p.real("fail_above");
+    view_returns_at_s_ = p.real("view_returns_at_s");
     aligned_file_ = p.text("aligned_file");
     plot_file_ = p.text("plot_file");
   }
@@ -135,6 +139,13 @@ class TrajectoryStage : public Stage {
                         "': no ground truth: connect the 'groundtruth' input, or set groundtruth_file");
     }
 
+    if (view_returns_at_s_ >= 0.0) {
+      const ViewReturn v = view_return(groundtruth, estimate, view_returns_at_s_, options_.max_difference_s);
+      ctx.metric("frames_after_return", static_cast<double>(v.frames));
+      ctx.metric("posed_after_return", v.posed_fraction());
+      ctx.metric("frames_to_pose_after_return", static_cast<double>(v.frames_to_pose));
+      ctx.metric("seconds_to_pose_after_return", v.seconds_to_pose);
+    }
     TrajectoryEvaluation r;
     try {
       r = evaluate_trajectory(groundtruth, estimate, options_, span);
@@ -238,6 +249,7 @@ class TrajectoryStage : public Stage {
   std::string estimate_file_, groundtruth_file_, aligned_file_, plot_file_;
   TrajectoryEvalOptions options_;
   std::optional<double> fail_above_;
+  double view_returns_at_s_ = -1.0;
   std::shared_ptr<const Trajectory> estimate_, groundtruth_;
   Trajectory streamed_groundtruth_;
   Trajectory streamed_;

@@ -270,3 +270,33 @@ TEST(ZeroMotionAte, IsTheAteOfAnEstimateThatNeverMoves) {
 
 }  // namespace
 }  // namespace mspipe::eval
+
+namespace mspipe::eval {
+namespace {
+
+// After the view's return at 3 s (ground truth at 10 Hz from 0 to 5.9 s): the
+// estimate lost 2.0-3.35 s, so the first posed frame after the return is the
+// fifth (3.4 s), and 26 of the 30 frames from 3.0 s on have a pose.
+TEST(ViewReturn, CountsTheFramesAfterTheReturnAndTheWaitForAPose) {
+  const Trajectory gt = synthetic(60);
+  Trajectory est;
+  for (const StampedPose& p : gt.poses)
+    if (p.timestamp < 1.95 || p.timestamp > 3.35) est.poses.push_back({p.timestamp + 0.004, p.T_world_camera});
+  const ViewReturn v = view_return(gt, est, 3.0 - 1e-9, 0.02);
+  EXPECT_EQ(v.frames, 30u);  // 3.0 .. 5.9
+  EXPECT_EQ(v.posed, 26u);   // 3.4 .. 5.9
+  EXPECT_EQ(v.frames_to_pose, 4);
+  EXPECT_NEAR(v.seconds_to_pose, 0.4, 1e-9);
+  EXPECT_NEAR(v.posed_fraction(), 26.0 / 30.0, 1e-12);
+  // Poses further than max_difference_s from a ground-truth stamp do not count.
+  const ViewReturn strict = view_return(gt, est, 3.0 - 1e-9, 0.001);
+  EXPECT_EQ(strict.posed, 0u);
+  EXPECT_EQ(strict.frames_to_pose, -1);
+  EXPECT_EQ(strict.seconds_to_pose, -1.0);
+  // A return after the last frame: nothing to count.
+  EXPECT_EQ(view_return(gt, est, 10.0, 0.02).frames, 0u);
+  EXPECT_EQ(view_return(gt, est, 10.0, 0.02).posed_fraction(), 0.0);
+}
+
+}  // namespace
+}  // namespace mspipe::eval

@@ -15,6 +15,7 @@ set(MSPIPE_SYNTHETIC_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/camera_effects.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/depth_noise.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/kinematic_noise.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/interruptions.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/synthetic_endoscope.cpp)
 
 add_library(mspipe_synthetic_scene STATIC ${MSPIPE_SYNTHETIC_SOURCES})
@@ -33,6 +34,7 @@ if(MSPIPE_BUILD_TESTS)
     tests/test_scene.cpp
     tests/test_synthetic_endoscope.cpp
     tests/test_catheter.cpp
+    tests/test_interruptions.cpp
     tests/test_realism_ideal.cpp
     tests/test_realism.cpp
     tests/test_doc_figures.cpp)

@@ -1,5 +1,7 @@
 #include "endoscope_motion.hpp"
 
+#include <algorithm>
+
 #include <cmath>
 
 namespace mspipe::synthetic {
@@ -16,9 +18,17 @@ Eigen::Vector3d RcmMotion::shaft_direction(double t) const {
          Eigen::Vector3d(0, 0, -1);
 }
 
+double RcmMotion::withdrawal(double t) const {
+  const double t0 = options_.withdrawal_start_s, t1 = options_.withdrawal_end_s;
+  if (options_.withdrawal_m <= 0.0 || t < t0 || t >= t1) return 0.0;
+  const double quarter = 0.25 * (t1 - t0);
+  const double x = std::min({(t - t0) / quarter, (t1 - t) / quarter, 1.0});
+  return options_.withdrawal_m * x * x * (3.0 - 2.0 * x);
+}
+
 double RcmMotion::insertion(double t) const {
   const double w = 2.0 * M_PI / options_.period_s;
-  return options_.insertion_m + options_.insertion_amplitude_m * std::sin(w * 1.31 * t + 0.4);
+  return options_.insertion_m + options_.insertion_amplitude_m * std::sin(w * 1.31 * t + 0.4) - withdrawal(t);
 }
 
 Eigen::Isometry3d RcmMotion::pose(double t) const {

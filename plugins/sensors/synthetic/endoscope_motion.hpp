@@ -16,6 +16,10 @@ struct RcmMotionOptions {
   double insertion_m = 0.075;             ///< mean distance RCM -> camera along the shaft
   double insertion_amplitude_m = 0.010;
   double period_s = 12.0;  ///< period of the pitch oscillation (the others are incommensurate)
+  /// A withdrawal along the shaft over [withdrawal_start_s, withdrawal_end_s)
+  /// by withdrawal_m (0: none): out over the first quarter, held the middle
+  /// half, back in over the last quarter (smoothstep), the pivoting going on.
+  double withdrawal_start_s = 0.0, withdrawal_end_s = 0.0, withdrawal_m = 0.0;
 };
 
 class RcmMotion {
@@ -25,7 +29,10 @@ class RcmMotion {
   Eigen::Isometry3d pose(double t) const;
   /// The unit shaft direction (RCM towards the tip) at time t.
   Eigen::Vector3d shaft_direction(double t) const;
+  /// Distance RCM -> camera along the shaft at t (m; below 0: the tip is out of the body).
   double insertion(double t) const;
+  /// How far a withdrawal has pulled the shaft back at t (m, >= 0).
+  double withdrawal(double t) const;
   const Eigen::Vector3d& rcm() const { return options_.rcm; }
   const RcmMotionOptions& options() const { return options_; }
 

@@ -70,6 +70,13 @@ const Eigen::Vector3f kShaftColour(38, 38, 42), kJawColour(165, 168, 172);
 
 SyntheticEndoscopeOptions effective(SyntheticEndoscopeOptions o) {
   if (o.realism == Realism::kIdeal) o.switch_off_realism();
+  if (const std::string e = o.interruption.validate(); o.interruption.kind != InterruptionKind::kNone && !e.empty())
+    throw std::invalid_argument("SyntheticEndoscopeOptions: " + e);
+  if (o.interruption.kind == InterruptionKind::kWithdrawal) {  // a camera motion: the arm pulls the shaft back
+    o.motion.withdrawal_start_s = o.interruption.start_s;
+    o.motion.withdrawal_end_s = o.interruption.end_s;
+    o.motion.withdrawal_m = o.interruption.withdrawal_m;
+  }
   return o;
 }
 
@@ -591,6 +598,8 @@ SyntheticSample SyntheticEndoscope::render(std::uint64_t k) const {
     std::mt19937_64 rng = stream_rng(options_.seed, k, kDepthNoise);
     apply_depth_noise(f.depth, specular, options_.depth_noise.rgbd, rng);
   }
+  // The view interrupted (the truth in depth_truth stays: evaluation still knows the scene).
+  apply_interruption(options_.interruption, t, motion_.insertion(t), options_.seed, instrument_label_, f);
 
   if (options_.tof) {
     s.tof.timestamp = t;
@@ -600,6 +609,11 @@ SyntheticSample SyntheticEndoscope::render(std::uint64_t k) const {
     // Not a stereo pair: T_left_right is the ToF camera's pose in the colour (left) camera's frame.
     s.tof.T_left_right = T_colour_tof_;
     s.tof.depth = render_tof(world, T_wc * T_colour_tof_, k);
+    const InterruptionOptions& io = options_.interruption;
+    const bool lens_blind =
+        io.active(t) && (io.kind == InterruptionKind::kBlackout ||
+                         (io.kind == InterruptionKind::kWithdrawal && motion_.insertion(t) < io.port_depth_m));
+    if (lens_blind) s.tof.depth = cv::Mat::zeros(s.tof.depth.size(), s.tof.depth.type());
   }
 
   s.groundtruth.timestamp = t;

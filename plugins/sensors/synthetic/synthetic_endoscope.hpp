@@ -16,6 +16,7 @@
 #include "depth_noise.hpp"
 #include "endoscope_motion.hpp"
 #include "instruments.hpp"
+#include "interruptions.hpp"
 #include "kinematic_noise.hpp"
 #include "mspipe/payloads/camera_model.hpp"
 #include "mspipe/payloads/frame.hpp"
@@ -60,7 +61,8 @@ struct SyntheticEndoscopeOptions {
   double tof_max_range_m = 4.0;
   int gt_points = 2000;  ///< size of the ground-truth vertex subset
   RcmMotionOptions motion;
-  CatheterOptions catheter;  ///< off by default
+  CatheterOptions catheter;          ///< off by default
+  InterruptionOptions interruption;  ///< none by default; kept with realism kIdeal (a scenario, not a look)
 
   Realism realism = Realism::kRealistic;
   RealTextureOptions real_texture;       ///< tissue from real frames (else the procedural texture)
@@ -101,6 +103,10 @@ class SyntheticEndoscope {
   SyntheticSample render(std::uint64_t k) const;
 
   double timestamp(std::uint64_t k) const { return static_cast<double>(k) / options_.rate_hz; }
+  /// Whether frame k reaches the consumer (dropped frames, a low rate: frame_delivered).
+  bool delivered(std::uint64_t k) const {
+    return frame_delivered(options_.interruption, k, timestamp(k), options_.rate_hz);
+  }
   /// The phase noise e of frame k (0 when the std is 0).
   double phase_noise(std::uint64_t k) const;
   Eigen::Isometry3d groundtruth_pose(std::uint64_t k) const { return motion_.pose(timestamp(k)); }

@@ -20,6 +20,7 @@ class SyntheticEndoscopeStage : public Stage {
  public:
   static StageSpec spec() {
     const SyntheticEndoscopeOptions d;  // the defaults of the realistic effects (one source)
+    const InterruptionOptions di;       // the interruption defaults
     return StageSpec(
                "sensors.synthetic_endoscope",
                "Deterministic synthetic laparoscopic scene (RCM endoscope, breathing, instruments) with ground truth")
@@ -138,6 +139,32 @@ class SyntheticEndoscopeStage : public Stage {
                    .help("before its approach it hovers over the marked segment, hiding it (< 0: never)"))
         .param(ParamSpec::real("surgeon_occlude_duration_s", 0.8).greater_than(0).unit("s").help("the hover's time"))
         .param(ParamSpec::flag("realtime", false).help("pace frames at rate_hz instead of as fast as possible"))
+        .param(ParamSpec::text("interruption", "none")
+                   .one_of({"none", "withdrawal", "blackout", "smoke", "occlusion", "dropped_frames", "low_rate"})
+                   .help("the view interrupted over [interruption_start_s, interruption_end_s): the endoscope "
+                         "withdrawn along its port and reinserted, a lens blackout, smoke, an instrument right in "
+                         "front of the lens, frames dropped, or the frame rate cut to low_rate_hz; ground truth "
+                         "and kinematics go on"))
+        .param(ParamSpec::real("interruption_start_s", di.start_s).min(0).unit("s").help("when the view is lost"))
+        .param(ParamSpec::real("interruption_end_s", di.end_s).min(0).unit("s").help("when the view is back"))
+        .param(ParamSpec::real("withdrawal_m", di.withdrawal_m)
+                   .greater_than(0)
+                   .max(0.3)
+                   .unit("m")
+                   .help("withdrawal: how far the shaft is pulled back (beyond the insertion: out of the body)"))
+        .param(ParamSpec::real("smoke_density", di.smoke_density)
+                   .greater_than(0)
+                   .max(1)
+                   .help("smoke: share of the image the haze replaces at its thickest"))
+        .param(ParamSpec::real("occlusion_fraction", di.occlusion_fraction)
+                   .greater_than(0)
+                   .max(1)
+                   .help("occlusion: share of the view the instrument in front of the lens covers"))
+        .param(ParamSpec::real("low_rate_hz", di.low_rate_hz)
+                   .greater_than(0)
+                   .max(1000)
+                   .unit("Hz")
+                   .help("low_rate: the frame rate during the interruption"))
         .param(ParamSpec::text("realism", d.realism == Realism::kIdeal ? "ideal" : "realistic")
                    .one_of({"realistic", "ideal"})
                    .help("ideal: the scene before the realistic effects, byte for byte (every effect below off)"))
@@ -314,6 +341,16 @@ class SyntheticEndoscopeStage : public Stage {
     k.occlude_duration_s = p.real("surgeon_occlude_duration_s");
     if (o.catheter.enabled)
       if (auto problem = o.catheter.validate(); !problem.empty()) throw ConfigError(problem);
+    InterruptionOptions& io = o.interruption;
+    parse_interruption_kind(p.text("interruption"), &io.kind);  // one_of checked the name
+    io.start_s = p.real("interruption_start_s");
+    io.end_s = p.real("interruption_end_s");
+    io.withdrawal_m = p.real("withdrawal_m");
+    io.smoke_density = p.real("smoke_density");
+    io.occlusion_fraction = p.real("occlusion_fraction");
+    io.low_rate_hz = p.real("low_rate_hz");
+    if (io.kind != InterruptionKind::kNone)
+      if (const std::string problem = io.validate(); !problem.empty()) throw ConfigError(problem);
     o.realism = p.text("realism") == "ideal" ? Realism::kIdeal : Realism::kRealistic;
     o.real_texture.enabled = p.flag("real_texture");
     o.real_texture.source = p.text("tissue_textures");
@@ -365,15 +402,25 @@ class SyntheticEndoscopeStage : public Stage {
       context().info("tissue texture: " + generator_->texture_source());
     count_ = static_cast<std::uint64_t>(p.integer("frames"));
     realtime_ = p.flag("realtime");
-    context().expect_items(count_);
+    std::uint64_t delivered = 0;
+    for (std::uint64_t i = 0; i < count_; ++i) delivered += generator_->delivered(i) ? 1 : 0;
+    context().expect_items(delivered);
+    if (io.kind != InterruptionKind::kNone) {
+      context().metric("interruption", std::string(to_string(io.kind)));
+      context().metric("interruption_start_s", io.start_s);
+      context().metric("interruption_end_s", io.end_s);
+      context().metric("frames_delivered", static_cast<double>(delivered));
+    }
   }
 
   Flow process(const Inputs&, Outputs& out) override {
+    while (index_ < count_ && !generator_->delivered(index_)) ++index_;  // dropped frames, a low rate
     if (index_ >= count_ || context().stop_requested()) return Flow::kEndOfStream;
     if (realtime_) pacer_.wait_until_due(generator_->timestamp(index_));
     SyntheticSample s = generator_->render(index_);
     const double t = s.frame.timestamp;
-    if (index_ == 0) out.emit("mesh", std::make_shared<const TriangleMesh>(generator_->preoperative_mesh()), t);
+    if (!mesh_emitted_) out.emit("mesh", std::make_shared<const TriangleMesh>(generator_->preoperative_mesh()), t);
+    mesh_emitted_ = true;
     // How much of the view the instruments cover (the 10-40 %), from the generator's own mask.
     if (!s.frame.mask.empty()) {
       const double fraction =
@@ -406,6 +453,7 @@ class SyntheticEndoscopeStage : public Stage {
   }
 
  private:
+  bool mesh_emitted_ = false;
   double instrument_fraction_sum_ = 0.0, instrument_fraction_max_ = 0.0;
   std::size_t masked_frames_ = 0;
   void emit_catheter(const CatheterTruth& g, double t, Outputs& out) const {
