@@ -19,7 +19,7 @@ std::mt19937_64 frame_rng(std::uint64_t seed, std::uint64_t k, std::uint64_t pur
   return std::mt19937_64(s);
 }
 
-// Every pixel of `frame`'s images (and its depth) where `where` is set, or all.
+// No depth where `where` is set (everywhere when it is empty); the frame's buffer is shared, so copied first.
 void clear_depth(Frame& frame, const cv::Mat& where = cv::Mat()) {
   if (frame.depth.empty()) return;
   frame.depth = frame.depth.clone();
