@@ -24,6 +24,7 @@ configurations:
   both_epipolar+semantic: {set: {instruments: 3, instrument_spread: -1, breathing: true, filters: "epipolar,semantic"}}
 set: {realism: realistic, mode: monocular, max_ate_m: 1}
 seeds: 103-110
+table: docs/tables/realistic_monocular_key.md
 metrics:
   - {key: ate.ate_rmse_m, label: "ATE, final trajectory, se3 (mm)", scale: 1000, digits: 2}
   - {key: ate.ate_zero_motion_m, label: "ATE of an estimate that never moves (mm)", scale: 1000, digits: 2}
