@@ -26,6 +26,8 @@ metrics:
   - {key: ate.ate_rmse_m, scale: 1000, label: ATE (mm)}
   - {key: task.outcome, equals: success}
   - {key: registered.failed_check, text: true}
+  - {key: ate.ate_rmse_m, ratio_to: {parallel: false}}
+  - {key: ate.ate_rmse_m, ratio_to: base+parallel=true}
 """
 
 
@@ -59,9 +61,25 @@ class SweepFileTest(unittest.TestCase):
         self.assertIn("--set", s.arguments(rgbd, 102))
         self.assertIn("frames=60", s.arguments(rgbd, 102))
 
+    def test_ratios_name_their_reference(self):
+        s = sweep.load(self.write(GOOD), ROOT)
+        by_grid, fixed = s.metrics[3], s.metrics[4]
+        c = s.configuration("rgbd+parallel=true")
+        self.assertEqual(s.reference(c, by_grid).name, "rgbd+parallel=false")
+        self.assertEqual(s.reference(c, fixed).name, "base+parallel=true")
+        self.assertIsNone(s.reference(c, s.metrics[0]))
+        rows = [{"configuration": x, "seed": seed, "metrics": {"ate.ate_rmse_m": v}}
+                for x, seed, v in [(s.configuration("rgbd+parallel=false"), 101, 0.002),
+                                   (c, 101, 0.003)]]
+        by_config = {x.name: [r for r in rows if r["configuration"].name == x.name] for x in s.configurations}
+        table = "\n".join(aggregate._ratio_table(s, by_grid, by_config, [101]))
+        self.assertIn("| rgbd+parallel=true | 1/1 | 1.50 |", table)
+        self.assertIn("| rgbd+parallel=false | 1/1 | 1.00 |", table)
+        self.assertIn("| base+parallel=true | 0/1 |", table)
+
     def test_metric_values(self):
         s = sweep.load(self.write(GOOD), ROOT)
-        ate, outcome, check = s.metrics
+        ate, outcome, check = s.metrics[:3]
         self.assertAlmostEqual(ate.value({"ate.ate_rmse_m": 0.0021}), 2.1)
         self.assertIsNone(ate.value({}))
         self.assertIsNone(ate.value({"ate.ate_rmse_m": "n/a"}))
@@ -86,6 +104,11 @@ class SweepFileTest(unittest.TestCase):
         self.refused(base.replace("metrics: [ate.ate_rmse_m]", "metrics: [{key: a, better: up}]"),
                      "metrics[0].better: 'up'")
         self.refused(base.replace("metrics: [ate.ate_rmse_m]", "metrics: []"), "metrics: name at least one")
+        self.refused(base.replace("metrics: [ate.ate_rmse_m]", "metrics: [{key: a, ratio_to: nobody}]"),
+                     "metrics[0].ratio_to: 'nobody' is not a configuration")
+        self.refused(base.replace("metrics: [ate.ate_rmse_m]",
+                                  "grid: {frames: [1, 2]}\nmetrics: [{key: a, ratio_to: {frames: 3}}]"),
+                     "metrics[0].ratio_to.frames: 3 is not a value of grid.frames")
         self.refused(base + "table: ../outside.md\n", "table:")
         self.refused("sweep: 1\nname: [\n", "not YAML")
         with self.assertRaises(sweep.SweepError) as e:

@@ -107,7 +107,29 @@ def markdown(sweep, rows, root=None):
                         _fmt(s["worst"], m.digits)] + [_fmt(x, m.digits) for x in v]
             out.append("| " + " | ".join(line) + " |")
         out.append("")
+        if m.ratio_to is not None:
+            out += _ratio_table(sweep, m, by_config, seeds)
     return "\n".join(out)
+
+
+def _ratio_table(sweep, m, by_config, seeds):
+    """The metric over its reference configuration's on the same seed."""
+    what = m.ratio_to if isinstance(m.ratio_to, str) else ", ".join(f"{k}={v}" for k, v in m.ratio_to)
+    out = [f"#### {m.label}: ratio to {what}, per seed", ""]
+    head = ["configuration", "n", "mean", "median", f"worst ({'max' if m.better == 'lower' else 'min'})"]
+    head += [str(s) for s in seeds]
+    out.append("| " + " | ".join(head) + " |")
+    out.append("|" + "---|" * len(head))
+    for c in sweep.configurations:
+        ref = sweep.reference(c, m)
+        mine = {r["seed"]: m.value(r["metrics"]) for r in by_config[c.name]}
+        theirs = {r["seed"]: m.value(r["metrics"]) for r in by_config[ref.name]}
+        v = [mine.get(s) / theirs[s] if mine.get(s) is not None and theirs.get(s) else None for s in seeds]
+        st = summarise(v, m)
+        out.append("| " + " | ".join([c.name, f"{st['n']}/{len(v)}", _fmt(st["mean"], 2), _fmt(st["median"], 2),
+                                      _fmt(st["worst"], 2)] + [_fmt(x, 2) for x in v]) + " |")
+    out.append("")
+    return out
 
 
 def write_csv(path, sweep, rows):
@@ -182,3 +204,25 @@ def aggregate(sweep, cell_dir, out_dir, root):
     if sweep.table:
         _write_text_atomically(Path(root) / sweep.table, text)
     return rows
+
+
+def main(argv=None):
+    """`aggregate.py SWEEP_FILE RUNS_DIR ROOT`: the aggregation as a command (what the workflow runs)."""
+    import argparse
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import sweep as sweep_file
+
+    parser = argparse.ArgumentParser(description=main.__doc__)
+    parser.add_argument("sweep")
+    parser.add_argument("runs", help="RUNS/<sweep name>: where the cells are and the results go")
+    parser.add_argument("root", help="the repository root")
+    a = parser.parse_args(argv)
+    s = sweep_file.load(a.sweep, a.root)
+    runs = Path(a.runs)
+    aggregate(s, lambda c, seed: runs / c.name / f"seed{seed}", runs, a.root)
+
+
+if __name__ == "__main__":
+    main()

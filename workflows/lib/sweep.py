@@ -18,7 +18,7 @@ _NAME = re.compile(r"^[A-Za-z0-9_.+=-]+$")
 _TOP_KEYS = {"sweep", "name", "description", "pipeline", "configurations", "grid", "set", "seeds",
              "seed_parameter", "accept_exit_codes", "metrics", "timeout_s", "table"}
 _CONFIG_KEYS = {"pipeline", "set"}
-_METRIC_KEYS = {"key", "label", "scale", "digits", "better", "equals", "text", "when"}
+_METRIC_KEYS = {"key", "label", "scale", "digits", "better", "equals", "text", "when", "ratio_to"}
 
 
 class SweepError(ValueError):
@@ -35,6 +35,10 @@ class Metric:
     equals: str = None       # a string metric: the fraction of runs where it has this value
     text: bool = False       # shown as it is per seed, summarised as counts of each value
     when: str = None         # counted only in runs that have this metric key
+    # Also tabulated as a ratio to a reference configuration on the same seed: a
+    # configuration name, or grid values to substitute ((("interruption", "none"),):
+    # each configuration against itself with that grid value).
+    ratio_to: object = None
 
     def value(self, metrics):
         """The cell's value (None when the run has no such metric, or lacks `when`)."""
@@ -55,6 +59,8 @@ class Configuration:
     name: str
     pipeline: str                              # relative to the repository root
     set: tuple = field(default_factory=tuple)  # (name, value) pairs, in order
+    base: str = ""                             # its entry under `configurations`
+    grid: tuple = ()                           # its grid values, (name, value) pairs
 
 
 @dataclass(frozen=True)
@@ -79,6 +85,19 @@ class Sweep:
             if c.name == name:
                 return c
         raise KeyError(name)
+
+    def reference(self, configuration, metric):
+        """The configuration `metric.ratio_to` compares `configuration` with (None: no ratio)."""
+        if metric.ratio_to is None:
+            return None
+        if isinstance(metric.ratio_to, str):
+            return self.configuration(metric.ratio_to)
+        wanted = dict(configuration.grid)
+        wanted.update(dict(metric.ratio_to))
+        for c in self.configurations:
+            if c.base == configuration.base and dict(c.grid) == wanted:
+                return c
+        raise KeyError(metric.ratio_to)
 
     def arguments(self, configuration, seed):
         """The --set arguments of one cell (the seed last)."""
@@ -208,7 +227,7 @@ def load(path, root=None):
             merged = dict(common)
             merged.update(dict(sets))
             merged.update(dict(combo))
-            configurations.append(Configuration(label, p, tuple(merged.items())))
+            configurations.append(Configuration(label, p, tuple(merged.items()), cname, tuple(combo)))
     names = [c.name for c in configurations]
     if len(set(names)) != len(names):
         _fail(path, "configurations", "two configurations have the same name")
@@ -252,8 +271,24 @@ def load(path, root=None):
         when = m.get("when")
         if when is not None and not isinstance(when, str):
             _fail(path, f"{where}.when", f"{when!r} must be a metric key")
+        ratio_to = m.get("ratio_to")
+        if ratio_to is not None:
+            if text or equals is not None:
+                _fail(path, f"{where}.ratio_to", "a ratio needs a numeric metric (not text or equals)")
+            names = [c.name for c in configurations]
+            if isinstance(ratio_to, str):
+                if ratio_to not in names:
+                    _fail(path, f"{where}.ratio_to", f"'{ratio_to}' is not a configuration (" + ", ".join(names) + ")")
+            elif isinstance(ratio_to, dict) and ratio_to:
+                for k, v in ratio_to.items():
+                    if k not in grid or _set_value(path, f"{where}.ratio_to.{k}", v) not in [
+                            _set_value(path, f"grid.{k}", x) for x in grid[k]]:
+                        _fail(path, f"{where}.ratio_to.{k}", f"{v!r} is not a value of grid.{k}")
+                ratio_to = tuple((k, _set_value(path, f"{where}.ratio_to.{k}", v)) for k, v in ratio_to.items())
+            else:
+                _fail(path, f"{where}.ratio_to", "must be a configuration name or a map of grid values")
         metrics.append(Metric(m["key"], str(m.get("label", m["key"])), float(scale), digits, better,
-                              None if equals is None else str(equals), text, when))
+                              None if equals is None else str(equals), text, when, ratio_to))
     if not metrics:
         _fail(path, "metrics", "name at least one metric to tabulate")
     timeout = doc.get("timeout_s", 3600)

@@ -18,7 +18,8 @@ seeds: 101-103
 metrics:
   - {key: ate.posed_after_return, label: "posed after the view's return (final trajectory)", digits: 3, better: higher}
   - {key: ate.frames_to_pose_after_return, label: "frames from the return to the first pose", digits: 0}
-  - {key: ate.ate_rmse_m, label: "ATE RMSE over the posed frames (mm)", scale: 1000, digits: 3}
+  - {key: ate.ate_rmse_m, label: "ATE RMSE over the posed frames (mm)", scale: 1000, digits: 3,
+     ratio_to: {interruption: none}}
   - {key: ate.tracked_fraction, label: "posed, of all frames (final trajectory)", digits: 3, better: higher}
   - {key: ate_online.posed_after_return, label: "tracked online after the return", digits: 3, better: higher}
   - {key: slam.initializations, label: "map initialisations (maps started)", digits: 0}

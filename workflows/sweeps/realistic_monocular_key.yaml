@@ -26,7 +26,7 @@ set: {realism: realistic, mode: monocular, max_ate_m: 1}
 seeds: 103-110
 table: docs/tables/realistic_monocular_key.md
 metrics:
-  - {key: ate.ate_rmse_m, label: "ATE, final trajectory, se3 (mm)", scale: 1000, digits: 2}
+  - {key: ate.ate_rmse_m, label: "ATE, final trajectory, se3 (mm)", scale: 1000, digits: 2, ratio_to: static_none}
   - {key: ate.ate_zero_motion_m, label: "ATE of an estimate that never moves (mm)", scale: 1000, digits: 2}
   - {key: slam.posed_fraction, label: "posed in the final trajectory, of all frames", digits: 3, better: higher}
   - {key: slam.tracked_fraction_all, label: "tracked online, of all frames", digits: 3, better: higher}
