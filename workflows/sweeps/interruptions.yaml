@@ -15,6 +15,7 @@ configurations:
 grid:
   interruption: [none, withdrawal, blackout, smoke, occlusion, dropped_frames, low_rate]
 seeds: 101-103
+table: docs/tables/interruptions.md
 metrics:
   - {key: ate.posed_after_return, label: "posed after the view's return (final trajectory)", digits: 3, better: higher}
   - {key: ate.frames_to_pose_after_return, label: "frames from the return to the first pose", digits: 0}
