@@ -173,8 +173,10 @@ def plot(path, sweep, rows, metric):
         ax.hlines(statistics.median(v), i - 0.3, i + 0.3, color="tab:red", linewidth=2, zorder=4)
     ax.set_xticks(range(len(names)))
     ax.set_xticklabels(names, rotation=20, ha="right", fontsize=8)
-    ax.set_ylabel(metric.label)
-    ax.set_title(f"{sweep.name}: {metric.label} (dots: seeds, bar: median)", fontsize=9)
+    import textwrap
+
+    ax.set_ylabel(textwrap.fill(metric.label, 36), fontsize=8)
+    ax.set_title(textwrap.fill(f"{sweep.name}: {metric.label} (dots: seeds, bar: median)", 80), fontsize=8)
     ax.grid(axis="y", alpha=0.3)
     fig.tight_layout()
     path = Path(path)
