@@ -19,14 +19,13 @@ std::mt19937_64 frame_rng(std::uint64_t seed, std::uint64_t k, std::uint64_t pur
   return std::mt19937_64(s);
 }
 
-// No depth where `where` is set (everywhere when it is empty); the frame's buffer is shared, so copied first.
-void clear_depth(Frame& frame, const cv::Mat& where = cv::Mat()) {
-  if (frame.depth.empty()) return;
-  frame.depth = frame.depth.clone();
-  if (where.empty())
-    frame.depth.setTo(0.0f);
-  else
-    frame.depth.setTo(0.0f, where);
+// A zero image like `m` in a new buffer. (Assigning cv::Mat::zeros() to a Mat
+// of that size would write into its buffer, which the depth shares with depth_truth.)
+cv::Mat zeros_like(const cv::Mat& m) { return cv::Mat(m.size(), m.type(), cv::Scalar::all(0)); }
+
+// No depth anywhere.
+void clear_depth(Frame& frame) {
+  if (!frame.depth.empty()) frame.depth = zeros_like(frame.depth);
 }
 
 // Dark sensor noise: what a camera shows with nothing in front of it.
@@ -45,8 +44,8 @@ void blackout(Frame& frame, std::uint64_t seed, std::uint64_t purpose) {
   frame.image = dark_image(frame.image, rng);
   if (!frame.right.empty()) frame.right = dark_image(frame.right, rng);
   clear_depth(frame);
-  if (!frame.labels.empty()) frame.labels = cv::Mat::zeros(frame.labels.size(), frame.labels.type());
-  if (!frame.mask.empty()) frame.mask = cv::Mat::zeros(frame.mask.size(), frame.mask.type());
+  if (!frame.labels.empty()) frame.labels = zeros_like(frame.labels);
+  if (!frame.mask.empty()) frame.mask = zeros_like(frame.mask);
 }
 
 // A haze of slowly drifting brightness laid over the image with `density`.
