@@ -178,16 +178,19 @@ double interruption_strength(const InterruptionOptions& o, double t, double ramp
   return std::clamp(std::min(t - o.start_s, o.end_s - t) / ramp, 0.0, 1.0);
 }
 
+bool lens_blind(const InterruptionOptions& o, double t, double insertion_m) {
+  return o.active(t) && (o.kind == InterruptionKind::kBlackout ||
+                         (o.kind == InterruptionKind::kWithdrawal && insertion_m < o.port_depth_m));
+}
+
 void apply_interruption(const InterruptionOptions& o, double t, double insertion_m, std::uint64_t seed,
                         int instrument_label, Frame& frame) {
   if (!o.active(t) || frame.image.empty()) return;
+  if (lens_blind(o, t, insertion_m)) {
+    blackout(frame, seed, o.kind == InterruptionKind::kWithdrawal ? 3 : 5);
+    return;
+  }
   switch (o.kind) {
-    case InterruptionKind::kWithdrawal:
-      if (insertion_m < o.port_depth_m) blackout(frame, seed, 3);
-      break;
-    case InterruptionKind::kBlackout:
-      blackout(frame, seed, 5);
-      break;
     case InterruptionKind::kSmoke: {
       const double density = o.smoke_density * interruption_strength(o, t, 0.5);
       frame.image = smoky(frame.image, density, t, seed);

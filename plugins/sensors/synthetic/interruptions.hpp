@@ -56,6 +56,11 @@ bool frame_delivered(const InterruptionOptions& o, std::uint64_t k, double t, do
 /// `ramp_s` in and out (smoke thickening, an instrument sliding in).
 double interruption_strength(const InterruptionOptions& o, double t, double ramp_s);
 
+/// Whether nothing reaches the lens at t: a blackout, or a withdrawn tip
+/// inside the port (`insertion_m`: the tip's distance past the RCM). The
+/// colour, depth and ToF images are then empty of the scene.
+bool lens_blind(const InterruptionOptions& o, double t, double insertion_m);
+
 /// Changes a rendered frame for blackout, smoke, occlusion and a withdrawn
 /// tip inside the port (`insertion_m`: the tip's distance past the RCM at t):
 /// images (left and right), the RGB-D depth (no depth where the image fails),

@@ -609,11 +609,7 @@ SyntheticSample SyntheticEndoscope::render(std::uint64_t k) const {
     // Not a stereo pair: T_left_right is the ToF camera's pose in the colour (left) camera's frame.
     s.tof.T_left_right = T_colour_tof_;
     s.tof.depth = render_tof(world, T_wc * T_colour_tof_, k);
-    const InterruptionOptions& io = options_.interruption;
-    const bool lens_blind =
-        io.active(t) && (io.kind == InterruptionKind::kBlackout ||
-                         (io.kind == InterruptionKind::kWithdrawal && motion_.insertion(t) < io.port_depth_m));
-    if (lens_blind) s.tof.depth = cv::Mat::zeros(s.tof.depth.size(), s.tof.depth.type());
+    if (lens_blind(options_.interruption, t, motion_.insertion(t))) s.tof.depth.setTo(0.0f);  // its own buffer
   }
 
   s.groundtruth.timestamp = t;
