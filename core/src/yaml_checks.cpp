@@ -1,9 +1,11 @@
 #include "mspipe/runtime/yaml_checks.hpp"
 
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <map>
+#include <sstream>
 #include <unordered_map>
 #include <vector>
 
@@ -149,7 +151,46 @@ SourceLocation document_start_problem_at(const std::string& text, bool quoted_ro
 
 }  // namespace
 
-SourceLocation yaml_parser_hang_at(const std::string& text) { return document_start_problem_at(text, false); }
+namespace {
+
+// Remembers where the last document started; nothing else of the events.
+class DocumentStart : public YAML::EventHandler {
+ public:
+  YAML::Mark mark;
+  void OnDocumentStart(const YAML::Mark& m) override { mark = m; }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t, const std::string&) override {}
+  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
+  void OnMapEnd() override {}
+};
+
+}  // namespace
+
+SourceLocation yaml_parser_hang_at(const std::string& text) {
+  // yaml-cpp 0.7's document loop (what LoadAll runs) emits an empty document
+  // for a token that cannot start one (a ',' after a complete top-level value)
+  // without consuming it, and so starts the next document at the same token,
+  // for ever. Walking the documents with a handler that keeps no nodes finds
+  // that token in one pass, whatever comes before it ('- a\n,' and '[a]\n,'
+  // passed an earlier check of the documents' first lines, found by fuzzing).
+  std::istringstream in(text);
+  YAML::Parser parser(in);
+  DocumentStart start;
+  int previous = -1;
+  try {
+    while (parser.HandleNextDocument(start)) {
+      if (start.mark.pos == previous) return yaml_location(start.mark);
+      previous = start.mark.pos;
+    }
+  } catch (const YAML::Exception&) {
+    // A syntax error before any such token: the real load reports it.
+  }
+  return {0, 0};
+}
 
 SourceLocation yaml_quoted_root_at(const std::string& text) {
   const SourceLocation comma = document_start_problem_at(text, false);

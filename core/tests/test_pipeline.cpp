@@ -437,7 +437,12 @@ TEST(PipelineErrors, TextsThatHangYamlCppAreRefusedFirst) {
                                                                      {"'a' , b", {1, 5}},
                                                                      {"\"\"\"x\"\"\",e", {1, 8}},
                                                                      {"\"a\" 'b' \"c\",d", {1, 12}},
-                                                                     {"mspipe: 1\n...\n,x", {3, 1}}};
+                                                                     {"mspipe: 1\n...\n,x", {3, 1}},
+                                                                     // after a whole top-level value (a CI fuzz run's timeout)
+                                                                     {"- a\n,", {2, 1}},
+                                                                     {"[a]\n,", {2, 1}},
+                                                                     {"{a: 1} ,b", {1, 8}},
+                                                                     {"mspipe: 1\n---\n- a\n  - b\n, c", {5, 1}}};
   for (const auto& [text, where] : hangs) {
     const SourceLocation at = yaml_parser_hang_at(text);
     EXPECT_EQ(at.line, where.line) << text;

@@ -33,9 +33,11 @@ MSPIPE_API bool check_yaml_structure(const YAML::Node& root, const std::string& 
                                      const std::string& duplicate_what = "key");
 
 /// Where a text would make yaml-cpp 0.7's parser loop for ever, allocating
-/// without bound (found by fuzzing: the 6-byte file ",edges"): a ',' at the
-/// start of a document's root, or right after its anchors, tags and quoted
-/// scalars (one or several in a row: '""""x"",e'). {0, 0} when there is none. Call it before YAML::Load.
+/// without bound (found by fuzzing: the 6-byte file ",edges", and '- a\n,'):
+/// the token at which its document loop (YAML::LoadAll) would start document
+/// after empty document without consuming anything; always a ',' where no
+/// list holds it. {0, 0} when there is none, or when a syntax error comes
+/// first (YAML::Load reports that). Call it before YAML::Load or LoadAll.
 MSPIPE_API SourceLocation yaml_parser_hang_at(const std::string& text);
 
 /// For a file that must hold keys and values (a pipeline, a procedure, a
@@ -43,7 +45,8 @@ MSPIPE_API SourceLocation yaml_parser_hang_at(const std::string& text);
 /// e.g. '"a" b'. yaml-cpp 0.7 also loops for ever on some texts after such a
 /// root (found by fuzzing: quoted scalars in a row, then text and a ',' lines
 /// later), and no file of keys and values has one. {0, 0} when there is none
-/// (or when yaml_parser_hang_at finds its shape first). Call it before YAML::Load.
+/// (or when a ',' at the start of a document comes first). Call it after
+/// yaml_parser_hang_at, before YAML::Load.
 MSPIPE_API SourceLocation yaml_quoted_root_at(const std::string& text);
 
 }  // namespace mspipe
