@@ -61,6 +61,11 @@ void bind(OptionBinder& b, OrbSlamSettings& s) {
       .greater_than(0)
       .max(1)
       .help("monocular: ... unless fewer than this share of the reference keyframe's points are tracked");
+  b.real("new_map_after_lost_s", t.new_map_after_lost_s)
+      .unit("s")
+      .help(
+          "lost this long with relocalisation failing: a new map beside the old ones, merged with them when "
+          "loop closing sees a place of both (ORB-SLAM3's Atlas); negative: never (stay lost, ORB-SLAM2)");
   b.flag("kinematic_refinement", t.kinematic_refinement)
       .help("monocular + kinematics: refine eq. 6.3's scale with every tracked frame");
   b.flag("parallel", o.mapping_thread)

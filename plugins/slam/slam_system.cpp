@@ -290,7 +290,7 @@ std::vector<TumRow> SlamSystem::frame_poses() const {
   out.reserve(tracker_->records().size());
   for (const TrajectoryRecord& r : tracker_->records()) {
     std::optional<Eigen::Isometry3d> T_wc;
-    if (const auto T_cw = tracker_->pose_of(r)) T_wc = T_cw->inverse();
+    if (const auto T_cw = tracker_->final_pose_of(r)) T_wc = T_cw->inverse();
     out.push_back({r.timestamp, T_wc});
   }
   return out;
@@ -307,7 +307,8 @@ Trajectory SlamSystem::keyframe_trajectory() const {
   std::lock_guard<std::mutex> lock(map_->mutex());
   Trajectory t;
   t.keyframes_only = true;
-  for (const KeyFramePtr& kf : map_->keyframes()) t.poses.push_back({kf->timestamp, kf->T_wc()});
+  for (const KeyFramePtr& kf : map_->keyframes())
+    if (tracker_->in_final_world(kf->map_id)) t.poses.push_back({kf->timestamp, kf->T_wc()});
   std::stable_sort(t.poses.begin(), t.poses.end(),
                    [](const StampedPose& a, const StampedPose& b) { return a.timestamp < b.timestamp; });
   return t;
@@ -317,7 +318,7 @@ std::vector<ExportedPoint> SlamSystem::map_points() const {
   std::lock_guard<std::mutex> lock(map_->mutex());
   std::vector<ExportedPoint> out;
   for (const MapPointPtr& p : map_->points()) {
-    if (p->bad()) continue;
+    if (p->bad() || !tracker_->in_final_world(p->map_id)) continue;
     out.push_back({p->id, p->position, p->normal, p->colour, static_cast<int>(p->observations().size()), p->label()});
   }
   return out;
@@ -385,6 +386,12 @@ SlamStatistics SlamSystem::statistics() const {
   s.scale = scale();
   s.initial_scale = initial_scale();
   s.initializations = initializations();
+  {
+    std::lock_guard<std::mutex> lock(map_->mutex());
+    s.maps_created = map_->maps_created();
+    s.maps_merged = map_->merges().size();
+    s.maps = map_->map_ids().size();
+  }
   s.filter_overruled_initializations = tracker_->filter_overruled_initializations();
   s.backfilled_frames = tracker_->backfilled_frames();
   for (const auto& row : frame_poses())
@@ -428,6 +435,9 @@ std::vector<std::pair<std::string, double>> SlamStatistics::metrics() const {
   add("scale", scale);
   add("scale_initial", initial_scale);
   add("initializations", static_cast<double>(initializations));
+  add("maps_created", static_cast<double>(maps_created));
+  add("maps_merged", static_cast<double>(maps_merged));
+  add("maps", static_cast<double>(maps));
   add("local_ba_runs", static_cast<double>(mapping.local_ba_runs));
   add("local_ba_ms_mean",
       mapping.local_ba_runs > 0 ? mapping.local_ba_ms_total / static_cast<double>(mapping.local_ba_runs) : 0);

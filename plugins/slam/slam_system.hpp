@@ -100,6 +100,8 @@ struct SlamStatistics {
   std::size_t keyframes = 0, map_points = 0;
   double scale = 1.0, initial_scale = 1.0;
   int initializations = 0;
+  /// The Atlas (map.hpp): maps started after a loss, merges, and maps left at the end.
+  std::size_t maps_created = 0, maps_merged = 0, maps = 0;
   int filter_overruled_initializations = 0;  ///< see Tracker::filter_overruled_initializations()
   int backfilled_frames = 0;                 ///< see Tracker::backfilled_frames()
   /// Frames with a pose in the final trajectory (tracked ones, backfilled ones).

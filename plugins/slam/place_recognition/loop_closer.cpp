@@ -175,10 +175,14 @@ void LoopCloser::process(const KeyFramePtr& kf, Map& map) {
     closure = correct(kf, match, map);
     closure.correction_ms = elapsed_ms(t0);
   }
-  char line[320];
+  const std::string what = closure.merged ? "maps merged (" + std::to_string(closure.merged_from_map) + " into " +
+                                                std::to_string(closure.map_id) + ")"
+                                          : "loop closed";
+  char line[360];
   std::snprintf(line, sizeof line,
-                "loop closed: keyframe %llu (t %.3f s) with keyframe %llu, %d Sim(3) inliers, %d matches, %d fused; "
+                "%s: keyframe %llu (t %.3f s) with keyframe %llu, %d Sim(3) inliers, %d matches, %d fused; "
                 "keyframe moved %.4f m, %.3f deg, scale %.4f; %d keyframes, %d essential edges, %.1f ms",
+                what.c_str(),
                 static_cast<unsigned long long>(closure.keyframe_id), closure.timestamp,
                 static_cast<unsigned long long>(closure.loop_keyframe_id), closure.sim3_inliers, closure.matches,
                 closure.fused, closure.translation_m, closure.rotation_deg, closure.scale, closure.keyframes,
@@ -361,10 +365,16 @@ LoopClosure LoopCloser::correct(const KeyFramePtr& kf, const Match& match, Map& 
   // 1. The keyframe's neighbourhood moves with it: each neighbour keeps its
   //    pose relative to the keyframe, each point its position relative to the
   //    first neighbour that observes it.
+  //    A place of another map of the Atlas merges the two: the keyframe's
+  //    whole map moves by the similarity into the other's world.
   kf->update_connections();
+  const bool merge = match.loop->map_id != kf->map_id;
+  closure.merged = merge;
+  closure.merged_from_map = kf->map_id;
+  closure.map_id = match.loop->map_id;
   std::vector<KeyFramePtr> connected;
-  for (const KeyFramePtr& n : kf->covisibles())
-    if (!n->bad()) connected.push_back(n);
+  for (const KeyFramePtr& n : merge ? map.keyframes_in(kf->map_id) : kf->covisibles())
+    if (!n->bad() && n != kf) connected.push_back(n);
   connected.push_back(kf);
   std::set<std::uint64_t> connected_ids;
   for (const KeyFramePtr& k : connected) connected_ids.insert(k->id);
@@ -386,6 +396,7 @@ LoopClosure LoopCloser::correct(const KeyFramePtr& kf, const Match& match, Map& 
     }
     k->set_pose(corrected[k->id].to_isometry());
   }
+  if (merge) map.merge_map(kf->map_id, match.loop->map_id, match.S_cw.inverse() * Sim3::from_isometry(T_cw_before));
   for (const KeyFramePtr& k : connected) k->update_connections();
 
   // 2. Fusion: the keyframe's matches take the loop side's points, then the
@@ -424,8 +435,8 @@ LoopClosure LoopCloser::correct(const KeyFramePtr& kf, const Match& match, Map& 
   // The loop itself is an edge even when its covisibility is weak.
   links[kf->id].insert(match.loop->id);
 
-  // 4. The essential graph, vertices at the corrected poses.
-  const std::vector<KeyFramePtr> keyframes = map.keyframes();
+  // 4. The essential graph of the loop's map, vertices at the corrected poses.
+  const std::vector<KeyFramePtr> keyframes = map.keyframes_in(match.loop->map_id);
   PoseGraph graph;
   std::map<std::uint64_t, int> vertex;
   std::map<std::uint64_t, Sim3> initial;
@@ -480,7 +491,8 @@ LoopClosure LoopCloser::correct(const KeyFramePtr& kf, const Match& match, Map& 
   //    corrected with, or its reference keyframe.
   std::map<std::uint64_t, Sim3> optimised;
   for (const KeyFramePtr& k : keyframes) optimised[k->id] = graph.vertex(vertex[k->id]);
-  for (const MapPointPtr& p : map.points()) {
+  const std::vector<MapPointPtr> map_points = map.points_in(match.loop->map_id);
+  for (const MapPointPtr& p : map_points) {
     if (p->bad()) continue;
     const std::uint64_t ref =
         p->corrected_by_keyframe == kf->id ? p->corrected_reference : (p->reference ? p->reference->id : kNoId);
@@ -489,7 +501,7 @@ LoopClosure LoopCloser::correct(const KeyFramePtr& kf, const Match& match, Map& 
     p->move_with(o->second.inverse() * initial[ref]);
   }
   for (const KeyFramePtr& k : keyframes) k->set_pose(optimised[k->id].to_isometry());
-  for (const MapPointPtr& p : map.points())
+  for (const MapPointPtr& p : map_points)
     if (!p->bad() && p->reference) p->update_normal_and_depth(*p->reference->pyramid);
 
   // 6. The loop edge, and both ends kept for good.

@@ -11,6 +11,9 @@
 //   matching under that similarity, its refinement (sim3_refinement.hpp), and
 //   a search by projection of the loop side's points (the candidate and its
 //   covisibles) for enough matches;
+// - a candidate in another map of the Atlas (map.hpp) merges the two: the
+//   keyframe's whole map is moved by the similarity and relabelled, then
+//   corrected as a loop; every later step works on the merged map;
 // - correction: the keyframe and its covisibles are moved by the similarity
 //   and their points with them, duplicated points are fused (the loop side
 //   is kept), new covisibility links across the loop are found, and the
@@ -78,9 +81,14 @@ struct LoopClosingOptions {
   std::string validate() const;
 };
 
-/// One closed loop.
+/// One closed loop, or one merge of two maps of the Atlas (the keyframe's
+/// map moved whole into the loop keyframe's world, then the same fusion,
+/// essential graph and global BA).
 struct LoopClosure {
   std::uint64_t keyframe_id = 0, loop_keyframe_id = 0;
+  bool merged = false;
+  std::uint32_t merged_from_map = 0;  ///< the keyframe's map before (== map_id for a loop)
+  std::uint32_t map_id = 0;           ///< the loop keyframe's map
   double timestamp = 0.0;      ///< of the keyframe that closed it
   int sim3_inliers = 0;        ///< after the refinement
   int matches = 0;             ///< after the projection search

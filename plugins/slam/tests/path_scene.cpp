@@ -265,7 +265,7 @@ KeyFramePtr GroundTruthMapper::add(SlamFrame frame, const cv::Mat& depth, const 
     p->update_descriptor();
     p->update_normal_and_depth(pyr);
   }
-  if (map_.num_keyframes() == 0) {
+  if (map_.num_keyframes_in(map_.active_map()) == 0) {  // the first of its map of the Atlas
     kf->origin = true;
     map_.origins.push_back(kf);
   }

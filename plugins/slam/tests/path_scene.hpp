@@ -99,6 +99,11 @@ class GroundTruthMapper {
   const std::map<std::uint64_t, Eigen::Isometry3d>& truth() const { return truth_; }
   /// Ground-truth position of a map point made here.
   const Eigen::Vector3d& point_truth(std::uint64_t id) const { return point_truth_.at(id); }
+  /// Also knows the points `other` made (a second map of the Atlas, whose
+  /// keyframes observe the first map's points once they are merged).
+  void know_points_of(const GroundTruthMapper& other) {
+    point_truth_.insert(other.point_truth_.begin(), other.point_truth_.end());
+  }
 
  private:
   Map& map_;

@@ -3,8 +3,12 @@
 // and the corrected map is closer to the truth than the drifted one.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
+#include <memory>
+#include <vector>
 
 #include "path_scene.hpp"
 #include "place_recognition/loop_closer.hpp"
@@ -144,6 +148,130 @@ TEST(LoopCloser, ThreadedClosesTheLoopToo) {
   const LoopRun run = run_loop(drifting_loop(true), lo, false);
   ASSERT_EQ(run.stats.loops.size(), 1u);
   EXPECT_LT(run.ate_after, 0.0015);
+}
+
+// Two maps of one scene (the Atlas, map.hpp): the first turn's start, then,
+// after a loss, a second map in a world moved by a known similarity along the
+// path's return to the start. Loop closing finds the place in the other map
+// and merges them: the recovered similarity is the known one, and every
+// keyframe ends in the first map's (the true) world.
+struct MergeRun {
+  LoopClosingStats stats;
+  std::vector<MapMerge> merges;
+  std::vector<std::uint32_t> maps;
+  double worst_keyframe_error_m = 0.0;  // centres against the truth, no alignment
+  std::size_t keyframes = 0;
+};
+
+MergeRun run_merge(bool rgbd, const Sim3& S_second_world) {
+  MergeRun run;
+  Map map;
+  LoopClosingOptions lo;
+  lo.fix_scale = rgbd;
+  LoopCloser closer(testing::test_vocabulary(), lo);
+  const testing::LoopPath path;
+  const int per_turn = 32;
+  const auto camera = testing::test_camera(testing::test_renderer().camera(), rgbd ? 0.08 : 0.0);
+  std::map<std::uint64_t, Eigen::Isometry3d> truth;
+  const auto add = [&](testing::GroundTruthMapper& mapper, int k, const Sim3& increment) {
+    const testing::RenderedView& view = testing::render_on_path(path, 2 * M_PI * k / per_turn);
+    SlamFrame frame = testing::make_frame(static_cast<std::uint64_t>(k), 0.1 * k, view.colour,
+                                          rgbd ? view.depth : cv::Mat(), camera);
+    const KeyFramePtr kf = mapper.add(std::move(frame), view.depth, view.T_world_camera, increment);
+    truth[kf->id] = view.T_world_camera;
+    closer.on_keyframe(kf, map);
+  };
+  testing::GroundTruthMapper first(map, testing::test_vocabulary());
+  for (int k = 0; k <= 21; ++k) add(first, k, Sim3());  // two thirds of a turn
+  {
+    std::lock_guard<std::mutex> lock(map.mutex());
+    map.start_new_map();
+  }
+  testing::GroundTruthMapper second(map, testing::test_vocabulary());
+  second.know_points_of(first);
+  for (int k = 26; k <= 40; ++k) add(second, k, k == 26 ? S_second_world : Sim3());  // back over the start at 32
+  closer.finish();
+  run.stats = closer.stats();
+  std::lock_guard<std::mutex> lock(map.mutex());
+  run.merges = map.merges();
+  run.maps = map.map_ids();
+  for (const KeyFramePtr& kf : map.keyframes()) {
+    run.worst_keyframe_error_m =
+        std::max(run.worst_keyframe_error_m, (kf->center() - truth.at(kf->id).translation()).norm());
+    ++run.keyframes;
+  }
+  return run;
+}
+
+void expect_known_merge(const MergeRun& run, const Sim3& S_second_world, double scale_tolerance, const char* what) {
+  ASSERT_EQ(run.merges.size(), 1u) << what;
+  ASSERT_EQ(run.stats.loops.size(), 1u) << what;
+  EXPECT_TRUE(run.stats.loops[0].merged) << what;
+  EXPECT_EQ(run.merges[0].from, 1u) << what;
+  EXPECT_EQ(run.merges[0].into, 0u) << what;
+  EXPECT_EQ(run.maps, std::vector<std::uint32_t>{0}) << what;
+  // The merge's similarity takes the second world back to the first: the inverse of the one applied.
+  const Sim3 error = run.merges[0].S * S_second_world;
+  const double angle_deg = Eigen::AngleAxisd(error.R).angle() * 180.0 / M_PI;
+  EXPECT_LT(angle_deg, 0.3) << what;
+  EXPECT_NEAR(error.s, 1.0, scale_tolerance) << what;
+  // Its translation, measured where the map is (the cavity, 7 cm under the path).
+  const Eigen::Vector3d at(0.0, 0.0, 0.0);
+  EXPECT_LT((error * at - at).norm(), 0.002) << what;
+  EXPECT_LT(run.worst_keyframe_error_m, 0.002) << what;
+  std::printf("%s merge: keyframe %llu with %llu, recovered the world to %.3f deg, %.2f mm, scale x %.4f; "
+              "worst keyframe %.2f mm from the truth over %zu keyframes\n",
+              what, static_cast<unsigned long long>(run.stats.loops[0].keyframe_id),
+              static_cast<unsigned long long>(run.stats.loops[0].loop_keyframe_id), angle_deg,
+              (error * at - at).norm() * 1000, error.s, run.worst_keyframe_error_m * 1000, run.keyframes);
+}
+
+Sim3 second_world(double scale) {
+  Sim3 S;
+  S.R = Eigen::AngleAxisd(25.0 * M_PI / 180.0, Eigen::Vector3d(0.3, -0.5, 1.0).normalized()).toRotationMatrix();
+  S.t = Eigen::Vector3d(0.06, -0.04, 0.03);
+  S.s = scale;
+  return S;
+}
+
+TEST(MapMerge, RgbdMapsOfOnePlaceMergeWithTheKnownRigidTransform) {
+  const Sim3 S = second_world(1.0);
+  expect_known_merge(run_merge(true, S), S, 1e-12, "rgbd");
+}
+
+TEST(MapMerge, MonocularMapsOfOnePlaceMergeWithTheKnownSimilarity) {
+  const Sim3 S = second_world(1.3);
+  expect_known_merge(run_merge(false, S), S, 0.01, "monocular");
+}
+
+// Without a place in common the maps stay apart.
+TEST(MapMerge, MapsWithoutACommonPlaceStayApart) {
+  Map map;
+  LoopClosingOptions lo;
+  lo.fix_scale = true;
+  LoopCloser closer(testing::test_vocabulary(), lo);
+  const testing::LoopPath path;
+  const auto camera = testing::test_camera(testing::test_renderer().camera(), 0.08);
+  testing::GroundTruthMapper first(map, testing::test_vocabulary());
+  std::unique_ptr<testing::GroundTruthMapper> second;
+  for (int k = 0; k <= 24; ++k) {
+    if (k == 12) {
+      std::lock_guard<std::mutex> lock(map.mutex());
+      map.start_new_map();
+      second = std::make_unique<testing::GroundTruthMapper>(map, testing::test_vocabulary());
+    }
+    const testing::RenderedView& view = testing::render_on_path(path, 2 * M_PI * k / 32);
+    SlamFrame frame = testing::make_frame(static_cast<std::uint64_t>(k), 0.1 * k, view.colour, view.depth, camera);
+    closer.on_keyframe((second ? *second : first).add(std::move(frame), view.depth, view.T_world_camera,
+                                                      k == 12 ? second_world(1.0) : Sim3()),
+                       map);
+  }
+  closer.finish();
+  std::lock_guard<std::mutex> lock(map.mutex());
+  EXPECT_TRUE(map.merges().empty());
+  EXPECT_EQ(map.map_ids(), (std::vector<std::uint32_t>{0, 1}));
+  EXPECT_EQ(map.num_keyframes_in(0), 12u);
+  EXPECT_EQ(map.num_keyframes_in(1), 13u);
 }
 
 TEST(LoopCloser, OptionsAreValidated) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -240,11 +241,16 @@ void Map::reserve_ids(std::uint64_t next_keyframe_id, std::uint64_t next_point_i
 }
 
 void Map::add_keyframe(const KeyFramePtr& keyframe) {
+  keyframe->map_id = active_map_;
+  maps_with_keyframes_.insert(active_map_);
   keyframes_[keyframe->id] = keyframe;
   max_keyframe_id_ = std::max(max_keyframe_id_, keyframe->id);
 }
 
-void Map::add_point(const MapPointPtr& point) { points_[point->id] = point; }
+void Map::add_point(const MapPointPtr& point) {
+  point->map_id = point->reference ? point->reference->map_id : active_map_;
+  points_[point->id] = point;
+}
 
 void Map::add_observation(const MapPointPtr& point, const KeyFramePtr& keyframe, int index) {
   if (point->observations_.count(keyframe->id) > 0) return;
@@ -368,21 +374,104 @@ KeyFramePtr Map::keyframe(std::uint64_t id) const {
   return it == keyframes_.end() ? nullptr : it->second;
 }
 
-void Map::transform(const Sim3& S) {
+void Map::transform(const Sim3& S) { transform_where(S, [](std::uint32_t) { return true; }, true); }
+
+void Map::transform(const Sim3& S, std::uint32_t map_id) {
+  transform_where(S, [map_id](std::uint32_t id) { return id == map_id; }, map_id == active_map_);
+}
+
+void Map::transform_where(const Sim3& S, const std::function<bool(std::uint32_t)>& in_map, bool with_motion_field) {
   for (auto& [id, p] : points_) {
+    if (!in_map(p->map_id)) continue;
     p->move_with(S);
     p->position_gba = S * p->position_gba;
     p->normal = S.R * p->normal;
     p->min_distance = static_cast<float>(p->min_distance * S.s);
     p->max_distance = static_cast<float>(p->max_distance * S.s);
   }
-  if (motion_field_) motion_field_ = motion_field_->transformed(S);
+  if (motion_field_ && with_motion_field) motion_field_ = motion_field_->transformed(S);
   for (auto& [id, kf] : keyframes_) {
+    if (!in_map(kf->map_id)) continue;
     Eigen::Isometry3d T_wc = Eigen::Isometry3d::Identity();
     T_wc.linear() = S.R * kf->T_wc().linear();
     T_wc.translation() = S * kf->center();
     kf->set_pose(T_wc.inverse());
   }
+  ++change_index_;
+}
+
+std::uint32_t Map::start_new_map() {
+  active_map_ = next_map_id_++;
+  return active_map_;
+}
+
+std::vector<std::uint32_t> Map::map_ids() const {
+  std::set<std::uint32_t> ids;
+  for (const auto& [id, kf] : keyframes_) ids.insert(kf->map_id);
+  return {ids.begin(), ids.end()};
+}
+
+std::size_t Map::num_keyframes_in(std::uint32_t map_id) const {
+  return static_cast<std::size_t>(std::count_if(keyframes_.begin(), keyframes_.end(),
+                                                [&](const auto& e) { return e.second->map_id == map_id; }));
+}
+
+std::vector<KeyFramePtr> Map::keyframes_in(std::uint32_t map_id) const {
+  std::vector<KeyFramePtr> out;
+  for (const auto& [id, kf] : keyframes_)
+    if (kf->map_id == map_id) out.push_back(kf);
+  return out;
+}
+
+std::vector<MapPointPtr> Map::points_in(std::uint32_t map_id) const {
+  std::vector<MapPointPtr> out;
+  for (const auto& [id, p] : points_)
+    if (p->map_id == map_id) out.push_back(p);
+  return out;
+}
+
+void Map::merge_map(std::uint32_t from, std::uint32_t into, const Sim3& S) {
+  if (from == into) return;
+  for (auto& [id, kf] : keyframes_)
+    if (kf->map_id == from) kf->map_id = into;
+  for (auto& [id, p] : points_)
+    if (p->map_id == from) p->map_id = into;
+  if (active_map_ == from) active_map_ = into;
+  merges_.push_back({from, into, S});
+  ++change_index_;
+}
+
+void Map::erase_map(std::uint32_t map_id) {
+  for (auto it = points_.begin(); it != points_.end();) {
+    MapPoint& p = *it->second;
+    if (p.map_id != map_id) {
+      ++it;
+      continue;
+    }
+    p.observations_.clear();
+    p.reference.reset();
+    p.replaced_by.reset();
+    p.bad_ = true;
+    it = points_.erase(it);
+  }
+  for (auto it = keyframes_.begin(); it != keyframes_.end();) {
+    KeyFrame& kf = *it->second;
+    if (kf.map_id != map_id) {
+      ++it;
+      continue;
+    }
+    kf.connections_.clear();
+    kf.ordered_.clear();
+    kf.parent_.reset();
+    kf.children_.clear();
+    kf.loop_edges.clear();
+    kf.points.clear();
+    database_.erase(kf.id);
+    it = keyframes_.erase(it);
+  }
+  origins.erase(std::remove_if(origins.begin(), origins.end(),
+                               [&](const KeyFramePtr& o) { return o->map_id == map_id; }),
+                origins.end());
   ++change_index_;
 }
 

@@ -24,10 +24,12 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <map>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <unordered_map>
 #include <utility>
 #include <vector>
@@ -79,6 +81,8 @@ class MapPoint {
   cv::Vec3b colour{128, 128, 128};                   ///< BGR where it was first observed
   KeyFramePtr reference;                             ///< keyframe it was created from (or another observer)
   MapPointPtr replaced_by;                           ///< set when fused into another point
+  /// The map of the Atlas it belongs to (Map::add_point: its reference keyframe's).
+  std::uint32_t map_id = 0;
 
   const std::map<std::uint64_t, Observation>& observations() const { return observations_; }
   /// Observation count; a stereo/RGB-D observation counts twice (ORB-SLAM).
@@ -188,6 +192,10 @@ class KeyFrame : public std::enable_shared_from_this<KeyFrame> {
   /// reference it stay valid (T_c_parent).
   Eigen::Isometry3d T_c_parent = Eigen::Isometry3d::Identity();
 
+  /// The map of the Atlas it belongs to (set by Map::add_keyframe to the
+  /// active map; Map::merge_map relabels).
+  std::uint32_t map_id = 0;
+
   /// The robot's measured pose of this view, when kinematics are connected.
   bool has_kinematics = false;
   Eigen::Isometry3d kinematic_T_world_camera = Eigen::Isometry3d::Identity();
@@ -214,8 +222,19 @@ class KeyFrame : public std::enable_shared_from_this<KeyFrame> {
   bool bad_ = false;
 };
 
-/// Owns the keyframes and points of one map and performs every operation that
-/// touches several entities.
+/// One merge of two maps of the Atlas: `from`'s keyframes and points moved by
+/// p -> S p into `into`'s world and relabelled.
+struct MapMerge {
+  std::uint32_t from = 0, into = 0;
+  Sim3 S;
+};
+
+/// Owns the keyframes and points of the maps of one Atlas (ORB-SLAM3) and
+/// performs every operation that touches several entities. Tracking works in
+/// the active map; a tracker lost for good starts a new one beside the old
+/// ones (start_new_map), place recognition searches them all, and a place
+/// seen in two maps merges them (merge_map). Entities of different maps share
+/// no observation, covisibility or spanning-tree link until then.
 class Map {
  public:
   Map() = default;
@@ -263,6 +282,37 @@ class Map {
   /// a change of world frame or scale. Increments change_index().
   void transform(const Sim3& S);
 
+  /// Applies p -> S p to the keyframes and points of one map of the Atlas
+  /// (and the motion field when that map is the active one).
+  void transform(const Sim3& S, std::uint32_t map_id);
+
+  // --- the Atlas ---------------------------------------------------------
+  /// The map new keyframes join (0 until start_new_map).
+  std::uint32_t active_map() const { return active_map_; }
+  /// Makes a new, empty map active; the others keep their keyframes and
+  /// points, and stay in the database. Returns its id.
+  std::uint32_t start_new_map();
+  /// Makes an existing map active (relocalised into it).
+  void set_active_map(std::uint32_t map_id) { active_map_ = map_id; }
+  /// Ids of the maps that hold keyframes, ascending.
+  std::vector<std::uint32_t> map_ids() const;
+  std::size_t num_keyframes_in(std::uint32_t map_id) const;
+  std::vector<KeyFramePtr> keyframes_in(std::uint32_t map_id) const;
+  std::vector<MapPointPtr> points_in(std::uint32_t map_id) const;
+  /// After `from` was moved into `into`'s world by `S` (loop closing's
+  /// merge): relabels its keyframes and points, makes `into` active if
+  /// `from` was, and logs the merge.
+  void merge_map(std::uint32_t from, std::uint32_t into, const Sim3& S);
+  /// Drops one map's keyframes and points and breaks their links (a young
+  /// map lost at once); the other maps stay. Keyframes keep their last poses.
+  void erase_map(std::uint32_t map_id);
+  /// Maps that got keyframes after the first one (a map started but never
+  /// initialised is not counted), and merges.
+  std::uint32_t maps_created() const {
+    return maps_with_keyframes_.empty() ? 0 : static_cast<std::uint32_t>(maps_with_keyframes_.size() - 1);
+  }
+  const std::vector<MapMerge>& merges() const { return merges_; }
+
   /// The fitted breathing model's points, from which points created later take
   /// their motion (null until a model is fitted). Hold the lock.
   const MotionFieldPtr& motion_field() const { return motion_field_; }
@@ -294,6 +344,11 @@ class Map {
   std::uint64_t max_keyframe_id_ = 0;
   std::uint64_t change_index_ = 0;
   MotionFieldPtr motion_field_;
+  void transform_where(const Sim3& S, const std::function<bool(std::uint32_t)>& in_map, bool with_motion_field);
+
+  std::uint32_t active_map_ = 0, next_map_id_ = 1;
+  std::set<std::uint32_t> maps_with_keyframes_;
+  std::vector<MapMerge> merges_;
 };
 
 }  // namespace mspipe::slam

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <set>
 #include <sstream>
 #include <unordered_map>
@@ -69,6 +70,8 @@ std::string TrackingOptions::validate() const {
     why << "max_frames_between_keyframes = " << max_frames_between_keyframes << " must be >= 1";
   else if (min_frames_between_keyframes < 0)
     why << "min_frames_between_keyframes = " << min_frames_between_keyframes << " must be >= 0";
+  else if (!std::isfinite(new_map_after_lost_s))
+    why << "new_map_after_lost_s = " << new_map_after_lost_s << " must be a number (negative: never)";
   else if (!(kinematic_noise_m > 0))
     why << "kinematic_noise_m = " << kinematic_noise_m << " must be > 0";
   else if (const std::string b = breathing.validate(); breathing.enabled && !b.empty())
@@ -111,6 +114,53 @@ std::optional<Eigen::Isometry3d> Tracker::pose_of(const TrajectoryRecord& record
   return T * ref->T_cw();
 }
 
+bool Tracker::map_in_robot_world(std::uint32_t map_id) const {
+  for (const KeyFramePtr& o : map_.origins)
+    if (o->map_id == map_id) return o->has_kinematics;
+  return false;
+}
+
+bool Tracker::in_final_world(std::uint32_t map_id) const {
+  std::map<std::uint32_t, std::size_t> tracked;
+  for (const TrajectoryRecord& r : records_)
+    if (r.tracked) ++tracked[r.map_id];
+  std::uint32_t main = map_.active_map();
+  std::size_t most = 0;
+  for (const auto& [id, n] : tracked)
+    if (n > most) main = id, most = n;
+  return map_id == main || (map_in_robot_world(main) && map_in_robot_world(map_id));
+}
+
+std::optional<Eigen::Isometry3d> Tracker::final_pose_of(const TrajectoryRecord& record) const {
+  if (!record.tracked || !in_final_world(record.map_id)) return std::nullopt;
+  return pose_of(record);
+}
+
+void Tracker::follow_map_merges() {
+  const std::vector<MapMerge>& merges = map_.merges();
+  for (; merges_followed_ < merges.size(); ++merges_followed_) {
+    const MapMerge& m = merges[merges_followed_];
+    // A record's pose is relative to its reference keyframe, whose camera
+    // frame the merge's similarity scaled (monocular).
+    std::set<std::uint64_t> culled_done;
+    for (TrajectoryRecord& r : records_) {
+      if (r.map_id != m.from) continue;
+      r.map_id = m.into;
+      r.T_c_r.translation() *= m.S.s;
+      for (KeyFramePtr k = r.reference; k && k->bad(); k = k->parent()) {
+        if (!culled_done.insert(k->id).second) break;
+        k->T_c_parent.translation() *= m.S.s;
+      }
+    }
+    if (map_.active_map() == m.into) {
+      velocity_.translation() *= m.S.s;
+      has_velocity_ = false;  // the last frame's pose is in the old world
+      switch_to_map(m.into);  // and its scale is the merged map's
+    }
+    map_scales_.erase(m.from);
+  }
+}
+
 void Tracker::rebase_records_on_live_keyframes() {
   // A culled keyframe keeps its features and its images (1.2 MB at 640x480)
   // while anything refers to it, and every frame tracked against it does:
@@ -137,12 +187,25 @@ FrameTrackingInfo Tracker::track(SlamFrame frame, const std::optional<Eigen::Iso
   info.rejected_mask = frame.features.rejected_by_mask;
   info.rejected_by_filter.assign(filters_ ? filters_->names().size() : 0, 0);
   std::vector<KeyFramePtr> new_keyframes;
-  bool need_reset = false;
+  bool need_reset = false, need_new_map = false;
   {
     std::lock_guard<std::mutex> lock(map_.mutex());
     current_ = std::move(frame);
     source_ = source;
     filters_ran_ = false;
+    follow_map_merges();
+    // After a loss the old maps stay: the view may come back to one of them
+    // before the new map exists.
+    bool relocalized_now = false;
+    if (state_ == TrackingState::kNotInitialized && relocalizer_ && map_.num_keyframes() > 0 &&
+        relocalizer_->relocalize(current_, map_)) {
+      switch_to_map(current_.reference->map_id);
+      reference_kf_ = current_.reference;
+      init_.reset();
+      before_map_.clear();
+      state_ = TrackingState::kLost;
+      relocalized_now = true;
+    }
     if (state_ == TrackingState::kNotInitialized) {
       if (options_.mode == SensorMode::kMonocular) {
         monocular_initialization(kinematics, kinematic_sigma_, new_keyframes, info);
@@ -162,13 +225,19 @@ FrameTrackingInfo Tracker::track(SlamFrame frame, const std::optional<Eigen::Iso
           ok = track_with_motion_model(info);
           if (!ok) ok = track_reference_keyframe(info);
         }
-      } else if (relocalizer_ && relocalizer_->relocalize(current_, map_)) {
+      } else if (relocalized_now || (relocalizer_ && relocalizer_->relocalize(current_, map_))) {
         ok = true;
         relocalized_ = true;
         last_reloc_frame_id_ = current_.id;
+        // Into whichever map of the Atlas the view was found in.
+        if (current_.reference && current_.reference->map_id != map_.active_map()) {
+          switch_to_map(current_.reference->map_id);
+          reference_kf_ = current_.reference;
+        }
       }
       if (!current_.reference) current_.reference = reference_kf_;
       if (ok) ok = track_local_map(info);
+      if (!ok && (state_ == TrackingState::kOk || std::isnan(lost_since_))) lost_since_ = current_.timestamp;
       state_ = ok ? TrackingState::kOk : TrackingState::kLost;
       if (ok) {
         if (has_last_ && last_.has_pose()) {
@@ -186,7 +255,11 @@ FrameTrackingInfo Tracker::track(SlamFrame frame, const std::optional<Eigen::Iso
           if (current_.points[i] && current_.outliers[i]) current_.points[i] = nullptr;
       } else {
         has_velocity_ = false;
-        if (map_.num_keyframes() <= 5) need_reset = true;  // too young a map to relocalise in
+        if (map_.num_keyframes_in(map_.active_map()) <= 5)
+          need_reset = true;  // too young a map to relocalise in
+        else if (options_.new_map_after_lost_s >= 0 &&
+                 current_.timestamp - lost_since_ >= options_.new_map_after_lost_s - 1e-9)
+          need_new_map = true;
       }
     }
 
@@ -226,6 +299,7 @@ FrameTrackingInfo Tracker::track(SlamFrame frame, const std::optional<Eigen::Iso
     info.mapping_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_map).count();
   }
   if (need_reset) reset();
+  if (need_new_map) start_new_map();
   if (options_.mode == SensorMode::kMonocular && options_.kinematic_refinement && kinematics &&
       !new_keyframes.empty() && state_ == TrackingState::kOk)
     refine_kinematic_alignment();
@@ -235,6 +309,7 @@ FrameTrackingInfo Tracker::track(SlamFrame frame, const std::optional<Eigen::Iso
 void Tracker::fill_record(TrajectoryRecord& r) const {
   r.tracked = true;
   r.reference = current_.reference;
+  r.map_id = current_.reference->map_id;
   r.T_c_r = current_.T_cw() * current_.reference->T_wc();
   r.matches.clear();
   if (!breathing_) return;
@@ -461,10 +536,12 @@ bool Tracker::create_initial_monocular_map(const std::vector<int>& matches, cons
   map_.add_keyframe(kf1);
   map_.add_keyframe(kf2);
   std::fill(current_.points.begin(), current_.points.end(), nullptr);
+  std::vector<MapPointPtr> mps;  // the new map's (others of the Atlas stay as they are)
   for (std::size_t i = 0; i < matches.size(); ++i) {
     const int j = matches[i];
     if (j < 0) continue;
     auto p = std::make_shared<MapPoint>(map_.new_point_id(), points[i], kf2, current_.id);
+    mps.push_back(p);
     p->colour = kf1->features.colour_at(static_cast<int>(i));
     map_.add_observation(p, kf1, static_cast<int>(i));
     map_.add_observation(p, kf2, j);
@@ -481,7 +558,6 @@ bool Tracker::create_initial_monocular_map(const std::vector<int>& matches, cons
     BundleAdjustment ba(current_.camera->intrinsics());
     ba.add_camera(kf1->T_cw(), true);
     ba.add_camera(kf2->T_cw(), false);
-    const std::vector<MapPointPtr> mps = map_.points();
     for (std::size_t k = 0; k < mps.size(); ++k) {
       ba.add_point(mps[k]->position, false);
       for (const auto& [kf_id, obs] : mps[k]->observations()) {
@@ -504,7 +580,10 @@ bool Tracker::create_initial_monocular_map(const std::vector<int>& matches, cons
 
   const double median_depth = kf1->scene_depth_quantile(2);
   if (median_depth <= 0 || kf2->tracked_points(1) < options_.init_min_map_points) {
-    map_.clear();
+    if (map_.map_ids().size() > 1)
+      map_.erase_map(map_.active_map());
+    else
+      map_.clear();
     init_.reset();
     return false;
   }
@@ -521,7 +600,7 @@ bool Tracker::create_initial_monocular_map(const std::vector<int>& matches, cons
     }
   }
   S.s = s;
-  map_.transform(S);
+  map_.transform(S, map_.active_map());
   initial_scale_ = scale_ = s;
   ++initializations_;
 
@@ -534,7 +613,7 @@ bool Tracker::create_initial_monocular_map(const std::vector<int>& matches, cons
   last_kf_frame_id_ = current_.id;
   peak_inliers_since_keyframe_ = 0;
   local_keyframes_ = {kf2, kf1};
-  local_points_ = map_.points();
+  local_points_ = std::move(mps);
   state_ = TrackingState::kOk;
   has_velocity_ = false;
   init_.reset();
@@ -558,6 +637,7 @@ void Tracker::stereo_initialization(const std::optional<Eigen::Isometry3d>& kine
   }
   map_.add_keyframe(kf);
   int created = 0;
+  local_points_.clear();
   for (std::size_t i = 0; i < current_.size(); ++i) {
     if (current_.features.depth[i] <= 0 || current_.features.rejected[i]) continue;
     Eigen::Vector3d X;
@@ -569,6 +649,7 @@ void Tracker::stereo_initialization(const std::optional<Eigen::Isometry3d>& kine
     p->update_normal_and_depth(*kf->pyramid);
     map_.add_point(p);
     current_.points[i] = p;
+    local_points_.push_back(p);
     ++created;
   }
   new_keyframes.push_back(kf);
@@ -579,7 +660,6 @@ void Tracker::stereo_initialization(const std::optional<Eigen::Isometry3d>& kine
   last_kf_frame_id_ = current_.id;
   peak_inliers_since_keyframe_ = 0;
   local_keyframes_ = {kf};
-  local_points_ = map_.points();
   initial_scale_ = scale_ = 1.0;
   ++initializations_;
   state_ = TrackingState::kOk;
@@ -832,7 +912,7 @@ double Tracker::view_shift_px() const {
 bool Tracker::need_new_keyframe() const {
   const auto max_frames = static_cast<std::uint64_t>(options_.max_frames_between_keyframes);
   const auto min_frames = static_cast<std::uint64_t>(options_.min_frames_between_keyframes);
-  const std::size_t n_kfs = map_.num_keyframes();
+  const std::size_t n_kfs = map_.num_keyframes_in(map_.active_map());
   if (relocalized_ && current_.id < last_reloc_frame_id_ + max_frames && n_kfs > max_frames) return false;
   if (!reference_kf_) return false;
   const int min_obs = n_kfs <= 2 ? 2 : 3;
@@ -1037,7 +1117,8 @@ void Tracker::run_filters(const SlamFrame* previous, FrameTrackingInfo& info) {
 // --- kinematic scale ---------------------------------------------------------------------
 
 void Tracker::apply_world_transform(const Sim3& S) {
-  map_.transform(S);
+  const std::uint32_t active = map_.active_map();  // the other maps of the Atlas keep their worlds
+  map_.transform(S, active);
   auto move_frame = [&S](SlamFrame& f) {
     if (!f.has_pose()) return;
     Eigen::Isometry3d T_wc = Eigen::Isometry3d::Identity();
@@ -1051,7 +1132,7 @@ void Tracker::apply_world_transform(const Sim3& S) {
   velocity_.translation() *= S.s;
   std::set<std::uint64_t> culled_done;
   for (TrajectoryRecord& r : records_) {
-    if (!r.tracked) continue;
+    if (!r.tracked || r.map_id != active) continue;
     r.T_c_r.translation() *= S.s;
     for (KeyFramePtr k = r.reference; k && k->bad(); k = k->parent()) {
       if (!culled_done.insert(k->id).second) break;
@@ -1069,10 +1150,11 @@ void Tracker::refine_kinematic_alignment() {
 void Tracker::refine_kinematic_alignment_locked() {
   if (options_.mode != SensorMode::kMonocular || state_ == TrackingState::kNotInitialized) return;
   std::vector<Eigen::Isometry3d> slam, robot;
-  // Frames of the current map only (after a reset the old ones belong to another map).
+  // Frames of the active map only (the others of the Atlas, and those of a
+  // map dropped by a reset, are in other worlds).
   const std::uint64_t first_frame = map_.origins.empty() ? 0 : map_.origins.back()->frame_id;
   for (const TrajectoryRecord& r : records_) {
-    if (!r.has_kinematics || r.frame_id < first_frame) continue;
+    if (!r.has_kinematics || r.frame_id < first_frame || r.map_id != map_.active_map()) continue;
     const auto T_cw = pose_of(r);
     if (!T_cw) continue;
     slam.push_back(T_cw->inverse());
@@ -1126,13 +1208,36 @@ void Tracker::start_in_loaded_map() {
 void Tracker::reset() {
   mapper_.reset();
   std::lock_guard<std::mutex> lock(map_.mutex());
+  const std::uint32_t active = map_.active_map();
   // Without kinematics a new map has a new, unrelated world frame: the frames
-  // tracked in the old one cannot be expressed in it (ORB-SLAM drops them too).
-  bool kinematic_world = false;
-  for (const KeyFramePtr& o : map_.origins) kinematic_world = kinematic_world || o->has_kinematics;
-  if (!kinematic_world)
-    for (TrajectoryRecord& r : records_) r.tracked = false;
-  map_.clear();
+  // tracked in the dropped one cannot be expressed in it (ORB-SLAM drops them too).
+  if (!map_in_robot_world(active))
+    for (TrajectoryRecord& r : records_)
+      if (r.map_id == active) r.tracked = false;
+  if (map_.map_ids().size() > 1)
+    map_.erase_map(active);  // the other maps of the Atlas stay
+  else
+    map_.clear();
+  forget_active_map_state();
+}
+
+void Tracker::start_new_map() {
+  std::lock_guard<std::mutex> lock(map_.mutex());
+  map_scales_[map_.active_map()] = {scale_, initial_scale_, scale_relative_std_};
+  map_.start_new_map();
+  forget_active_map_state();
+}
+
+void Tracker::switch_to_map(std::uint32_t map_id) {
+  map_.set_active_map(map_id);
+  if (const auto it = map_scales_.find(map_id); it != map_scales_.end()) {
+    scale_ = it->second.scale;
+    initial_scale_ = it->second.initial_scale;
+    scale_relative_std_ = it->second.relative_std;
+  }
+}
+
+void Tracker::forget_active_map_state() {
   state_ = TrackingState::kNotInitialized;
   init_.reset();
   has_last_ = false;

@@ -15,6 +15,8 @@
 
 #include <cstdint>
 #include <deque>
+#include <limits>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -82,6 +84,13 @@ struct TrackingOptions {
   /// test still applies with depth. 0: ORB-SLAM's test alone. >= 0.
   double keyframe_min_shift_px = 16.0;
   double keyframe_lost_ratio = 0.8;  ///< see keyframe_min_shift_px, (0, 1]
+  // Several maps (the Atlas, map.hpp).
+  /// Lost this long (s of frame time) with every relocalisation failing, in a
+  /// map of more than 5 keyframes: a new map starts beside it (a younger one
+  /// is dropped at once, ORB-SLAM). Relocalisation into every map goes on
+  /// while the new one initialises, and loop closing merges them when it sees
+  /// a place of another. Negative: never; stay lost in the old map (ORB-SLAM2).
+  double new_map_after_lost_s = 1.0;
   // Kinematics (monocular scale and world frame).
   bool kinematic_refinement = true;  ///< refine eq. 6.3's scale with all keyframes (kinematic_scale.hpp)
   double kinematic_noise_m = 0.001;  ///< per-axis position noise assumed when a pose has no covariance, > 0
@@ -119,6 +128,8 @@ struct TrajectoryRecord {
   bool tracked = false;
   KeyFramePtr reference;
   Eigen::Isometry3d T_c_r = Eigen::Isometry3d::Identity();
+  /// The Atlas map of its reference keyframe (followed through merges).
+  std::uint32_t map_id = 0;
   /// The robot's measured pose of this frame, when kinematics are connected.
   bool has_kinematics = false;
   Eigen::Isometry3d kinematic_T_world_camera = Eigen::Isometry3d::Identity();
@@ -179,6 +190,15 @@ class Tracker {
   /// T_cw of a record from its reference keyframe's current pose (map lock held);
   /// nullopt when it was not tracked.
   std::optional<Eigen::Isometry3d> pose_of(const TrajectoryRecord& record) const;
+  /// pose_of(), for the maps that share the final trajectory's world: the map
+  /// holding the most tracked frames, and with it every map that started at
+  /// the arm's measured pose (kinematics put them all in the robot's world).
+  /// A frame of another map has no pose in that world (until a merge). Map lock held.
+  std::optional<Eigen::Isometry3d> final_pose_of(const TrajectoryRecord& record) const;
+  /// Whether a map's keyframes and points are in the final trajectory's world. Map lock held.
+  bool in_final_world(std::uint32_t map_id) const;
+  /// Maps started after a loss (Map::maps_created) and merged (Map::merges).
+  std::uint32_t maps_created() const { return map_.maps_created(); }
   /// Re-expresses every record whose reference keyframe was culled relative
   /// to that keyframe's first live ancestor (the same pose as pose_of()), so
   /// the culled keyframe can be freed. Map lock held.
@@ -238,7 +258,17 @@ class Tracker {
   void run_filters(const SlamFrame* previous, FrameTrackingInfo& info);
   void refine_kinematic_alignment_locked();
   void apply_world_transform(const Sim3& S);
+  /// Drops the active map (all of it when it is the only one) and starts over.
   void reset();
+  /// Keeps the map and starts a new one beside it (new_map_after_lost_s).
+  void start_new_map();
+  /// Forgets what tracking knew of the active map (reset, start_new_map).
+  void forget_active_map_state();
+  /// Follows the merges loop closing made since the last frame: records of a
+  /// merged map take its new id and scale.
+  void follow_map_merges();
+  /// Whether the map's first keyframe had the arm's measured pose (its world is the robot's).
+  bool map_in_robot_world(std::uint32_t map_id) const;
   void match_unassigned_to_previous(const SlamFrame& previous, std::vector<bool>& has,
                                     std::vector<Eigen::Vector2d>& px) const;
 
@@ -283,6 +313,15 @@ class Tracker {
   std::deque<FrameBeforeMap> before_map_;
   std::unique_ptr<BreathingCompensator> breathing_;
   int breathing_refined_frames_ = 0;
+  double lost_since_ = std::numeric_limits<double>::quiet_NaN();  // first lost frame's time, this loss
+  /// What tracking keeps per map of the Atlas while another is active.
+  struct MapScale {
+    double scale = 0.0, initial_scale = 0.0, relative_std = 0.0;
+  };
+  std::map<std::uint32_t, MapScale> map_scales_;
+  /// Makes `map_id` the active map (relocalised into it), with its scale.
+  void switch_to_map(std::uint32_t map_id);
+  std::size_t merges_followed_ = 0;  // Map::merges() already applied to the records
 };
 
 }  // namespace mspipe::slam
