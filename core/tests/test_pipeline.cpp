@@ -425,24 +425,25 @@ TEST(PipelineErrors, AnArtifactOutsideTheOutputFolderIsAPipelineError) {
 // Found by fuzzing: these made yaml-cpp 0.7 loop for ever, allocating without
 // bound (the 6-byte file ",edges"). Refused before yaml-cpp sees them.
 TEST(PipelineErrors, TextsThatHangYamlCppAreRefusedFirst) {
-  const std::vector<std::pair<std::string, SourceLocation>> hangs = {{",edges", {1, 1}},
-                                                                     {"  ,a", {1, 3}},
-                                                                     {"\n\n,x", {3, 1}},
-                                                                     {"#c\n,x", {2, 1}},
-                                                                     {"--- ,x", {1, 5}},
-                                                                     {"---\n,x", {2, 1}},
-                                                                     {"\"a\",b", {1, 4}},
-                                                                     {"&x ,y", {1, 4}},
-                                                                     {"!t ,y", {1, 4}},
-                                                                     {"'a' , b", {1, 5}},
-                                                                     {"\"\"\"x\"\"\",e", {1, 8}},
-                                                                     {"\"a\" 'b' \"c\",d", {1, 12}},
-                                                                     {"mspipe: 1\n...\n,x", {3, 1}},
-                                                                     // after a whole top-level value (a CI fuzz run's timeout)
-                                                                     {"- a\n,", {2, 1}},
-                                                                     {"[a]\n,", {2, 1}},
-                                                                     {"{a: 1} ,b", {1, 8}},
-                                                                     {"mspipe: 1\n---\n- a\n  - b\n, c", {5, 1}}};
+  const std::vector<std::pair<std::string, SourceLocation>> hangs = {
+      {",edges", {1, 1}},
+      {"  ,a", {1, 3}},
+      {"\n\n,x", {3, 1}},
+      {"#c\n,x", {2, 1}},
+      {"--- ,x", {1, 5}},
+      {"---\n,x", {2, 1}},
+      {"\"a\",b", {1, 4}},
+      {"&x ,y", {1, 4}},
+      {"!t ,y", {1, 4}},
+      {"'a' , b", {1, 5}},
+      {"\"\"\"x\"\"\",e", {1, 8}},
+      {"\"a\" 'b' \"c\",d", {1, 12}},
+      {"mspipe: 1\n...\n,x", {3, 1}},
+      // after a whole top-level value (a CI fuzz run's timeout)
+      {"- a\n,", {2, 1}},
+      {"[a]\n,", {2, 1}},
+      {"{a: 1} ,b", {1, 8}},
+      {"mspipe: 1\n---\n- a\n  - b\n, c", {5, 1}}};
   for (const auto& [text, where] : hangs) {
     const SourceLocation at = yaml_parser_hang_at(text);
     EXPECT_EQ(at.line, where.line) << text;

@@ -57,10 +57,22 @@ void bind(OptionBinder& b, OrbSlamSettings& s) {
       .help(
           "a keyframe also needs the view to have changed: the median image motion of the points shared with "
           "the reference keyframe at least this (0: ORB-SLAM's test alone)");
+  b.real("occluder_depth_ratio", t.occluder_depth_ratio)
+      .min(0)
+      .help(
+          "stereo/RGB-D: a feature nearer than this share of the depth at which the local map's points project "
+          "around it is rejected (an occluder in front of the known surface, e.g. an instrument at the lens: no "
+          "point, keyframe or match from it); below 1; 0: off");
   b.real("keyframe_lost_ratio", t.keyframe_lost_ratio)
       .greater_than(0)
       .max(1)
       .help("monocular: ... unless fewer than this share of the reference keyframe's points are tracked");
+  b.real("motion_model_max_gap_s", t.motion_model_max_gap_s)
+      .greater_than(0)
+      .unit("s")
+      .help(
+          "a longer gap between frames (dropped frames, 1-2 Hz) does not trust the constant-velocity model: "
+          "the reference keyframe, then relocalisation, before the frame counts as lost");
   b.real("new_map_after_lost_s", t.new_map_after_lost_s)
       .unit("s")
       .help(

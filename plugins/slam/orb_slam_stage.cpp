@@ -84,7 +84,8 @@ class OrbSlamStage : public Stage {
          ".filter_degraded_frames (verdicts the stack overruled: .filter_semantic_only_frames kept the semantic "
          "verdict alone, .filter_overruled_frames none), .filter_kept_by_degradation (features), "
          ".filter_overruled_initializations (monocular maps that kept the rejected features: what the filters "
-         "left was too small for a map), .keyframes_created, .keyframes_culled.")
+         "left was too small for a map), .keyframes_created, .keyframes_culled, .maps_created (maps of the Atlas "
+         "started after a loss that got keyframes), .maps_merged, .maps (left at the end).")
         .input<Frame>("frames", "camera frames: mono, rectified stereo, or colour + depth (CV_32FC1 m)")
         .input<CameraPose>("kinematics", "the robot's camera pose per frame (T_world_camera), zipped with frames",
                            kPortOptional)

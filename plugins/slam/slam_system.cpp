@@ -17,6 +17,7 @@ std::string SlamOptions::validate() const {
   if (std::string e = tracking.validate(); !e.empty()) return "tracking: " + e;
   if (std::string e = mapping.validate(); !e.empty()) return "mapping: " + e;
   if (std::string e = filters.validate(); !e.empty()) return "filters: " + e;
+  if (std::string e = relocalizer.validate(); !e.empty()) return "relocalizer: " + e;
   std::ostringstream why;
   if (init_num_features < 0)
     why << "init_num_features = " << init_num_features << " must be >= 0";
@@ -88,7 +89,7 @@ SlamSystem::SlamSystem(const SlamOptions& options, std::shared_ptr<const BowVoca
   tracking.mode = options_.mode;
   tracker_ = std::make_unique<Tracker>(*map_, *vocabulary_, *mapper_, filters_.get(), tracking);
   if (options_.relocalization) {
-    relocalizer_ = std::make_unique<BowRelocalizer>(*vocabulary_);
+    relocalizer_ = std::make_unique<BowRelocalizer>(*vocabulary_, options_.relocalizer);
     tracker_->set_relocalizer(relocalizer_.get());
   }
   if (options_.loop_closing) {
@@ -391,6 +392,8 @@ SlamStatistics SlamSystem::statistics() const {
     s.maps_created = map_->maps_created();
     s.maps_merged = map_->merges().size();
     s.maps = map_->map_ids().size();
+    s.occluder_features = tracker_->occluder_features();
+    s.arm_relocalizations = tracker_->arm_relocalizations();
   }
   s.filter_overruled_initializations = tracker_->filter_overruled_initializations();
   s.backfilled_frames = tracker_->backfilled_frames();
@@ -438,6 +441,7 @@ std::vector<std::pair<std::string, double>> SlamStatistics::metrics() const {
   add("maps_created", static_cast<double>(maps_created));
   add("maps_merged", static_cast<double>(maps_merged));
   add("maps", static_cast<double>(maps));
+  add("occluder_features", static_cast<double>(occluder_features));
   add("local_ba_runs", static_cast<double>(mapping.local_ba_runs));
   add("local_ba_ms_mean",
       mapping.local_ba_runs > 0 ? mapping.local_ba_ms_total / static_cast<double>(mapping.local_ba_runs) : 0);
@@ -457,7 +461,8 @@ std::vector<std::pair<std::string, double>> SlamStatistics::metrics() const {
   }
   if (relocalization) {
     add("relocalization_attempts", static_cast<double>(relocalization->attempts));
-    add("relocalizations", static_cast<double>(relocalization->successes));
+    add("relocalizations", static_cast<double>(relocalization->successes + arm_relocalizations));
+    add("relocalizations_from_arm", static_cast<double>(arm_relocalizations));
   }
   if (loop_closing) {
     add("loops_closed", static_cast<double>(loop_closing->loops.size()));

@@ -52,6 +52,7 @@ struct SlamOptions {
   bool mapping_thread = true;
   /// When tracking is lost: vocabulary candidates, PnP RANSAC, pose optimisation (BowRelocalizer).
   bool relocalization = true;
+  RelocalizationOptions relocalizer;
   /// Loop detection and correction (LoopCloser; Sim(3) for monocular, SE(3)
   /// otherwise), in a thread when mapping_thread is set.
   bool loop_closing = true;
@@ -102,6 +103,8 @@ struct SlamStatistics {
   int initializations = 0;
   /// The Atlas (map.hpp): maps started after a loss, merges, and maps left at the end.
   std::size_t maps_created = 0, maps_merged = 0, maps = 0;
+  std::uint64_t occluder_features = 0;       ///< see TrackingOptions::occluder_depth_ratio
+  int arm_relocalizations = 0;               ///< see Tracker::arm_relocalizations()
   int filter_overruled_initializations = 0;  ///< see Tracker::filter_overruled_initializations()
   int backfilled_frames = 0;                 ///< see Tracker::backfilled_frames()
   /// Frames with a pose in the final trajectory (tracked ones, backfilled ones).

@@ -25,4 +25,7 @@ metrics:
   - {key: ate_online.posed_after_return, label: "tracked online after the return", digits: 3, better: higher}
   - {key: slam.initializations, label: "map initialisations (maps started)", digits: 0}
   - {key: slam.relocalizations, label: "relocalisations", digits: 0}
+  - {key: slam.maps_created, label: "maps created after a loss", digits: 0}
+  - {key: slam.maps_merged, label: "maps merged", digits: 0}
+  - {key: slam.maps, label: "maps at the end", digits: 0}
   - {key: cell.wall_s, label: "wall time per run (s, two side by side)", digits: 1}

@@ -23,7 +23,8 @@ namespace mspipe::slam {
 //   u64 next keyframe id, u64 next point id; u32 keyframes, u32 points, u32 origins, u64 origin ids
 //   per keyframe: u64 id, u64 frame id, f64 timestamp, pose (f64 qx qy qz qw tx ty tz, T_cw),
 //     u8 flags (1 origin, 2 not_erase, 4 kinematics, 8 undistorted keypoints stored, 16 labels stored),
-//     [pose of the kinematics, T_world_camera], u64 parent (max: none), u32 loop edges, u64 ids,
+//     [pose of the kinematics, T_world_camera], [version 4 on: u32 map of the Atlas],
+//     u64 parent (max: none), u32 loop edges, u64 ids,
 //     i32 features rejected by the mask, u32 features, per feature: f32 x y size angle response,
 //     i32 octave, [f32 x y undistorted], f32 right_u, f32 depth, u8 rejected, 32 descriptor bytes,
 //     [u16 class id per feature (segmentation labels at the features' pixels), version 2 on]
@@ -421,6 +422,10 @@ MapFileHeader save_map(const std::string& path, const Map& map, SensorMode mode,
     for (std::uint64_t id : origins) w.u64(id);
 
     const auto live = [&map](const KeyFramePtr& k) { return k && !k->bad() && map.keyframe(k->id) == k; };
+    if (version < 4 && map.map_ids().size() > 1)
+      throw std::invalid_argument("save_map " + path + ": the map holds " + std::to_string(map.map_ids().size()) +
+                                  " maps (the Atlas), which format version " + std::to_string(version) +
+                                  " cannot hold (version 4 on)");
     for (const KeyFramePtr& k : keyframes) {
       const FeatureSet& f = k->features;
       bool undistorted = false;
@@ -442,6 +447,7 @@ MapFileHeader save_map(const std::string& path, const Map& map, SensorMode mode,
                                      (k->has_kinematics ? kFlagKinematics : 0) | (undistorted ? kFlagUndistorted : 0) |
                                      (labelled ? kFlagLabels : 0)));
       if (k->has_kinematics) w.pose(k->kinematic_T_world_camera);
+      if (version >= 4) w.u32(k->map_id);
       w.u64(live(k->parent()) ? k->parent()->id : kNoId);
       std::vector<std::uint64_t> loops;
       for (const auto& [id, l] : k->loop_edges)
@@ -592,6 +598,7 @@ LoadedMap load_map(const std::string& path, Map& map, const BowVocabulary& vocab
   // Everything is built aside and handed to the map at the end, so an error
   // leaves the map empty.
   std::map<std::uint64_t, KeyFramePtr> keyframes;
+  std::map<std::uint64_t, std::uint32_t> map_ids;
   std::map<std::uint64_t, std::uint64_t> parents;
   std::map<std::uint64_t, std::vector<std::uint64_t>> loops;
   for (std::uint64_t k = 0; k < h.keyframes; ++k) {
@@ -604,6 +611,7 @@ LoadedMap load_map(const std::string& path, Map& map, const BowVocabulary& vocab
       r.fail("unknown flags " + std::to_string(flags) + " for format version " + std::to_string(h.version));
     Eigen::Isometry3d kinematics = Eigen::Isometry3d::Identity();
     if (flags & kFlagKinematics) kinematics = r.pose();
+    map_ids[id] = h.version >= 4 ? r.u32() : 0;
     parents[id] = r.u64();
     const std::uint32_t num_loops = r.count(8, "loop edges");
     for (std::uint32_t i = 0; i < num_loops; ++i) loops[id].push_back(r.u64());
@@ -743,8 +751,20 @@ LoadedMap load_map(const std::string& path, Map& map, const BowVocabulary& vocab
   for (std::uint64_t o : origin_ids)
     if (!keyframe(o)) throw DataError(path, "corrupt map file: unknown origin keyframe " + std::to_string(o));
 
+  // A point belongs to one map of the Atlas: keyframes of two never share one.
+  for (const PendingPoint& pp : points) {
+    std::set<std::uint32_t> maps;
+    for (const auto& [kf_id, index] : pp.observations) maps.insert(map_ids.at(kf_id));
+    if (maps.size() > 1)
+      throw DataError(path, "corrupt map file: point " + std::to_string(pp.point->id) +
+                                " is observed by keyframes of " + std::to_string(maps.size()) + " different maps");
+  }
+
   std::lock_guard<std::mutex> lock(map.mutex());
-  for (const auto& [id, kf] : keyframes) map.add_keyframe(kf);
+  for (const auto& [id, kf] : keyframes) {
+    kf->map_id = map_ids.at(id);
+    map.add_keyframe(kf);
+  }
   if (field) map.set_motion(std::move(field), {}, {});
   for (PendingPoint& pp : points) {
     map.add_point(pp.point);
@@ -765,6 +785,7 @@ LoadedMap load_map(const std::string& path, Map& map, const BowVocabulary& vocab
   for (std::uint64_t o : origin_ids) map.origins.push_back(keyframes[o]);
   for (const auto& [id, kf] : keyframes) map.database().add(id, kf->features.bow);
   map.reserve_ids(next_kf, next_point);
+  if (!keyframes.empty()) map.set_active_map(keyframes.rbegin()->second->map_id);  // the newest keyframe's
   out.load_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }

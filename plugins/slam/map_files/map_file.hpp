@@ -39,9 +39,10 @@ namespace mspipe::slam {
 /// The version written. Version 2 added the keyframes' per-feature class labels
 /// (so a loaded map keeps its semantic labels); version 3 the breathing model
 /// (each point's periodic motion and the motion field new points take theirs
-/// from), so a loaded map's tissue keeps breathing. Older files still load,
-/// without what they lack.
-inline constexpr std::uint32_t kMapFileVersion = 3;
+/// from), so a loaded map's tissue keeps breathing; version 4 each keyframe's
+/// map of the Atlas (several maps not yet merged, each in its own world).
+/// Older files still load, without what they lack (one map).
+inline constexpr std::uint32_t kMapFileVersion = 4;
 inline constexpr std::uint32_t kOldestMapFileVersion = 1;
 
 /// What a map file says about itself (read_map_header reads only this).

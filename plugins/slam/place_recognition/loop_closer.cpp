@@ -182,8 +182,7 @@ void LoopCloser::process(const KeyFramePtr& kf, Map& map) {
   std::snprintf(line, sizeof line,
                 "%s: keyframe %llu (t %.3f s) with keyframe %llu, %d Sim(3) inliers, %d matches, %d fused; "
                 "keyframe moved %.4f m, %.3f deg, scale %.4f; %d keyframes, %d essential edges, %.1f ms",
-                what.c_str(),
-                static_cast<unsigned long long>(closure.keyframe_id), closure.timestamp,
+                what.c_str(), static_cast<unsigned long long>(closure.keyframe_id), closure.timestamp,
                 static_cast<unsigned long long>(closure.loop_keyframe_id), closure.sim3_inliers, closure.matches,
                 closure.fused, closure.translation_m, closure.rotation_deg, closure.scale, closure.keyframes,
                 closure.essential_edges, closure.correction_ms);

@@ -89,14 +89,14 @@ struct LoopClosure {
   bool merged = false;
   std::uint32_t merged_from_map = 0;  ///< the keyframe's map before (== map_id for a loop)
   std::uint32_t map_id = 0;           ///< the loop keyframe's map
-  double timestamp = 0.0;      ///< of the keyframe that closed it
-  int sim3_inliers = 0;        ///< after the refinement
-  int matches = 0;             ///< after the projection search
-  int fused = 0;               ///< points fused or observations added
-  double scale = 1.0;          ///< of the correction at the keyframe (1 with fix_scale)
-  double translation_m = 0.0;  ///< how far the keyframe moved (loop correction and pose graph)
-  double rotation_deg = 0.0;   ///< how much it turned
-  int keyframes = 0;           ///< essential-graph vertices
+  double timestamp = 0.0;             ///< of the keyframe that closed it
+  int sim3_inliers = 0;               ///< after the refinement
+  int matches = 0;                    ///< after the projection search
+  int fused = 0;                      ///< points fused or observations added
+  double scale = 1.0;                 ///< of the correction at the keyframe (1 with fix_scale)
+  double translation_m = 0.0;         ///< how far the keyframe moved (loop correction and pose graph)
+  double rotation_deg = 0.0;          ///< how much it turned
+  int keyframes = 0;                  ///< essential-graph vertices
   int essential_edges = 0;
   double correction_ms = 0.0;  ///< detection to pose graph, with the map lock
   bool global_ba_applied = false;

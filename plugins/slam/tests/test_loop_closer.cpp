@@ -175,8 +175,8 @@ MergeRun run_merge(bool rgbd, const Sim3& S_second_world) {
   std::map<std::uint64_t, Eigen::Isometry3d> truth;
   const auto add = [&](testing::GroundTruthMapper& mapper, int k, const Sim3& increment) {
     const testing::RenderedView& view = testing::render_on_path(path, 2 * M_PI * k / per_turn);
-    SlamFrame frame = testing::make_frame(static_cast<std::uint64_t>(k), 0.1 * k, view.colour,
-                                          rgbd ? view.depth : cv::Mat(), camera);
+    SlamFrame frame =
+        testing::make_frame(static_cast<std::uint64_t>(k), 0.1 * k, view.colour, rgbd ? view.depth : cv::Mat(), camera);
     const KeyFramePtr kf = mapper.add(std::move(frame), view.depth, view.T_world_camera, increment);
     truth[kf->id] = view.T_world_camera;
     closer.on_keyframe(kf, map);
@@ -219,11 +219,12 @@ void expect_known_merge(const MergeRun& run, const Sim3& S_second_world, double 
   const Eigen::Vector3d at(0.0, 0.0, 0.0);
   EXPECT_LT((error * at - at).norm(), 0.002) << what;
   EXPECT_LT(run.worst_keyframe_error_m, 0.002) << what;
-  std::printf("%s merge: keyframe %llu with %llu, recovered the world to %.3f deg, %.2f mm, scale x %.4f; "
-              "worst keyframe %.2f mm from the truth over %zu keyframes\n",
-              what, static_cast<unsigned long long>(run.stats.loops[0].keyframe_id),
-              static_cast<unsigned long long>(run.stats.loops[0].loop_keyframe_id), angle_deg,
-              (error * at - at).norm() * 1000, error.s, run.worst_keyframe_error_m * 1000, run.keyframes);
+  std::printf(
+      "%s merge: keyframe %llu with %llu, recovered the world to %.3f deg, %.2f mm, scale x %.4f; "
+      "worst keyframe %.2f mm from the truth over %zu keyframes\n",
+      what, static_cast<unsigned long long>(run.stats.loops[0].keyframe_id),
+      static_cast<unsigned long long>(run.stats.loops[0].loop_keyframe_id), angle_deg, (error * at - at).norm() * 1000,
+      error.s, run.worst_keyframe_error_m * 1000, run.keyframes);
 }
 
 Sim3 second_world(double scale) {
@@ -262,9 +263,10 @@ TEST(MapMerge, MapsWithoutACommonPlaceStayApart) {
     }
     const testing::RenderedView& view = testing::render_on_path(path, 2 * M_PI * k / 32);
     SlamFrame frame = testing::make_frame(static_cast<std::uint64_t>(k), 0.1 * k, view.colour, view.depth, camera);
-    closer.on_keyframe((second ? *second : first).add(std::move(frame), view.depth, view.T_world_camera,
-                                                      k == 12 ? second_world(1.0) : Sim3()),
-                       map);
+    closer.on_keyframe(
+        (second ? *second : first)
+            .add(std::move(frame), view.depth, view.T_world_camera, k == 12 ? second_world(1.0) : Sim3()),
+        map);
   }
   closer.finish();
   std::lock_guard<std::mutex> lock(map.mutex());

@@ -217,7 +217,8 @@ TEST_F(MapFileTest, OlderVersionsLoadWithoutWhatTheyLack) {
     EXPECT_TRUE(contains(e.what(), "class labels") && contains(e.what(), "format version 1")) << e.what();
   }
   EXPECT_FALSE(fs::exists(labelled_v1));
-  EXPECT_THROW(save_map(labelled_v1, *map_, SensorMode::kRgbd, testing::test_vocabulary(), 4), std::invalid_argument);
+  EXPECT_THROW(save_map(labelled_v1, *map_, SensorMode::kRgbd, testing::test_vocabulary(), kMapFileVersion + 1),
+               std::invalid_argument);
 
   std::map<std::uint64_t, std::vector<std::uint16_t>> labels;
   {
@@ -364,6 +365,57 @@ TEST_F(MapFileTest, BreathingMotionsRoundTrip) {
 }
 
 // A later run: load the map, relocalise a frame from another time in it.
+// Two maps of the Atlas not yet merged, each in its own world: version 4 keeps
+// which keyframe (and so which point) is in which; older versions refuse them.
+TEST(MapFileAtlas, SeveralMapsRoundTripAndOlderVersionsRefuseThem) {
+  Map map;
+  const testing::LoopPath path;
+  const auto camera = testing::test_camera(testing::test_renderer().camera(), 0.08);
+  testing::GroundTruthMapper first(map, testing::test_vocabulary());
+  testing::GroundTruthMapper second(map, testing::test_vocabulary());
+  for (int k = 0; k < 10; ++k) {
+    if (k == 5) {
+      std::lock_guard<std::mutex> lock(map.mutex());
+      map.start_new_map();
+    }
+    const testing::RenderedView& view = testing::render_on_path(path, 2 * M_PI * k / 32);
+    SlamFrame frame = testing::make_frame(static_cast<std::uint64_t>(k), 0.1 * k, view.colour, view.depth, camera);
+    Sim3 moved;  // the second map's world: 10 cm and 30 degrees away
+    moved.R = Eigen::AngleAxisd(M_PI / 6, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    moved.t = Eigen::Vector3d(0.1, 0, 0);
+    (k < 5 ? first : second).add(std::move(frame), view.depth, view.T_world_camera, k == 5 ? moved : Sim3());
+  }
+  const fs::path dir = temp_dir("atlas");
+  const std::string v4 = (dir / "atlas.msmap").string(), v3 = (dir / "atlas_v3.msmap").string();
+  try {
+    save_map(v3, map, SensorMode::kRgbd, testing::test_vocabulary(), 3);
+    ADD_FAILURE() << "two maps saved in version 3";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_TRUE(contains(e.what(), "2 maps") && contains(e.what(), "version 4 on")) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(v3));
+  save_map(v4, map, SensorMode::kRgbd, testing::test_vocabulary());
+  Map loaded;
+  load_map(v4, loaded, testing::test_vocabulary());
+  std::lock_guard<std::mutex> lock(map.mutex());
+  std::lock_guard<std::mutex> lock_loaded(loaded.mutex());
+  EXPECT_EQ(loaded.map_ids(), (std::vector<std::uint32_t>{0, 1}));
+  EXPECT_EQ(loaded.num_keyframes_in(0), 5u);
+  EXPECT_EQ(loaded.num_keyframes_in(1), 5u);
+  EXPECT_EQ(loaded.points_in(1).size(), map.points_in(1).size());
+  EXPECT_EQ(loaded.active_map(), 1u);
+  for (const KeyFramePtr& k : map.keyframes()) {
+    const KeyFramePtr l = loaded.keyframe(k->id);
+    ASSERT_TRUE(l);
+    EXPECT_EQ(l->map_id, k->map_id);
+    EXPECT_TRUE(l->T_cw().isApprox(k->T_cw(), 1e-12));
+  }
+  for (const MapPointPtr& p : loaded.points()) EXPECT_EQ(p->map_id, p->reference->map_id);
+  // A new map after loading takes an id no loaded map has.
+  EXPECT_EQ(loaded.start_new_map(), 2u);
+  fs::remove_all(dir);
+}
+
 TEST_F(MapFileTest, LocalisesInALoadedMap) {
   const fs::path dir = temp_dir("localise");
   const std::string path = (dir / "map.msmap").string();
@@ -435,7 +487,8 @@ TEST_F(MapFileTest, BadFilesGiveClearErrors) {
   other_version[8] = 99;
   write_bytes(future, other_version);
   m = load(future);
-  EXPECT_TRUE(contains(m, "format version 99") && contains(m, "reads versions 1-3")) << m;
+  EXPECT_TRUE(contains(m, "format version 99") && contains(m, "reads versions 1-" + std::to_string(kMapFileVersion)))
+      << m;
 
   // Version 1 had no labels: a labelled keyframe in a file that says version 1 is corrupt.
   const std::string labelled_v1 = (dir / "labelled_v1.msmap").string();

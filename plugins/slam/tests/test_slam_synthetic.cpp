@@ -199,6 +199,64 @@ TEST_F(SlamSynthetic, StereoWithKinematicsStartsInTheRobotFrame) {
   EXPECT_LT(testing::unaligned_rmse(r.estimate, r.groundtruth), 0.005);
 }
 
+// A blackout ends where the vocabulary cannot find the view (told to need
+// more matches than a frame has): the arm's measured pose relocalises the
+// monocular map (in the robot's world with kinematics) at the return;
+// without kinematics nothing does.
+TEST_F(SlamSynthetic, ArmPoseRelocalisesWhenTheVocabularyCannot) {
+  synthetic::SyntheticEndoscopeOptions so = testing::static_scene_options(false);
+  so.interruption.kind = synthetic::InterruptionKind::kBlackout;
+  so.interruption.start_s = 3.0;
+  so.interruption.end_s = 4.0;
+  const synthetic::SyntheticEndoscope scene(so);
+  for (const bool with_kinematics : {true, false}) {
+    SlamOptions o;
+    o.mode = SensorMode::kMonocular;  // its map outgrows 5 keyframes (a younger one is dropped when lost)
+    o.mapping_thread = false;
+    o.loop_closing = false;
+    o.relocalizer.min_bow_matches = 100000;  // the vocabulary never relocalises
+    o.tracking.new_map_after_lost_s = -1;    // stay in the map
+    SlamSystem slam(o, testing::committed_vocabulary());
+    std::vector<Eigen::Isometry3d> truth;
+    std::vector<double> stamps;
+    for (std::uint64_t k = 0; k < 160; ++k) {
+      synthetic::SyntheticSample s = scene.render(k);
+      s.frame.depth = cv::Mat();
+      slam.process(s.frame, with_kinematics ? &s.kinematics : nullptr);
+      truth.push_back(s.groundtruth.T_world_camera);
+      stamps.push_back(s.frame.timestamp);
+    }
+    slam.finish();
+    const SlamStatistics stats = slam.statistics();
+    const std::vector<TumRow> poses = slam.frame_poses();
+    int after = 0, posed_after = 0, first_posed = -1;
+    double worst_m = 0.0;
+    for (std::size_t k = 0; k < poses.size(); ++k) {
+      if (stamps[k] < so.interruption.end_s) continue;
+      ++after;
+      if (!poses[k].T_world_camera) continue;
+      ++posed_after;
+      if (first_posed < 0) first_posed = after - 1;
+      worst_m = std::max(worst_m, (poses[k].T_world_camera->translation() - truth[k].translation()).norm());
+    }
+    ASSERT_GT(after, 20);
+    if (with_kinematics) {
+      EXPECT_GE(stats.arm_relocalizations, 1);
+      EXPECT_EQ(first_posed, 0);
+      EXPECT_GE(static_cast<double>(posed_after) / after, 0.95);
+      EXPECT_LT(worst_m, 0.003);  // the world is the arm's (1 mm, 0.2 deg of noise)
+      std::printf(
+          "arm-pose relocalisation: %d relocalisations, %d/%d frames posed after the return, worst %.2f mm; %d "
+          "initialisations, %zu keyframes\n",
+          stats.arm_relocalizations, posed_after, after, worst_m * 1000, stats.initializations, stats.keyframes);
+    } else {
+      EXPECT_EQ(stats.arm_relocalizations, 0);
+      ASSERT_TRUE(stats.relocalization);
+      EXPECT_EQ(stats.relocalization->successes, 0u);
+    }
+  }
+}
+
 TEST_F(SlamSynthetic, SequentialRunsAreIdentical) {
   const synthetic::SyntheticEndoscope scene(testing::static_scene_options(false));
   SlamOptions o;

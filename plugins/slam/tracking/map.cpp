@@ -241,14 +241,14 @@ void Map::reserve_ids(std::uint64_t next_keyframe_id, std::uint64_t next_point_i
 }
 
 void Map::add_keyframe(const KeyFramePtr& keyframe) {
-  keyframe->map_id = active_map_;
-  maps_with_keyframes_.insert(active_map_);
+  if (keyframe->map_id == kNoMap) keyframe->map_id = active_map_;
+  maps_with_keyframes_.insert(keyframe->map_id);
   keyframes_[keyframe->id] = keyframe;
   max_keyframe_id_ = std::max(max_keyframe_id_, keyframe->id);
 }
 
 void Map::add_point(const MapPointPtr& point) {
-  point->map_id = point->reference ? point->reference->map_id : active_map_;
+  point->map_id = point->reference && point->reference->map_id != kNoMap ? point->reference->map_id : active_map_;
   points_[point->id] = point;
 }
 
@@ -374,10 +374,14 @@ KeyFramePtr Map::keyframe(std::uint64_t id) const {
   return it == keyframes_.end() ? nullptr : it->second;
 }
 
-void Map::transform(const Sim3& S) { transform_where(S, [](std::uint32_t) { return true; }, true); }
+void Map::transform(const Sim3& S) {
+  transform_where(
+      S, [](std::uint32_t) { return true; }, true);
+}
 
 void Map::transform(const Sim3& S, std::uint32_t map_id) {
-  transform_where(S, [map_id](std::uint32_t id) { return id == map_id; }, map_id == active_map_);
+  transform_where(
+      S, [map_id](std::uint32_t id) { return id == map_id; }, map_id == active_map_);
 }
 
 void Map::transform_where(const Sim3& S, const std::function<bool(std::uint32_t)>& in_map, bool with_motion_field) {
@@ -401,6 +405,8 @@ void Map::transform_where(const Sim3& S, const std::function<bool(std::uint32_t)
 }
 
 std::uint32_t Map::start_new_map() {
+  // Past every id in use (a loaded map file may hold any).
+  while (maps_with_keyframes_.count(next_map_id_) > 0 || next_map_id_ == active_map_) ++next_map_id_;
   active_map_ = next_map_id_++;
   return active_map_;
 }
@@ -412,8 +418,8 @@ std::vector<std::uint32_t> Map::map_ids() const {
 }
 
 std::size_t Map::num_keyframes_in(std::uint32_t map_id) const {
-  return static_cast<std::size_t>(std::count_if(keyframes_.begin(), keyframes_.end(),
-                                                [&](const auto& e) { return e.second->map_id == map_id; }));
+  return static_cast<std::size_t>(
+      std::count_if(keyframes_.begin(), keyframes_.end(), [&](const auto& e) { return e.second->map_id == map_id; }));
 }
 
 std::vector<KeyFramePtr> Map::keyframes_in(std::uint32_t map_id) const {
@@ -469,9 +475,9 @@ void Map::erase_map(std::uint32_t map_id) {
     database_.erase(kf.id);
     it = keyframes_.erase(it);
   }
-  origins.erase(std::remove_if(origins.begin(), origins.end(),
-                               [&](const KeyFramePtr& o) { return o->map_id == map_id; }),
-                origins.end());
+  origins.erase(
+      std::remove_if(origins.begin(), origins.end(), [&](const KeyFramePtr& o) { return o->map_id == map_id; }),
+      origins.end());
   ++change_index_;
 }
 

@@ -45,6 +45,8 @@
 namespace mspipe::slam {
 
 inline constexpr std::uint64_t kNoId = std::numeric_limits<std::uint64_t>::max();
+/// A keyframe's map before it joins one (Map::add_keyframe gives it the active map).
+inline constexpr std::uint32_t kNoMap = std::numeric_limits<std::uint32_t>::max();
 
 /// A 3D point of the map with the keyframes that observe it.
 class MapPoint {
@@ -81,7 +83,8 @@ class MapPoint {
   cv::Vec3b colour{128, 128, 128};                   ///< BGR where it was first observed
   KeyFramePtr reference;                             ///< keyframe it was created from (or another observer)
   MapPointPtr replaced_by;                           ///< set when fused into another point
-  /// The map of the Atlas it belongs to (Map::add_point: its reference keyframe's).
+  /// The map of the Atlas it belongs to (Map::add_point: its reference
+  /// keyframe's, else the active map).
   std::uint32_t map_id = 0;
 
   const std::map<std::uint64_t, Observation>& observations() const { return observations_; }
@@ -192,9 +195,10 @@ class KeyFrame : public std::enable_shared_from_this<KeyFrame> {
   /// reference it stay valid (T_c_parent).
   Eigen::Isometry3d T_c_parent = Eigen::Isometry3d::Identity();
 
-  /// The map of the Atlas it belongs to (set by Map::add_keyframe to the
-  /// active map; Map::merge_map relabels).
-  std::uint32_t map_id = 0;
+  /// The map of the Atlas it belongs to: set when it is made (tracking: the
+  /// active map, so that its points and a later insertion by local mapping
+  /// agree), else by Map::add_keyframe to the active map; Map::merge_map relabels.
+  std::uint32_t map_id = kNoMap;
 
   /// The robot's measured pose of this view, when kinematics are connected.
   bool has_kinematics = false;

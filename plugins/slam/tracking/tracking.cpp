@@ -22,6 +22,10 @@ namespace {
 // A frame from before the map has no motion model to check it against: as
 // many inliers as right after a relocalisation.
 constexpr int kBackfillMinInliers = 50;
+// Relocalisation from the arm's pose: the keyframes it searches, and how far
+// their viewing direction may be from the arm's camera's.
+constexpr std::size_t kArmPriorKeyframes = 5;
+constexpr double kArmPriorMaxAngleRad = 30.0 * M_PI / 180.0;
 }  // namespace
 
 const char* to_string(TrackingState state) {
@@ -64,12 +68,16 @@ std::string TrackingOptions::validate() const {
     why << "stereo_init_min_points = " << stereo_init_min_points << " must be >= 8";
   else if (!(keyframe_min_shift_px >= 0))
     why << "keyframe_min_shift_px = " << keyframe_min_shift_px << " must be >= 0";
+  else if (!(occluder_depth_ratio >= 0 && occluder_depth_ratio < 1))
+    why << "occluder_depth_ratio = " << occluder_depth_ratio << " is outside [0, 1)";
   else if (!(keyframe_lost_ratio > 0 && keyframe_lost_ratio <= 1))
     why << "keyframe_lost_ratio = " << keyframe_lost_ratio << " is outside (0, 1]";
   else if (max_frames_between_keyframes < 1)
     why << "max_frames_between_keyframes = " << max_frames_between_keyframes << " must be >= 1";
   else if (min_frames_between_keyframes < 0)
     why << "min_frames_between_keyframes = " << min_frames_between_keyframes << " must be >= 0";
+  else if (!(motion_model_max_gap_s > 0))
+    why << "motion_model_max_gap_s = " << motion_model_max_gap_s << " must be > 0";
   else if (!std::isfinite(new_map_after_lost_s))
     why << "new_map_after_lost_s = " << new_map_after_lost_s << " must be a number (negative: never)";
   else if (!(kinematic_noise_m > 0))
@@ -197,10 +205,7 @@ FrameTrackingInfo Tracker::track(SlamFrame frame, const std::optional<Eigen::Iso
     // After a loss the old maps stay: the view may come back to one of them
     // before the new map exists.
     bool relocalized_now = false;
-    if (state_ == TrackingState::kNotInitialized && relocalizer_ && map_.num_keyframes() > 0 &&
-        relocalizer_->relocalize(current_, map_)) {
-      switch_to_map(current_.reference->map_id);
-      reference_kf_ = current_.reference;
+    if (state_ == TrackingState::kNotInitialized && map_.num_keyframes() > 0 && relocalize_current(kinematics)) {
       init_.reset();
       before_map_.clear();
       state_ = TrackingState::kLost;
@@ -219,24 +224,22 @@ FrameTrackingInfo Tracker::track(SlamFrame frame, const std::optional<Eigen::Iso
       bool ok = false;
       if (state_ == TrackingState::kOk) {
         replace_in_last_frame();
-        if (!has_velocity_ || (relocalized_ && current_.id < last_reloc_frame_id_ + 2)) {
+        const bool long_gap = has_last_ && current_.timestamp - last_.timestamp > options_.motion_model_max_gap_s;
+        if (!has_velocity_ || long_gap || (relocalized_ && current_.id < last_reloc_frame_id_ + 2)) {
           ok = track_reference_keyframe(info);
         } else {
           ok = track_with_motion_model(info);
           if (!ok) ok = track_reference_keyframe(info);
         }
-      } else if (relocalized_now || (relocalizer_ && relocalizer_->relocalize(current_, map_))) {
-        ok = true;
-        relocalized_ = true;
-        last_reloc_frame_id_ = current_.id;
-        // Into whichever map of the Atlas the view was found in.
-        if (current_.reference && current_.reference->map_id != map_.active_map()) {
-          switch_to_map(current_.reference->map_id);
-          reference_kf_ = current_.reference;
-        }
+        // After a long gap the view may have moved beyond the reference
+        // keyframe: relocalisation (every map) before counting it lost.
+        if (!ok && long_gap) ok = relocalize_current(kinematics);
+      } else {
+        ok = relocalized_now || relocalize_current(kinematics);
       }
       if (!current_.reference) current_.reference = reference_kf_;
       if (ok) ok = track_local_map(info);
+      if (ok) mark_occluders();
       if (!ok && (state_ == TrackingState::kOk || std::isnan(lost_since_))) lost_since_ = current_.timestamp;
       state_ = ok ? TrackingState::kOk : TrackingState::kLost;
       if (ok) {
@@ -951,8 +954,81 @@ bool Tracker::need_new_keyframe() const {
   return !mono && mapper_.queue_size() < 3;
 }
 
+namespace {
+
+// The depth at which a frame sees the map's points, per square cell of the image.
+class SurfaceDepthGrid {
+ public:
+  static constexpr int kCellPx = 40;
+  static constexpr std::size_t kMinPoints = 3;
+  SurfaceDepthGrid(const SlamFrame& frame, const std::vector<MapPointPtr>& points) {
+    const SlamCamera& cam = *frame.camera;
+    cols_ = static_cast<int>(std::ceil(cam.max_x / kCellPx)) + 1;
+    rows_ = static_cast<int>(std::ceil(cam.max_y / kCellPx)) + 1;
+    std::vector<std::vector<float>> cells(static_cast<std::size_t>(cols_ * rows_));
+    for (const MapPointPtr& p : points) {
+      if (!p || p->bad()) continue;
+      const Eigen::Vector3d Xc = frame.T_cw() * p->position_at(frame.timestamp);
+      if (Xc.z() <= 0) continue;
+      const double u = cam.fx * Xc.x() / Xc.z() + cam.cx, v = cam.fy * Xc.y() / Xc.z() + cam.cy;
+      if (!cam.in_image(u, v) || u < 0 || v < 0) continue;
+      cells[index(static_cast<float>(u), static_cast<float>(v))].push_back(static_cast<float>(Xc.z()));
+    }
+    median_.assign(cells.size(), 0.0f);
+    for (std::size_t c = 0; c < cells.size(); ++c) {
+      std::vector<float>& d = cells[c];
+      if (d.size() < kMinPoints) continue;
+      std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
+      median_[c] = d[d.size() / 2];
+    }
+  }
+  /// The median depth of the map's points in the cell of (u, v); 0 when too few.
+  float at(float u, float v) const {
+    if (u < 0 || v < 0) return 0.0f;
+    const std::size_t i = index(u, v);
+    return i < median_.size() ? median_[i] : 0.0f;
+  }
+
+ private:
+  std::size_t index(float u, float v) const {
+    const int c = std::min(cols_ - 1, static_cast<int>(u) / kCellPx),
+              r = std::min(rows_ - 1, static_cast<int>(v) / kCellPx);
+    return static_cast<std::size_t>(r * cols_ + c);
+  }
+  int cols_ = 1, rows_ = 1;
+  std::vector<float> median_;
+};
+
+}  // namespace
+
+void Tracker::mark_occluders() {
+  if (options_.mode == SensorMode::kMonocular || !(options_.occluder_depth_ratio > 0)) return;
+  const SurfaceDepthGrid surface(current_, local_points_);
+  int unmatched = 0;
+  for (std::size_t i = 0; i < current_.size(); ++i) {
+    const float z = current_.features.depth[i];
+    if (z <= 0 || current_.features.rejected[i]) continue;
+    const cv::Point2f& px = current_.features.keys_un[i].pt;
+    const float behind = surface.at(px.x, px.y);
+    if (!(behind > 0 && z < options_.occluder_depth_ratio * behind)) continue;
+    current_.features.rejected[i] = 1;
+    ++occluder_features_;
+    if (current_.points[i]) {
+      current_.points[i] = nullptr;  // a point of the surface behind cannot be seen through it
+      ++unmatched;
+    }
+  }
+  if (unmatched > 0) {
+    optimize_current_pose();
+    matches_inliers_ = 0;
+    for (std::size_t i = 0; i < current_.points.size(); ++i)
+      if (current_.points[i] && !current_.outliers[i]) ++matches_inliers_;
+  }
+}
+
 KeyFramePtr Tracker::create_new_keyframe(const std::optional<Eigen::Isometry3d>& kinematics) {
   auto kf = std::make_shared<KeyFrame>(map_.new_keyframe_id(), current_);
+  kf->map_id = map_.active_map();  // local mapping inserts it later, perhaps after a switch of map
   kf->features.compute_bow(vocabulary_);
   if (kinematics) {
     kf->has_kinematics = true;
@@ -1226,6 +1302,59 @@ void Tracker::start_new_map() {
   map_scales_[map_.active_map()] = {scale_, initial_scale_, scale_relative_std_};
   map_.start_new_map();
   forget_active_map_state();
+}
+
+bool Tracker::relocalize_current(const std::optional<Eigen::Isometry3d>& kinematics) {
+  if (!relocalizer_) return false;
+  if (!relocalizer_->relocalize(current_, map_) && !(kinematics && relocalize_from_arm(*kinematics))) return false;
+  relocalized_ = true;
+  last_reloc_frame_id_ = current_.id;
+  // Into whichever map of the Atlas the view was found in.
+  if (current_.reference && current_.reference->map_id != map_.active_map()) {
+    switch_to_map(current_.reference->map_id);
+    reference_kf_ = current_.reference;
+  }
+  return true;
+}
+
+bool Tracker::relocalize_from_arm(const Eigen::Isometry3d& T_world_camera) {
+  const std::uint32_t active = map_.active_map();
+  if (!map_in_robot_world(active)) return false;
+  // The active map's keyframes nearest the arm's camera and looking its way.
+  const Eigen::Vector3d centre = T_world_camera.translation(), axis = T_world_camera.linear().col(2);
+  std::vector<std::pair<double, KeyFramePtr>> near;
+  for (const KeyFramePtr& kf : map_.keyframes_in(active))
+    if (!kf->bad() && kf->T_wc().linear().col(2).dot(axis) > std::cos(kArmPriorMaxAngleRad))
+      near.emplace_back((kf->center() - centre).norm(), kf);
+  if (near.empty()) return false;
+  std::sort(near.begin(), near.end(), [](const auto& a, const auto& b) {
+    return a.first != b.first ? a.first < b.first : a.second->id < b.second->id;
+  });
+  near.resize(std::min<std::size_t>(near.size(), kArmPriorKeyframes));
+  local_keyframes_.clear();
+  local_points_.clear();
+  std::set<std::uint64_t> seen;
+  for (const auto& [distance, kf] : near) {
+    local_keyframes_.push_back(kf);
+    for (const MapPointPtr& p : kf->live_points())
+      if (seen.insert(p->id).second) local_points_.push_back(p);
+  }
+  // Where the measured pose puts those points, a wide search, then the usual
+  // narrow one from the pose it gave (the arm is off by its noise and bias).
+  current_.set_pose(T_world_camera.inverse());
+  std::fill(current_.points.begin(), current_.points.end(), nullptr);
+  current_.outliers.assign(current_.size(), false);
+  for (const double th : {5.0, 1.0}) {
+    search_local_points_within(th);
+    optimize_current_pose();
+    if (discard_outliers() < kBackfillMinInliers) {
+      std::fill(current_.points.begin(), current_.points.end(), nullptr);
+      return false;
+    }
+  }
+  current_.reference = near.front().second;
+  ++arm_relocalizations_;
+  return true;
 }
 
 void Tracker::switch_to_map(std::uint32_t map_id) {

@@ -84,6 +84,19 @@ struct TrackingOptions {
   /// test still applies with depth. 0: ORB-SLAM's test alone. >= 0.
   double keyframe_min_shift_px = 16.0;
   double keyframe_lost_ratio = 0.8;  ///< see keyframe_min_shift_px, (0, 1]
+  /// Stereo/RGB-D: a tracked frame's feature whose depth is below this share
+  /// of the depth at which the local map's points project around it (median
+  /// of its 40 px cell, 3 points or more) is rejected like a dynamic
+  /// feature's: something now in front of the surface the map saw there is
+  /// an occluder (an instrument passing the lens), not the static scene, and
+  /// keyframes made points on it that tracking then followed. It makes no
+  /// point, no keyframe (the close-point test) and no match. [0, 1); 0: off.
+  double occluder_depth_ratio = 0.5;
+  /// A longer gap between two frames (dropped frames, a 1-2 Hz stream) does
+  /// not trust the constant-velocity model: the frame is tracked against the
+  /// reference keyframe (BoW matches), and when that fails too, relocalised
+  /// before it counts as lost. > 0 (s).
+  double motion_model_max_gap_s = 0.25;
   // Several maps (the Atlas, map.hpp).
   /// Lost this long (s of frame time) with every relocalisation failing, in a
   /// map of more than 5 keyframes: a new map starts beside it (a younger one
@@ -214,6 +227,10 @@ class Tracker {
   /// Monocular initialisations whose map kept the features the filters had
   /// rejected (what they left was too small for a map; tracking.cpp).
   int filter_overruled_initializations() const { return filter_overruled_initializations_; }
+  /// Relocalisations from the arm's pose (after the vocabulary's failed).
+  int arm_relocalizations() const { return arm_relocalizations_; }
+  /// Features rejected as in front of the known surface (occluder_depth_ratio).
+  std::uint64_t occluder_features() const { return occluder_features_; }
   /// Frames from before the map that got a pose once it existed (init_backfill_frames).
   int backfilled_frames() const { return backfilled_frames_; }
   /// The breathing compensation (null when not enabled). Hold the map lock while reading it.
@@ -256,6 +273,9 @@ class Tracker {
   /// Runs the dynamic-feature filters on the current frame; `previous` (may be
   /// null) is the frame whose features they match against.
   void run_filters(const SlamFrame* previous, FrameTrackingInfo& info);
+  /// Stereo/RGB-D: rejects the current frame's features in front of the
+  /// known surface (occluder_depth_ratio) and drops their matches.
+  void mark_occluders();
   void refine_kinematic_alignment_locked();
   void apply_world_transform(const Sim3& S);
   /// Drops the active map (all of it when it is the only one) and starts over.
@@ -304,6 +324,8 @@ class Tracker {
   int initializations_ = 0;
   int filter_overruled_initializations_ = 0;
   int backfilled_frames_ = 0;
+  std::uint64_t occluder_features_ = 0;
+  int arm_relocalizations_ = 0;
   /// Monocular frames since the last map (features only: images released),
   /// with the arm's pose, for track_frames_before_map().
   struct FrameBeforeMap {
@@ -319,6 +341,13 @@ class Tracker {
     double scale = 0.0, initial_scale = 0.0, relative_std = 0.0;
   };
   std::map<std::uint32_t, MapScale> map_scales_;
+  /// Relocalises the current frame in every map of the Atlas (vocabulary
+  /// candidates), else, with kinematics, in the active map from the arm's
+  /// pose; on success the map it was found in becomes active.
+  bool relocalize_current(const std::optional<Eigen::Isometry3d>& kinematics);
+  /// The arm's measured pose as the prior, in a map in the robot's world: the
+  /// points of its keyframes nearest that pose, searched where it puts them.
+  bool relocalize_from_arm(const Eigen::Isometry3d& T_world_camera);
   /// Makes `map_id` the active map (relocalised into it), with its scale.
   void switch_to_map(std::uint32_t map_id);
   std::size_t merges_followed_ = 0;  // Map::merges() already applied to the records
