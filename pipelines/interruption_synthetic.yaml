@@ -7,7 +7,7 @@ description: >-
   back: .posed_after_return, .frames_to_pose_after_return) and on the poses as tracked (ate_online).
   interruption=none is the same sequence uninterrupted, the reference of the ATE.
 args:
-  interruption: {default: blackout, help: "none, withdrawal, blackout, smoke, occlusion, dropped_frames or low_rate"}
+  interruption: {default: blackout, help: "none, withdrawal, blackout, smoke, occlusion, dropped_frames, low_rate or elsewhere (blind while re-aimed, back at another place, then turned back in view)"}
   interruption_start_s: {default: 4.0, help: "when the view is lost (s)"}
   interruption_end_s: {default: 6.0, help: "when the view is back (s)"}
   low_rate_hz: {default: 1.5, help: "low_rate: the frame rate during the interruption"}

@@ -72,7 +72,8 @@ void bind(OptionBinder& b, OrbSlamSettings& s) {
       .unit("s")
       .help(
           "a longer gap between frames (dropped frames, 1-2 Hz) does not trust the constant-velocity model: "
-          "the reference keyframe, then relocalisation, before the frame counts as lost");
+          "the last pose searched twice as wide, the reference keyframe, then relocalisation, before the frame "
+          "counts as lost");
   b.real("new_map_after_lost_s", t.new_map_after_lost_s)
       .unit("s")
       .help(

@@ -13,7 +13,7 @@ configurations:
   rgbd: {set: {mode: rgbd}}
   stereo: {set: {mode: stereo, stereo: true, lens_distortion: false}}
 grid:
-  interruption: [none, withdrawal, blackout, smoke, occlusion, dropped_frames, low_rate]
+  interruption: [none, withdrawal, blackout, smoke, occlusion, dropped_frames, low_rate, elsewhere]
 seeds: 101-103
 table: docs/tables/interruptions.md
 metrics:
@@ -25,6 +25,7 @@ metrics:
   - {key: ate_online.posed_after_return, label: "tracked online after the return", digits: 3, better: higher}
   - {key: slam.initializations, label: "map initialisations (maps started)", digits: 0}
   - {key: slam.relocalizations, label: "relocalisations", digits: 0}
+  - {key: slam.relocalizations_from_arm, label: "of them from the arm's pose", digits: 0}
   - {key: slam.maps_created, label: "maps created after a loss", digits: 0}
   - {key: slam.maps_merged, label: "maps merged", digits: 0}
   - {key: slam.maps, label: "maps at the end", digits: 0}

@@ -20,6 +20,10 @@ struct RcmMotionOptions {
   /// by withdrawal_m (0: none): out over the first quarter, held the middle
   /// half, back in over the last quarter (smoothstep), the pivoting going on.
   double withdrawal_start_s = 0.0, withdrawal_end_s = 0.0, withdrawal_m = 0.0;
+  /// A re-aiming of the shaft's tilt about the RCM by reaim_deg (0: none):
+  /// turned over [reaim_start_s, reaim_end_s), held reaim_hold_s, turned back
+  /// over reaim_back_s (smoothsteps), the pivoting going on.
+  double reaim_start_s = 0.0, reaim_end_s = 0.0, reaim_hold_s = 0.0, reaim_back_s = 0.0, reaim_deg = 0.0;
 };
 
 class RcmMotion {
@@ -33,6 +37,8 @@ class RcmMotion {
   double insertion(double t) const;
   /// How far a withdrawal has pulled the shaft back at t (m, >= 0).
   double withdrawal(double t) const;
+  /// How far a re-aiming has turned the shaft at t (deg, >= 0).
+  double reaim_deg(double t) const;
   const Eigen::Vector3d& rcm() const { return options_.rcm; }
   const RcmMotionOptions& options() const { return options_; }
 

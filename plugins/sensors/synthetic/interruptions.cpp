@@ -12,7 +12,8 @@ namespace mspipe::synthetic {
 
 namespace {
 
-constexpr const char* kNames[] = {"none", "withdrawal", "blackout", "smoke", "occlusion", "dropped_frames", "low_rate"};
+constexpr const char* kNames[] = {"none",      "withdrawal",     "blackout", "smoke",
+                                  "occlusion", "dropped_frames", "low_rate", "elsewhere"};
 
 std::mt19937_64 frame_rng(std::uint64_t seed, std::uint64_t k, std::uint64_t purpose) {
   std::seed_seq s{seed, k, purpose, std::uint64_t{0x1e7e44u}};
@@ -159,6 +160,12 @@ std::string InterruptionOptions::validate() const {
     why << "occlusion_fraction = " << occlusion_fraction << " must be in (0, 1]";
   else if (!(low_rate_hz > 0.0))
     why << "low_rate_hz = " << low_rate_hz << " must be > 0";
+  else if (!(reaim_deg > 0.0 && reaim_deg <= 60.0))
+    why << "reaim_deg = " << reaim_deg << " must be in (0, 60]";
+  else if (!(reaim_hold_s > 0.0))
+    why << "reaim_hold_s = " << reaim_hold_s << " must be > 0";
+  else if (!(reaim_back_s > 0.0))
+    why << "reaim_back_s = " << reaim_back_s << " must be > 0";
   return why.str();
 }
 
@@ -179,7 +186,7 @@ double interruption_strength(const InterruptionOptions& o, double t, double ramp
 }
 
 bool lens_blind(const InterruptionOptions& o, double t, double insertion_m) {
-  return o.active(t) && (o.kind == InterruptionKind::kBlackout ||
+  return o.active(t) && (o.kind == InterruptionKind::kBlackout || o.kind == InterruptionKind::kElsewhere ||
                          (o.kind == InterruptionKind::kWithdrawal && insertion_m < o.port_depth_m));
 }
 

@@ -2,7 +2,9 @@
 // ground truth: the endoscope withdrawn along its port and reinserted (to
 // clean the lens), a lens blackout (blood on the lens), smoke washing the
 // image out, an instrument passing right in front of the lens, dropped frames,
-// and the frame rate cut to 1-2 Hz. One interruption per scene, over
+// the frame rate cut to 1-2 Hz, and the view coming back elsewhere (the
+// endoscope re-aimed while the lens was blind, then pivoted back in view: a
+// place the SLAM must map anew and later join to the old map). One interruption per scene, over
 // [start_s, end_s); the arm's kinematics and the ground truth go on throughout.
 //
 // The withdrawal is a camera motion (RcmMotion pulls the shaft back by
@@ -22,9 +24,9 @@
 
 namespace mspipe::synthetic {
 
-enum class InterruptionKind { kNone, kWithdrawal, kBlackout, kSmoke, kOcclusion, kDroppedFrames, kLowRate };
+enum class InterruptionKind { kNone, kWithdrawal, kBlackout, kSmoke, kOcclusion, kDroppedFrames, kLowRate, kElsewhere };
 
-/// "none", "withdrawal", "blackout", "smoke", "occlusion", "dropped_frames", "low_rate".
+/// "none", "withdrawal", "blackout", "smoke", "occlusion", "dropped_frames", "low_rate", "elsewhere".
 const char* to_string(InterruptionKind kind);
 /// The kind named `name`; false when none is.
 bool parse_interruption_kind(const std::string& name, InterruptionKind* kind);
@@ -42,6 +44,13 @@ struct InterruptionOptions {
   double smoke_density = 0.9;       ///< smoke: share of the image the haze replaces at its thickest, (0, 1]
   double occlusion_fraction = 0.9;  ///< occlusion: share of the view the instrument covers, (0, 1]
   double low_rate_hz = 1.5;         ///< low rate: the frame rate during the interval, > 0
+  /// Elsewhere: the lens blind over the interval while the shaft tilts
+  /// reaim_deg further about the RCM (smoothstep), the view back
+  /// there at end_s and held reaim_hold_s, then turned back in view over
+  /// reaim_back_s to the path it left. reaim_deg in (0, 60], the times > 0.
+  double reaim_deg = 25.0;
+  double reaim_hold_s = 1.5;
+  double reaim_back_s = 1.5;
   /// Empty when valid, else a message naming the field, its value and the bound.
   std::string validate() const;
   bool active(double t) const { return kind != InterruptionKind::kNone && t >= start_s && t < end_s; }
@@ -56,8 +65,8 @@ bool frame_delivered(const InterruptionOptions& o, std::uint64_t k, double t, do
 /// `ramp_s` in and out (smoke thickening, an instrument sliding in).
 double interruption_strength(const InterruptionOptions& o, double t, double ramp_s);
 
-/// Whether nothing reaches the lens at t: a blackout, or a withdrawn tip
-/// inside the port (`insertion_m`: the tip's distance past the RCM). The
+/// Whether nothing reaches the lens at t: a blackout, the re-aiming of
+/// "elsewhere", or a withdrawn tip inside the port (`insertion_m`: the tip's distance past the RCM). The
 /// colour, depth and ToF images are then empty of the scene.
 bool lens_blind(const InterruptionOptions& o, double t, double insertion_m);
 

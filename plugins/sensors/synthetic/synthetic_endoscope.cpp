@@ -77,6 +77,13 @@ SyntheticEndoscopeOptions effective(SyntheticEndoscopeOptions o) {
     o.motion.withdrawal_end_s = o.interruption.end_s;
     o.motion.withdrawal_m = o.interruption.withdrawal_m;
   }
+  if (o.interruption.kind == InterruptionKind::kElsewhere) {  // the arm re-aims the shaft while the lens is blind
+    o.motion.reaim_start_s = o.interruption.start_s;
+    o.motion.reaim_end_s = o.interruption.end_s;
+    o.motion.reaim_hold_s = o.interruption.reaim_hold_s;
+    o.motion.reaim_back_s = o.interruption.reaim_back_s;
+    o.motion.reaim_deg = o.interruption.reaim_deg;
+  }
   return o;
 }
 

@@ -140,11 +140,13 @@ class SyntheticEndoscopeStage : public Stage {
         .param(ParamSpec::real("surgeon_occlude_duration_s", 0.8).greater_than(0).unit("s").help("the hover's time"))
         .param(ParamSpec::flag("realtime", false).help("pace frames at rate_hz instead of as fast as possible"))
         .param(ParamSpec::text("interruption", "none")
-                   .one_of({"none", "withdrawal", "blackout", "smoke", "occlusion", "dropped_frames", "low_rate"})
+                   .one_of({"none", "withdrawal", "blackout", "smoke", "occlusion", "dropped_frames", "low_rate",
+                            "elsewhere"})
                    .help("the view interrupted over [interruption_start_s, interruption_end_s): the endoscope "
                          "withdrawn along its port and reinserted, a lens blackout, smoke, an instrument right in "
-                         "front of the lens, frames dropped, or the frame rate cut to low_rate_hz; ground truth "
-                         "and kinematics go on"))
+                         "front of the lens, frames dropped, the frame rate cut to low_rate_hz, or the lens blind "
+                         "while the shaft is re-aimed by reaim_deg (back elsewhere, held reaim_hold_s, then turned "
+                         "back in view over reaim_back_s); ground truth and kinematics go on"))
         .param(ParamSpec::real("interruption_start_s", di.start_s).min(0).unit("s").help("when the view is lost"))
         .param(ParamSpec::real("interruption_end_s", di.end_s).min(0).unit("s").help("when the view is back"))
         .param(ParamSpec::real("withdrawal_m", di.withdrawal_m)
@@ -160,6 +162,19 @@ class SyntheticEndoscopeStage : public Stage {
                    .greater_than(0)
                    .max(1)
                    .help("occlusion: share of the view the instrument in front of the lens covers"))
+        .param(ParamSpec::real("reaim_deg", di.reaim_deg)
+                   .greater_than(0)
+                   .max(60)
+                   .unit("deg")
+                   .help("elsewhere: how much further the shaft tilts about the RCM"))
+        .param(ParamSpec::real("reaim_hold_s", di.reaim_hold_s)
+                   .greater_than(0)
+                   .unit("s")
+                   .help("elsewhere: how long the view stays at the new place"))
+        .param(ParamSpec::real("reaim_back_s", di.reaim_back_s)
+                   .greater_than(0)
+                   .unit("s")
+                   .help("elsewhere: how long the turn back to the path takes (in view)"))
         .param(ParamSpec::real("low_rate_hz", di.low_rate_hz)
                    .greater_than(0)
                    .max(1000)
@@ -349,6 +364,9 @@ class SyntheticEndoscopeStage : public Stage {
     io.smoke_density = p.real("smoke_density");
     io.occlusion_fraction = p.real("occlusion_fraction");
     io.low_rate_hz = p.real("low_rate_hz");
+    io.reaim_deg = p.real("reaim_deg");
+    io.reaim_hold_s = p.real("reaim_hold_s");
+    io.reaim_back_s = p.real("reaim_back_s");
     if (io.kind != InterruptionKind::kNone)
       if (const std::string problem = io.validate(); !problem.empty()) throw ConfigError(problem);
     o.realism = p.text("realism") == "ideal" ? Realism::kIdeal : Realism::kRealistic;

@@ -454,9 +454,7 @@ void Map::erase_map(std::uint32_t map_id) {
       ++it;
       continue;
     }
-    p.observations_.clear();
-    p.reference.reset();
-    p.replaced_by.reset();
+    break_links(p);
     p.bad_ = true;
     it = points_.erase(it);
   }
@@ -466,12 +464,7 @@ void Map::erase_map(std::uint32_t map_id) {
       ++it;
       continue;
     }
-    kf.connections_.clear();
-    kf.ordered_.clear();
-    kf.parent_.reset();
-    kf.children_.clear();
-    kf.loop_edges.clear();
-    kf.points.clear();
+    break_links(kf);
     database_.erase(kf.id);
     it = keyframes_.erase(it);
   }
@@ -509,20 +502,24 @@ void Map::set_motion(MotionFieldPtr field, const std::vector<std::pair<MapPointP
   ++change_index_;
 }
 
+void Map::break_links(KeyFrame& kf) {
+  kf.connections_.clear();
+  kf.ordered_.clear();
+  kf.parent_.reset();
+  kf.children_.clear();
+  kf.loop_edges.clear();
+  kf.points.clear();
+}
+
+void Map::break_links(MapPoint& p) {
+  p.observations_.clear();
+  p.reference.reset();
+  p.replaced_by.reset();
+}
+
 void Map::clear() {
-  for (auto& [id, kf] : keyframes_) {
-    kf->connections_.clear();
-    kf->ordered_.clear();
-    kf->parent_.reset();
-    kf->children_.clear();
-    kf->loop_edges.clear();
-    kf->points.clear();
-  }
-  for (auto& [id, p] : points_) {
-    p->observations_.clear();
-    p->reference.reset();
-    p->replaced_by.reset();
-  }
+  for (auto& [id, kf] : keyframes_) break_links(*kf);
+  for (auto& [id, p] : points_) break_links(*p);
   keyframes_.clear();
   points_.clear();
   database_.clear();

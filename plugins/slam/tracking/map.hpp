@@ -349,6 +349,9 @@ class Map {
   std::uint64_t change_index_ = 0;
   MotionFieldPtr motion_field_;
   void transform_where(const Sim3& S, const std::function<bool(std::uint32_t)>& in_map, bool with_motion_field);
+  /// Drops an entity's links to others (breaks the shared_ptr cycles); its pose and position stay.
+  static void break_links(KeyFrame& keyframe);
+  static void break_links(MapPoint& point);
 
   std::uint32_t active_map_ = 0, next_map_id_ = 1;
   std::set<std::uint32_t> maps_with_keyframes_;

@@ -225,10 +225,10 @@ FrameTrackingInfo Tracker::track(SlamFrame frame, const std::optional<Eigen::Iso
       if (state_ == TrackingState::kOk) {
         replace_in_last_frame();
         const bool long_gap = has_last_ && current_.timestamp - last_.timestamp > options_.motion_model_max_gap_s;
-        if (!has_velocity_ || long_gap || (relocalized_ && current_.id < last_reloc_frame_id_ + 2)) {
+        if (!has_velocity_ || (relocalized_ && current_.id < last_reloc_frame_id_ + 2)) {
           ok = track_reference_keyframe(info);
         } else {
-          ok = track_with_motion_model(info);
+          ok = track_with_motion_model(info, long_gap);
           if (!ok) ok = track_reference_keyframe(info);
         }
         // After a long gap the view may have moved beyond the reference
@@ -762,12 +762,14 @@ bool Tracker::track_reference_keyframe_by_pnp(FrameTrackingInfo& info) {
   return discard_outliers() >= kMinInliers;
 }
 
-bool Tracker::track_with_motion_model(FrameTrackingInfo& info) {
+bool Tracker::track_with_motion_model(FrameTrackingInfo& info, bool long_gap) {
   const OrbMatcher matcher(0.9, true);
   update_last_frame();
-  current_.set_pose(velocity_ * last_.T_cw());
+  // Over a long gap the last frame's velocity says nothing of the motion
+  // since: the last pose, searched twice as wide.
+  current_.set_pose(long_gap ? last_.T_cw() : velocity_ * last_.T_cw());
   const bool mono = options_.mode == SensorMode::kMonocular;
-  const double th = mono ? 15.0 : 7.0;
+  const double th = (mono ? 15.0 : 7.0) * (long_gap ? 2.0 : 1.0);
   std::fill(current_.points.begin(), current_.points.end(), nullptr);
   int n = matcher.search_by_projection(current_, last_, th, mono);
   if (n < 20) {

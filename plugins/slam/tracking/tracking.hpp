@@ -93,9 +93,10 @@ struct TrackingOptions {
   /// point, no keyframe (the close-point test) and no match. [0, 1); 0: off.
   double occluder_depth_ratio = 0.5;
   /// A longer gap between two frames (dropped frames, a 1-2 Hz stream) does
-  /// not trust the constant-velocity model: the frame is tracked against the
-  /// reference keyframe (BoW matches), and when that fails too, relocalised
-  /// before it counts as lost. > 0 (s).
+  /// not trust the constant-velocity model: the frame is searched from the
+  /// last pose (not extrapolated) twice as wide, then against the reference
+  /// keyframe (BoW matches), and when that fails too, relocalised before it
+  /// counts as lost. > 0 (s).
   double motion_model_max_gap_s = 0.25;
   // Several maps (the Atlas, map.hpp).
   /// Lost this long (s of frame time) with every relocalisation failing, in a
@@ -250,7 +251,8 @@ class Tracker {
   /// Median image motion since the reference keyframe of the map points
   /// tracked in both (undistorted pixels); infinite when none is shared.
   double view_shift_px() const;
-  bool track_with_motion_model(FrameTrackingInfo& info);
+  /// `long_gap` (motion_model_max_gap_s): from the last pose, not extrapolated, searched wider.
+  bool track_with_motion_model(FrameTrackingInfo& info, bool long_gap);
   bool track_local_map(FrameTrackingInfo& info);
   /// Keeps the current (not yet initialised) monocular frame for the backfill.
   void remember_frame_before_map(const std::optional<Eigen::Isometry3d>& kinematics);

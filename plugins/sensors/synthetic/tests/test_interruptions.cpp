@@ -3,6 +3,7 @@
 // and the kinematics alone.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
@@ -48,6 +49,39 @@ TEST(Interruptions, BlackoutDarkensTheImageAndTheDepthButNotTheTruth) {
             1e-12);
   EXPECT_GT(grey_stats(gen.render(95).frame.image, &sd)[0], 40.0);  // 3.17 s: back
   for (std::uint64_t k = 0; k < 120; ++k) EXPECT_TRUE(gen.delivered(k));
+}
+
+TEST(Interruptions, ElsewhereReaimsTheShaftWhileBlindThenTurnsBackInView) {
+  SyntheticEndoscopeOptions o = with(InterruptionKind::kElsewhere);
+  const SyntheticEndoscope gen(o);
+  const SyntheticEndoscope plain(with(InterruptionKind::kNone));
+  const InterruptionOptions& io = o.interruption;
+  const double back_from = io.end_s + io.reaim_hold_s, back_at = back_from + io.reaim_back_s;
+  const auto turned_deg = [&](double t) {
+    // The angle between the shafts of the two scenes, about the RCM (the camera stays on its sphere).
+    const Eigen::Vector3d a = gen.motion().shaft_direction(t), b = plain.motion().shaft_direction(t);
+    return std::atan2(a.cross(b).norm(), a.dot(b)) * 180.0 / M_PI;
+  };
+  EXPECT_LT(turned_deg(0.5), 1e-9);
+  EXPECT_NEAR(turned_deg(io.end_s), io.reaim_deg, 1e-6);  // back at another place
+  EXPECT_NEAR(turned_deg(io.end_s + 0.5 * io.reaim_hold_s), io.reaim_deg, 1e-6);
+  EXPECT_NEAR(turned_deg(0.5 * (io.start_s + io.end_s)), 0.5 * io.reaim_deg, 1e-6);  // half way (smoothstep)
+  EXPECT_LT(turned_deg(back_at + 0.1), 1e-9);                                        // and on the old path again
+  EXPECT_GT(turned_deg(back_from + 0.5 * io.reaim_back_s), 0.25 * io.reaim_deg);     // turning back in view
+  EXPECT_NEAR(gen.motion().reaim_deg(io.end_s + 0.1), io.reaim_deg, 1e-12);
+  // The tip stays at its distance from the RCM: a pivot, not a translation.
+  const double t_mid = io.end_s + 0.2;
+  EXPECT_NEAR((gen.groundtruth_pose_at(t_mid).translation() - gen.motion().rcm()).norm(),
+              (plain.groundtruth_pose_at(t_mid).translation() - plain.motion().rcm()).norm(), 1e-12);
+  double sd = 0.0;
+  EXPECT_LT(grey_stats(gen.render(60).frame.image, &sd)[0], 8.0);  // 2 s: blind while it turns
+  EXPECT_EQ(cv::countNonZero(gen.render(60).frame.depth), 0);
+  const std::uint64_t k_back = static_cast<std::uint64_t>(std::ceil((io.end_s + 0.1) * o.rate_hz));
+  EXPECT_GT(grey_stats(gen.render(k_back).frame.image, &sd)[0], 40.0);  // in view again, elsewhere
+  // The arm reports the turn.
+  EXPECT_LT(
+      (gen.render(k_back).kinematics.T_world_camera.translation() - gen.groundtruth_pose(k_back).translation()).norm(),
+      0.01);
 }
 
 TEST(Interruptions, WithdrawalPullsTheCameraBackAlongItsShaftAndOutOfTheBody) {
