@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <set>
 #include <sstream>
 
 #include <opencv2/imgproc.hpp>
@@ -289,9 +290,11 @@ std::vector<TumRow> SlamSystem::frame_poses() const {
   std::lock_guard<std::mutex> lock(map_->mutex());
   std::vector<TumRow> out;
   out.reserve(tracker_->records().size());
+  const std::set<std::uint32_t> world = tracker_->final_world();
   for (const TrajectoryRecord& r : tracker_->records()) {
     std::optional<Eigen::Isometry3d> T_wc;
-    if (const auto T_cw = tracker_->final_pose_of(r)) T_wc = T_cw->inverse();
+    if (world.count(r.map_id) > 0)
+      if (const auto T_cw = tracker_->pose_of(r)) T_wc = T_cw->inverse();
     out.push_back({r.timestamp, T_wc});
   }
   return out;
@@ -308,8 +311,9 @@ Trajectory SlamSystem::keyframe_trajectory() const {
   std::lock_guard<std::mutex> lock(map_->mutex());
   Trajectory t;
   t.keyframes_only = true;
+  const std::set<std::uint32_t> world = tracker_->final_world();
   for (const KeyFramePtr& kf : map_->keyframes())
-    if (tracker_->in_final_world(kf->map_id)) t.poses.push_back({kf->timestamp, kf->T_wc()});
+    if (world.count(kf->map_id) > 0) t.poses.push_back({kf->timestamp, kf->T_wc()});
   std::stable_sort(t.poses.begin(), t.poses.end(),
                    [](const StampedPose& a, const StampedPose& b) { return a.timestamp < b.timestamp; });
   return t;
@@ -318,8 +322,9 @@ Trajectory SlamSystem::keyframe_trajectory() const {
 std::vector<ExportedPoint> SlamSystem::map_points() const {
   std::lock_guard<std::mutex> lock(map_->mutex());
   std::vector<ExportedPoint> out;
+  const std::set<std::uint32_t> world = tracker_->final_world();
   for (const MapPointPtr& p : map_->points()) {
-    if (p->bad() || !tracker_->in_final_world(p->map_id)) continue;
+    if (p->bad() || world.count(p->map_id) == 0) continue;
     out.push_back({p->id, p->position, p->normal, p->colour, static_cast<int>(p->observations().size()), p->label()});
   }
   return out;

@@ -122,13 +122,9 @@ std::optional<Eigen::Isometry3d> Tracker::pose_of(const TrajectoryRecord& record
   return T * ref->T_cw();
 }
 
-bool Tracker::map_in_robot_world(std::uint32_t map_id) const {
-  for (const KeyFramePtr& o : map_.origins)
-    if (o->map_id == map_id) return o->has_kinematics;
-  return false;
-}
+bool Tracker::map_in_robot_world(std::uint32_t map_id) const { return robot_world_maps_.count(map_id) > 0; }
 
-bool Tracker::in_final_world(std::uint32_t map_id) const {
+std::set<std::uint32_t> Tracker::final_world() const {
   std::map<std::uint32_t, std::size_t> tracked;
   for (const TrajectoryRecord& r : records_)
     if (r.tracked) ++tracked[r.map_id];
@@ -136,12 +132,9 @@ bool Tracker::in_final_world(std::uint32_t map_id) const {
   std::size_t most = 0;
   for (const auto& [id, n] : tracked)
     if (n > most) main = id, most = n;
-  return map_id == main || (map_in_robot_world(main) && map_in_robot_world(map_id));
-}
-
-std::optional<Eigen::Isometry3d> Tracker::final_pose_of(const TrajectoryRecord& record) const {
-  if (!record.tracked || !in_final_world(record.map_id)) return std::nullopt;
-  return pose_of(record);
+  std::set<std::uint32_t> world{main};
+  if (map_in_robot_world(main)) world.insert(robot_world_maps_.begin(), robot_world_maps_.end());
+  return world;
 }
 
 void Tracker::follow_map_merges() {
@@ -600,6 +593,7 @@ bool Tracker::create_initial_monocular_map(const std::vector<int>& matches, cons
       scale_relative_std_ = kinematic_scale_relative_std(*init_->kinematics, *kinematics, sigma);
       S.R = init_->kinematics->linear();
       S.t = init_->kinematics->translation();
+      robot_world_maps_.insert(map_.active_map());
     }
   }
   S.s = s;
@@ -631,6 +625,7 @@ void Tracker::stereo_initialization(const std::optional<Eigen::Isometry3d>& kine
   if (with_depth < options_.stereo_init_min_points) return;
   run_filters(nullptr, info);
   current_.set_pose(kinematics ? kinematics->inverse() : Eigen::Isometry3d::Identity());
+  if (kinematics) robot_world_maps_.insert(map_.active_map());
   auto kf = std::make_shared<KeyFrame>(map_.new_keyframe_id(), current_);
   kf->origin = true;
   kf->features.compute_bow(vocabulary_);
@@ -1276,6 +1271,8 @@ int Tracker::refine_poses_with_breathing_model() {
 }
 
 void Tracker::start_in_loaded_map() {
+  for (const KeyFramePtr& o : map_.origins)
+    if (o->has_kinematics) robot_world_maps_.insert(o->map_id);
   state_ = TrackingState::kLost;
   has_last_ = false;
   has_velocity_ = false;

@@ -19,6 +19,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -204,13 +205,12 @@ class Tracker {
   /// T_cw of a record from its reference keyframe's current pose (map lock held);
   /// nullopt when it was not tracked.
   std::optional<Eigen::Isometry3d> pose_of(const TrajectoryRecord& record) const;
-  /// pose_of(), for the maps that share the final trajectory's world: the map
-  /// holding the most tracked frames, and with it every map that started at
-  /// the arm's measured pose (kinematics put them all in the robot's world).
-  /// A frame of another map has no pose in that world (until a merge). Map lock held.
-  std::optional<Eigen::Isometry3d> final_pose_of(const TrajectoryRecord& record) const;
-  /// Whether a map's keyframes and points are in the final trajectory's world. Map lock held.
-  bool in_final_world(std::uint32_t map_id) const;
+  /// The maps that share the final trajectory's world: the map holding the
+  /// most tracked frames, and with it every map that started at the arm's
+  /// measured pose (kinematics put them all in the robot's world), dropped
+  /// ones included. A frame, keyframe or point of another map has no pose in
+  /// that world (until a merge). Map lock held; compute it once per export.
+  std::set<std::uint32_t> final_world() const;
   /// Maps started after a loss (Map::maps_created) and merged (Map::merges).
   std::uint32_t maps_created() const { return map_.maps_created(); }
   /// Re-expresses every record whose reference keyframe was culled relative
@@ -289,8 +289,9 @@ class Tracker {
   /// Follows the merges loop closing made since the last frame: records of a
   /// merged map take its new id and scale.
   void follow_map_merges();
-  /// Whether the map's first keyframe had the arm's measured pose (its world is the robot's).
+  /// Whether the map started at the arm's measured pose (its world is the robot's).
   bool map_in_robot_world(std::uint32_t map_id) const;
+  std::set<std::uint32_t> robot_world_maps_;  // maps initialised at (or loaded with) the arm's pose
   void match_unassigned_to_previous(const SlamFrame& previous, std::vector<bool>& has,
                                     std::vector<Eigen::Vector2d>& px) const;
 
